@@ -1,0 +1,84 @@
+cmake_minimum_required(VERSION 3.25)
+project(rabrl VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(RABRL_WERROR "Treat warnings as errors" OFF)
+option(RABRL_BUILD_TESTS "Build the tests" ON)
+option(RABRL_BUILD_BENCH "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(RABRL_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(hwy REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+# Core: maps, robot model, posterior, planner. No file I/O, prints nothing.
+add_library(rabrl
+  src/feature_map.cpp
+  src/demonstration.cpp
+  src/costmap.cpp
+  src/planner.cpp
+  src/motion_graph.cpp
+  src/vector_math.cpp
+  src/soft_value_iteration.cpp
+  src/robot_model.cpp
+  src/maxent_irl.cpp
+  src/reward_space.cpp
+  src/prior.cpp
+  src/posterior.cpp
+  src/risk.cpp
+)
+target_include_directories(rabrl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rabrl PUBLIC OpenMP::OpenMP_CXX PRIVATE hwy::hwy Boost::boost)
+
+# Adapters: file formats.
+add_library(rabrl_io
+  src/io/image_io.cpp
+  src/io/map_io.cpp
+  src/io/demonstration_io.cpp
+  src/io/costmap_io.cpp
+  src/io/model_io.cpp
+  src/io/text.cpp
+)
+target_include_directories(rabrl_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json PRIVATE yaml-cpp PkgConfig::STB)
+
+add_executable(rabrl_cli
+  apps/main.cpp
+  apps/cli_common.cpp
+  apps/cmd_info.cpp
+  apps/cmd_costmap.cpp
+  apps/cmd_plan.cpp
+  apps/cmd_evaluate.cpp
+  apps/cmd_likelihood.cpp
+  apps/cmd_learn.cpp
+)
+set_target_properties(rabrl_cli PROPERTIES OUTPUT_NAME rabrl)
+target_compile_definitions(rabrl_cli PRIVATE
+  RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  RABRL_PYTHON="${Python3_EXECUTABLE}")
+target_link_libraries(rabrl_cli PRIVATE rabrl_io CLI11::CLI11)
+
+if(RABRL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(RABRL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,52 @@
+#include "cli_common.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+
+#include "rabrl/error.h"
+#include "rabrl/io.h"
+
+namespace rabrl::cli {
+
+Globals& globals() {
+  static Globals g;
+  return g;
+}
+
+std::vector<Command>& commands() {
+  static std::vector<Command> c;
+  return c;
+}
+
+Progress::Progress(std::string label)
+    : label_(std::move(label)), enabled_(!globals().quiet && ::isatty(2)) {}
+
+Progress::~Progress() {
+  if (enabled_ && last_ >= 0) std::fprintf(stderr, "\n");
+}
+
+void Progress::operator()(std::size_t done, std::size_t total) {
+  if (!enabled_ || total == 0) return;
+  const int pct = static_cast<int>(100 * done / total);
+  if (pct == last_) return;
+  last_ = pct;
+  const int width = 30, fill = pct * width / 100;
+  std::fprintf(stderr, "\r%s [%s%s] %3d%% (%zu/%zu)", label_.c_str(), std::string(fill, '#').c_str(),
+               std::string(width - fill, '.').c_str(), pct, done, total);
+  std::fflush(stderr);
+}
+
+void Note(const std::string& message) {
+  if (!globals().quiet) std::cerr << message << "\n";
+}
+
+Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string& option) {
+  const auto xy = io::ParsePoint(spec, option);
+  const auto c = map.world_to_cell(xy[0], xy[1]);
+  if (!c) throw Error(option + " " + spec + " is outside the map");
+  return *c;
+}
+
+}  // namespace rabrl::cli

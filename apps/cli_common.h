@@ -1,0 +1,52 @@
+#pragma once
+// Shared pieces of the command line: the command registry, global flags, progress bar.
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "rabrl/feature_map.h"
+
+namespace rabrl::cli {
+
+struct Globals {
+  bool quiet = false;
+  int threads = 0;  // 0 = all cores
+  unsigned long long seed = 1;
+};
+Globals& globals();
+
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+};
+std::vector<Command>& commands();
+
+// Progress bar on stderr, only when stderr is a terminal and --quiet is off.
+class Progress {
+ public:
+  explicit Progress(std::string label);
+  ~Progress();
+  void operator()(std::size_t done, std::size_t total);
+
+ private:
+  std::string label_;
+  bool enabled_;
+  int last_ = -1;
+};
+
+// Messages for people go to stderr unless --quiet.
+void Note(const std::string& message);
+
+// "x,y" in world metres -> cell, with a clear error naming the option.
+Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string& option);
+
+void AddInfo(CLI::App& root);
+void AddCostmap(CLI::App& root);
+void AddPlan(CLI::App& root);
+void AddEvaluate(CLI::App& root);
+void AddLikelihood(CLI::App& root);
+void AddLearn(CLI::App& root);
+void AddReproduce(CLI::App& root);
+
+}  // namespace rabrl::cli

@@ -1,0 +1,43 @@
+#include <cstdio>
+
+#include "cli_common.h"
+#include "rabrl/error.h"
+#include "rabrl/io.h"
+
+namespace rabrl::cli {
+
+void AddCostmap(CLI::App& root) {
+  auto* app = root.add_subcommand("costmap", "Write a ROS costmap (YAML+PGM), .npy and .png from weights");
+  static std::string map_path, weights, model, out;
+  static double base = 2.0;
+  app->add_option("--map", map_path, "Map file")->required();
+  auto* w = app->add_option("--weights", weights, "Weights, e.g. grass=-0.7,mud=-1.25,asphalt=1");
+  app->add_option("--model", model, "model.json written by `rabrl learn`")->excludes(w);
+  static CLI::Option* base_opt;
+  base_opt = app->add_option("--base-cost", base, "Cost of the most preferred terrain per cell length")
+      ->check(CLI::PositiveNumber);
+  app->add_option("--out", out, "Output prefix DIR/NAME (writes NAME.yaml/.pgm/.npy/.png)")->required();
+  commands().push_back({app, [] {
+    const FeatureMap map = io::ReadMap(map_path);
+    std::vector<double> wv;
+    if (!model.empty()) {
+      const auto m = io::ReadModelWeights(model);
+      wv = io::WeightsForMap(m, map, model);
+      if (base_opt->count() == 0) base = m.base_cost;
+    } else if (!weights.empty()) {
+      wv = io::ParseNamedValues(weights, map.feature_names(), "--weights");
+    } else {
+      throw Error("costmap needs --weights or --model");
+    }
+    const Costmap cm = MakeCostmap(map, wv, base);
+    io::MakeDirs(io::DirName(out));
+    const auto files = io::WriteCostmap(cm, out);
+    const auto [lo, hi] = cm.finite_range();
+    std::printf("costmap: %s %s %s %s\n", files.yaml.c_str(), files.pgm.c_str(), files.npy.c_str(),
+                files.png.c_str());
+    std::printf("cost range: %.6g .. %.6g (base %.6g)\n", lo, hi, base);
+    return 0;
+  }});
+}
+
+}  // namespace rabrl::cli

@@ -1,0 +1,8 @@
+find_package(benchmark REQUIRED)
+foreach(b bench_planner bench_solver)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${b}.cpp)
+    add_executable(${b} ${b}.cpp)
+    target_link_libraries(${b} PRIVATE rabrl_io benchmark::benchmark)
+    target_compile_definitions(${b} PRIVATE RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared/data")
+  endif()
+endforeach()

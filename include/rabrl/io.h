@@ -1,0 +1,86 @@
+#pragma once
+// File formats (the adapter layer over the core). Every reader throws rabrl::Error with one line
+// that names the file and the place; every writer writes to a temporary file and renames it, so
+// a failure leaves no partial output.
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "rabrl/costmap.h"
+#include "rabrl/demonstration.h"
+#include "rabrl/feature_map.h"
+
+namespace rabrl::io {
+
+// ---- maps (docs/formats.md) ----
+// Reads a map by extension: `.yaml`/`.yml` (map_server YAML + semantics: a label image with
+// `classes:` or a RUGD-style `legend:` file, or `layers:` + `obstacles:` grayscale images) or
+// `.map` (MovingAI).
+FeatureMap ReadMap(const std::string& path);
+FeatureMap ReadMovingAiMap(const std::string& path);
+// RUGD-style legend: lines `id name R G B`; `#` comments and blank lines are skipped.
+std::vector<TerrainClass> ReadColorLegend(const std::string& path);
+// Writes `<prefix>.yaml` and `<prefix>.png` (label maps) or `<prefix>.yaml`, one
+// `<prefix>_<feature>.png` per feature and `<prefix>_obstacles.png` (layered maps).
+void WriteMap(const FeatureMap& map, const std::string& prefix);
+
+// ---- demonstrations ----
+// CSV with a header containing x and y (world metres) and optionally `demo`; other columns are
+// ignored. Without a `demo` column the file is one demonstration.
+std::vector<Demonstration> ReadDemonstrations(const std::string& path, const FeatureMap& map);
+// Writes `demo,step,col,row,x,y` rows.
+void WritePaths(const std::string& path, const FeatureMap& map,
+                const std::vector<Demonstration>& paths);
+// Reads a path CSV (x,y columns, as written by WritePaths or by hand) as one cell path each.
+std::vector<Demonstration> ReadPaths(const std::string& path, const FeatureMap& map);
+
+// ---- costmaps ----
+struct CostmapFiles {
+  std::string yaml, pgm, npy, png;
+};
+// `<prefix>.yaml` + `.pgm` (ROS map_server / nav2 `mode: raw`), `.npy` (float32 exact costs,
+// obstacles +inf) and `.png` (a colour rendering).
+CostmapFiles WriteCostmap(const Costmap& costmap, const std::string& prefix);
+// The PGM value of a cost: 1..99 linear in cost over [lo, hi], 100 lethal.
+int CostToPgmValue(double cost, double lo, double hi);
+// Reads a costmap from `.npy` next to a `.yaml` written by WriteCostmap (or the .npy itself).
+Costmap ReadCostmap(const std::string& path);
+
+// ---- images (8-bit) ----
+struct Image {
+  int width = 0, height = 0, channels = 0;
+  std::vector<unsigned char> pixels;  // row 0 = top
+};
+Image ReadImage(const std::string& path);  // PNG, PGM, ... (stb_image)
+void WritePng(const std::string& path, const Image& image);
+
+// ---- small text helpers ----
+// Reads a whole file; throws Error naming it when it cannot be read.
+std::string ReadText(const std::string& path);
+// Writes via a temporary file and rename.
+void WriteTextAtomic(const std::string& path, const std::string& contents);
+// Parses "grass=-0.7,mud=-1.25,asphalt=1" into one weight per feature (every feature named once;
+// unknown names are errors).
+std::vector<double> ParseNamedValues(const std::string& spec, const std::vector<std::string>& names,
+                                     const std::string& what);
+std::vector<double> ParseNumberList(const std::string& spec, const std::string& what);
+double ParseNumber(const std::string& text, const std::string& where);
+// Parses "x,y".
+std::array<double, 2> ParsePoint(const std::string& spec, const std::string& what);
+// The directory of a path ("" -> ".").
+std::string DirName(const std::string& path);
+void MakeDirs(const std::string& dir);
+
+// ---- learned models ----
+// Reads the feature names and the selected weights of a model.json.
+struct ModelWeights {
+  std::vector<std::string> features;
+  std::vector<double> weights;
+  double base_cost = 2.0;
+};
+ModelWeights ReadModelWeights(const std::string& path);
+// Weights of `model` reordered for `map`'s features; every map feature must be in the model.
+std::vector<double> WeightsForMap(const ModelWeights& model, const FeatureMap& map,
+                                  const std::string& model_path);
+
+}  // namespace rabrl::io

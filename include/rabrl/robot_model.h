@@ -1,0 +1,91 @@
+#pragma once
+// The Maximum-Entropy robot model (Ziebart 2008; paper Eqs. 7-9; docs/model.md):
+//   P(xi | w) = exp(-C_w(xi)) / Z_w(start, goal),
+// over all 8-connected paths that leave the start and stop when they first reach the goal.
+// Feature counts are length-weighted over entered cells, f(xi) = sum_moves l * phi(s'); the
+// expected counts mu_w = E[f] come from exact expected visitation counts, and
+//   d log P(xi | w) / dw = (f(xi) - mu_w) - (L(xi) - E[L]) phi(s*),
+// with L the path length in cells and s* the free cell of largest reward (kappa_w moves with w).
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "rabrl/demonstration.h"
+#include "rabrl/feature_map.h"
+#include "rabrl/motion_graph.h"
+#include "rabrl/random.h"
+#include "rabrl/soft_value_iteration.h"
+
+namespace rabrl {
+
+// Expected visits D(s) of the policy pi_w from a start, by Gauss-Seidel on
+// D(s') = [s' = start] + sum_{s != goal} D(s) pi(s -> s'), to a relative tolerance.
+struct Visitation {
+  std::vector<double> visits;             // per GoalOrder position
+  double arrival = 0.0;                   // probability of reaching the goal (= 1 to tolerance)
+  double expected_length = 0.0;           // E[L] in cells
+  std::vector<double> expected_features;  // mu_w
+  int sweeps = 0;
+};
+
+struct DemoEvaluation {
+  double log_likelihood = 0.0;  // log P(xi | w) (beta not applied)
+  double log_partition = 0.0;   // log Z_w(start, goal) = -V(start)
+  double cost = 0.0;            // C_w(xi)
+  double length = 0.0;          // L(xi) in cells
+  double expected_length = 0.0;
+  std::vector<double> feature_counts, expected_feature_counts, gradient;
+};
+
+class RobotModel {
+ public:
+  RobotModel(const FeatureMap& map, SolverOptions options);
+  const FeatureMap& map() const { return map_; }
+  const MotionGraph& graph() const { return graph_; }
+  const SolverOptions& options() const { return solver_.options(); }
+  const SoftValueSolver& solver() const { return solver_; }
+
+  // Node of a free map cell; throws Error for an obstacle.
+  int node(int cell) const;
+  // The goal ordering of a goal cell, cached (thread-safe).
+  std::shared_ptr<const GoalOrder> Order(int goal_cell) const;
+  SoftValues Solve(const std::vector<double>& w, int goal_cell) const;
+  Visitation ExpectedVisits(const SoftValues& values, int start_cell,
+                            double relative_tolerance = 1e-11) const;
+
+  // f(xi), C_w(xi) and L(xi) of a cell path.
+  std::vector<double> FeatureCounts(const std::vector<int>& cells) const;
+  double PathCost(const std::vector<double>& w, const std::vector<int>& cells) const;
+  // Full evaluation of one demonstration (likelihood, counts, gradient).
+  DemoEvaluation Evaluate(const std::vector<double>& w, const Demonstration& demo) const;
+  DemoEvaluation Evaluate(const SoftValues& values, const Demonstration& demo) const;
+  // log P(xi | w) from a solution toward the demonstration's goal (no visitation needed).
+  double LogLikelihood(const SoftValues& values, const Demonstration& demo) const;
+  // A path sampled from pi_w, start cell to the goal of `values`.
+  std::vector<int> SamplePath(const SoftValues& values, int start_cell, Rng& rng) const;
+
+ private:
+  const FeatureMap& map_;
+  MotionGraph graph_;
+  SoftValueSolver solver_;
+  mutable std::mutex mutex_;
+  mutable std::map<int, std::shared_ptr<const GoalOrder>> orders_;
+};
+
+// The posterior's workload: every demonstration under every reward vector, solving once per
+// (vector, distinct goal), vectors spread over threads. log_likelihood[i][j] = log P(xi_j | w_i);
+// with `expected_counts`, mu_w(start_j, goal_j) too (for the paper's Eq. 10).
+struct BatchEvaluation {
+  std::vector<std::vector<double>> log_likelihood;
+  std::vector<std::vector<std::vector<double>>> expected_features;
+  long solves = 0;
+  long sweeps = 0;
+};
+BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
+                              const std::vector<Demonstration>& demos, bool expected_counts,
+                              int threads,
+                              const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+}  // namespace rabrl

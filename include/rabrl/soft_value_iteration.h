@@ -1,0 +1,108 @@
+#pragma once
+// Soft value iteration for the Maximum-Entropy robot model (paper Sec. III-C; docs/model.md).
+//
+// Move cost  c_w(s -> s') = l * (kappa_w - r_w(s')),  kappa_w = max_{free s} r_w(s) + b,
+// soft cost-to-go  V(goal) = 0,  V(s) = -log sum_a exp(-c_w(s,a) - V(s')),
+// so log Z_w(start, goal) = -V(start) and log P(xi | w) = -C_w(xi) + V(start).
+//
+// Numerics. V reaches thousands of nats, so it is never exponentiated directly. The solver
+// carries V = V0 - log u: V0 is a per-cell reference in log space (a one-pass hard-min upper
+// bound of V, later re-based) and u = exp(V0 - V) >= 1 a bounded correction, updated by
+//   u(s) = sum_a g(s,a) u(s'),   g(s,a) = exp(V0(s) - c_w(s,a) - V0(s')),
+// which is value iteration z = b + M z in a diagonally rescaled basis: 8 multiply-adds per cell
+// per sweep instead of 8 exp and a log. g is computed once per solve with vectorized exp. When u
+// grows past 1e150 the reference is re-based (V0 <- V0 - log u, u <- 1).
+//
+// Order. Cells are swept in order of geometric (unit-cost) distance from the goal, computed once
+// per goal and shared by every reward vector; kAlternating sweeps that order forward and
+// backward (Gauss-Seidel), kForward forward only, kJacobi is plain value iteration.
+//
+// Stopping rule. From u = 1 the iterates increase monotonically to the fixed point. After each
+// sweep the residual r_k = max_s |Delta V(s)| and the contraction estimate q = sqrt(r_k/r_{k-2})
+// bound the remaining error by r_k q / (1 - q); the solve stops when that bound is below
+// `tolerance` (default 1e-6 nats, far inside the 1e-4 absolute guarantee that docs/model.md
+// states). Divergence (an infinite partition function, spectral radius of M >= 1) shows as
+// q >= 1; it and a solve that does not converge in `max_sweeps` throw Error naming w.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rabrl/motion_graph.h"
+
+namespace rabrl {
+
+enum class SweepSchedule { kAlternating, kForward, kJacobi };
+const char* SweepScheduleToString(SweepSchedule s);
+bool StringToSweepSchedule(const std::string& text, SweepSchedule* s);
+
+struct SolverOptions {
+  double base_cost = 2.0;    // b: the most preferred terrain costs b per cell length
+  double tolerance = 1e-6;   // error bound on V at every cell, in nats
+  int max_sweeps = 20000;
+  SweepSchedule schedule = SweepSchedule::kAlternating;
+  // Returns false and says why when an option is out of range.
+  bool Validate(std::string* error) const;
+};
+
+struct SolveSummary {
+  int sweeps = 0;
+  int rebases = 0;
+  double residual = 0.0;       // max |Delta V| of the last sweep
+  double error_bound = 0.0;    // estimated max |V - V*|
+  double contraction = 0.0;    // estimated q
+  double row_sum_bound = 0.0;  // 4 e^-b + 4 e^-(sqrt2 b): < 1 guarantees convergence
+  bool converged = false;
+  std::string BriefReport() const;
+  std::string FullReport() const;
+};
+
+// Reachable nodes of a goal, ordered by geometric distance from it, with the motion graph
+// relabelled by position so that sweeps stream through memory.
+struct GoalOrder {
+  int goal_node = -1;
+  std::vector<int> node_of_pos;   // position 0 is the goal
+  std::vector<int> pos_of_node;   // -1 when the goal cannot be reached from the node
+  std::vector<int> offsets;       // CSR over positions
+  std::vector<int> targets;       // edge -> target position
+  std::vector<std::uint8_t> diagonal;
+  std::vector<int> reverse;       // edge -> the reverse edge
+  int size() const { return static_cast<int>(node_of_pos.size()); }
+};
+std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goal_node);
+
+struct SoftValues {
+  std::shared_ptr<const GoalOrder> order;
+  std::vector<double> weights;
+  double kappa = 0.0;
+  std::vector<double> reference;    // V0 per position
+  std::vector<double> scale;        // u per position
+  std::vector<double> edge_weight;  // g per edge
+  SolveSummary summary;
+
+  double value(int pos) const;           // V at a position
+  double ValueAtNode(int node) const;    // +inf when the goal is unreachable from node
+  // pi(a|s) = exp(-c - V(s') + V(s)) for edge e leaving position p.
+  double policy(int p, int e) const {
+    return edge_weight[e] * scale[order->targets[e]] / scale[p];
+  }
+};
+
+class SoftValueSolver {
+ public:
+  SoftValueSolver(const MotionGraph& graph, SolverOptions options);
+  const SolverOptions& options() const { return options_; }
+  // kappa_w = max over the map's free cells of r_w + b.
+  double Kappa(const std::vector<double>& node_rewards) const;
+  // Solves toward order->goal_node. Throws Error naming w on divergence or non-convergence.
+  void Solve(const std::shared_ptr<const GoalOrder>& order, const std::vector<double>& weights,
+             SoftValues* out) const;
+
+ private:
+  const MotionGraph& graph_;
+  SolverOptions options_;
+};
+
+// Formats w as "(grass=-1, mud=0, asphalt=1)".
+std::string FormatWeights(const std::vector<std::string>& names, const std::vector<double>& w);
+
+}  // namespace rabrl

@@ -1,0 +1,185 @@
+#include "rabrl/maxent_irl.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <omp.h>
+#include <sstream>
+
+#include "rabrl/error.h"
+
+namespace rabrl {
+namespace {
+double Dot(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
+  return s;
+}
+}  // namespace
+
+bool MaxEntIrlOptions::Validate(std::string* error) const {
+  auto fail = [&](const char* m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (!(gradient_tolerance > 0)) return fail("gradient_tolerance must be > 0");
+  if (!(l2 >= 0)) return fail("l2 must be >= 0");
+  if (memory < 1) return fail("memory must be >= 1");
+  for (double v : initial_weights)
+    if (!std::isfinite(v)) return fail("initial weights must be finite");
+  return true;
+}
+
+std::string MaxEntIrlSummary::BriefReport() const {
+  std::ostringstream o;
+  o << "MaxEnt IRL: " << termination << " after " << iterations << " iterations, log-likelihood "
+    << log_likelihood << ", |grad| " << gradient_norm;
+  return o.str();
+}
+
+std::string MaxEntIrlSummary::FullReport() const {
+  std::ostringstream o;
+  o << BriefReport() << "\n  objective evaluations " << evaluations << "\n  converged "
+    << (converged ? "yes" : "no") << "\n";
+  return o.str();
+}
+
+double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>& demos,
+                       const std::vector<double>& w, std::vector<double>* gradient, int threads) {
+  std::vector<int> goals;
+  for (const auto& d : demos)
+    if (std::find(goals.begin(), goals.end(), d.goal()) == goals.end()) goals.push_back(d.goal());
+  std::vector<DemoEvaluation> evals(demos.size());
+  std::string error;
+  if (threads <= 0) threads = omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (std::size_t gi = 0; gi < goals.size(); ++gi) {
+    try {
+      const SoftValues sv = model.Solve(w, goals[gi]);
+      for (std::size_t j = 0; j < demos.size(); ++j)
+        if (demos[j].goal() == goals[gi]) evals[j] = model.Evaluate(sv, demos[j]);
+    } catch (const std::exception& e) {
+#pragma omp critical
+      if (error.empty()) error = e.what();
+    }
+  }
+  if (!error.empty()) throw Error(error);
+  double f = 0.0;
+  if (gradient) gradient->assign(w.size(), 0.0);
+  for (const auto& e : evals) {
+    f += e.log_likelihood;
+    if (gradient)
+      for (std::size_t k = 0; k < w.size(); ++k) (*gradient)[k] += e.gradient[k];
+  }
+  return f;
+}
+
+MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstration>& demos,
+                             const MaxEntIrlOptions& options) {
+  std::string err;
+  if (!options.Validate(&err)) throw Error("maxent options: " + err);
+  if (demos.empty()) throw Error("maxent: no demonstrations");
+  const int D = model.graph().num_features;
+  std::vector<double> w0 = options.initial_weights;
+  if (w0.empty()) w0.assign(D, 0.0);
+  if (static_cast<int>(w0.size()) != D) throw Error("maxent: initial weights have the wrong size");
+
+  MaxEntIrlResult res;
+  MaxEntIrlSummary& s = res.summary;
+  // Minimise F(w) = -L(w) + l2/2 |w - w0|^2.
+  auto eval = [&](const std::vector<double>& w, std::vector<double>& grad) {
+    ++s.evaluations;
+    const double ll = MaxEntObjective(model, demos, w, &grad, options.threads);
+    double f = -ll;
+    for (int k = 0; k < D; ++k) {
+      grad[k] = -grad[k] + options.l2 * (w[k] - w0[k]);
+      f += 0.5 * options.l2 * (w[k] - w0[k]) * (w[k] - w0[k]);
+    }
+    return std::make_pair(f, ll);
+  };
+  std::vector<double> w = w0, g(D), gn(D), wn(D);
+  auto [f, ll] = eval(w, g);
+  std::deque<std::pair<std::vector<double>, std::vector<double>>> hist;  // (s, y)
+  const double gtol = options.gradient_tolerance * static_cast<double>(demos.size());
+  s.termination = "iteration limit";
+  for (s.iterations = 0; s.iterations < options.max_iterations; ++s.iterations) {
+    if (std::sqrt(Dot(g, g)) <= gtol) {
+      s.converged = true;
+      s.termination = "gradient tolerance reached";
+      break;
+    }
+    // L-BFGS two-loop recursion: direction p = -H g.
+    std::vector<double> q = g;
+    std::vector<double> alpha(hist.size());
+    for (int i = static_cast<int>(hist.size()) - 1; i >= 0; --i) {
+      alpha[i] = Dot(hist[i].first, q) / Dot(hist[i].second, hist[i].first);
+      for (int k = 0; k < D; ++k) q[k] -= alpha[i] * hist[i].second[k];
+    }
+    double gamma = 1.0;
+    if (!hist.empty())
+      gamma = Dot(hist.back().first, hist.back().second) / Dot(hist.back().second, hist.back().second);
+    else
+      gamma = 1.0 / std::max(1.0, std::sqrt(Dot(g, g)));
+    for (auto& v : q) v *= gamma;
+    for (std::size_t i = 0; i < hist.size(); ++i) {
+      const double beta = Dot(hist[i].second, q) / Dot(hist[i].second, hist[i].first);
+      for (int k = 0; k < D; ++k) q[k] += hist[i].first[k] * (alpha[i] - beta);
+    }
+    std::vector<double> p(D);
+    for (int k = 0; k < D; ++k) p[k] = -q[k];
+    double slope = Dot(p, g);
+    if (!(slope < 0)) {  // not a descent direction: restart with steepest descent
+      hist.clear();
+      const double gn2 = std::sqrt(Dot(g, g));
+      for (int k = 0; k < D; ++k) p[k] = -g[k] / std::max(1.0, gn2);
+      slope = Dot(p, g);
+    }
+    double step = 1.0, fn = 0.0, lln = 0.0;
+    bool accepted = false;
+    for (int ls = 0; ls < 40; ++ls) {
+      for (int k = 0; k < D; ++k) wn[k] = w[k] + step * p[k];
+      try {
+        std::tie(fn, lln) = eval(wn, gn);
+      } catch (const Error&) {
+        fn = INFINITY;  // a step into a divergent model: shrink it
+      }
+      if (fn <= f + 1e-4 * step * slope) {
+        accepted = true;
+        break;
+      }
+      step *= 0.5;
+    }
+    if (!accepted) {
+      s.converged = true;
+      s.termination = "line search made no progress (optimum to numerical precision)";
+      break;
+    }
+    std::vector<double> sv(D), yv(D);
+    for (int k = 0; k < D; ++k) {
+      sv[k] = wn[k] - w[k];
+      yv[k] = gn[k] - g[k];
+    }
+    if (Dot(sv, yv) > 1e-12) {
+      hist.emplace_back(sv, yv);
+      if (static_cast<int>(hist.size()) > options.memory) hist.pop_front();
+    }
+    const double rel = std::abs(f - fn) / std::max(1.0, std::abs(f));
+    w = wn;
+    g = gn;
+    f = fn;
+    ll = lln;
+    if (rel < 1e-12) {
+      s.converged = true;
+      s.termination = "objective change below 1e-12 relative";
+      ++s.iterations;
+      break;
+    }
+  }
+  res.weights = w;
+  s.log_likelihood = ll;
+  s.gradient_norm = std::sqrt(Dot(g, g));
+  return res;
+}
+
+}  // namespace rabrl

@@ -1,0 +1,57 @@
+#include "rabrl/motion_graph.h"
+
+#include "rabrl/error.h"
+#include "rabrl/planner.h"
+
+namespace rabrl {
+
+MotionGraph MotionGraph::Build(const FeatureMap& map) {
+  MotionGraph g;
+  g.width = map.width();
+  g.height = map.height();
+  g.num_features = map.num_features();
+  g.feature_names = map.feature_names();
+  g.node_of_cell.assign(map.num_cells(), -1);
+  for (int i = 0; i < map.num_cells(); ++i)
+    if (!map.is_obstacle(i)) {
+      g.node_of_cell[i] = g.num_nodes();
+      g.cell_of_node.push_back(i);
+    }
+  g.offsets.reserve(g.num_nodes() + 1);
+  g.offsets.push_back(0);
+  for (int n = 0; n < g.num_nodes(); ++n) {
+    const Cell c = map.cell(g.cell_of_node[n]);
+    for (const Move& m : kMoves) {
+      const int col = c.col + m.dcol, row = c.row + m.drow;
+      if (!map.is_free(col, row)) continue;
+      if (m.dcol != 0 && m.drow != 0 &&
+          (!map.is_free(c.col + m.dcol, c.row) || !map.is_free(c.col, c.row + m.drow)))
+        continue;
+      g.targets.push_back(g.node_of_cell[map.index(col, row)]);
+      g.diagonal.push_back(m.dcol != 0 && m.drow != 0);
+    }
+    g.offsets.push_back(g.num_edges());
+  }
+  g.features.resize(static_cast<std::size_t>(g.num_nodes()) * g.num_features);
+  for (int n = 0; n < g.num_nodes(); ++n)
+    for (int k = 0; k < g.num_features; ++k)
+      g.features[static_cast<std::size_t>(n) * g.num_features + k] =
+          map.feature(k, g.cell_of_node[n]);
+  return g;
+}
+
+std::vector<double> MotionGraph::Rewards(const std::vector<double>& w) const {
+  if (static_cast<int>(w.size()) != num_features)
+    throw Error("expected " + std::to_string(num_features) + " weights, got " +
+                std::to_string(w.size()));
+  std::vector<double> r(num_nodes(), 0.0);
+  for (int n = 0; n < num_nodes(); ++n) {
+    const double* phi = &features[static_cast<std::size_t>(n) * num_features];
+    double s = 0.0;
+    for (int k = 0; k < num_features; ++k) s += w[k] * phi[k];
+    r[n] = s;
+  }
+  return r;
+}
+
+}  // namespace rabrl

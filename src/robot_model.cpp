@@ -1,0 +1,254 @@
+#include "rabrl/robot_model.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <omp.h>
+
+#include "rabrl/error.h"
+
+namespace rabrl {
+namespace {
+const double kSqrt2 = std::sqrt(2.0);
+
+std::string CellText(const FeatureMap& map, int cell) {
+  const Cell c = map.cell(cell);
+  return "(col " + std::to_string(c.col) + ", row " + std::to_string(c.row) + ")";
+}
+}  // namespace
+
+RobotModel::RobotModel(const FeatureMap& map, SolverOptions options)
+    : map_(map), graph_(MotionGraph::Build(map)), solver_(graph_, options) {
+  if (graph_.num_nodes() == 0) throw Error("the map has no free cell");
+}
+
+int RobotModel::node(int cell) const {
+  if (cell < 0 || cell >= map_.num_cells()) throw Error("cell index out of range");
+  const int n = graph_.node_of_cell[cell];
+  if (n < 0) throw Error("cell " + CellText(map_, cell) + " is an obstacle");
+  return n;
+}
+
+std::shared_ptr<const GoalOrder> RobotModel::Order(int goal_cell) const {
+  const int g = node(goal_cell);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = orders_.find(g);
+    if (it != orders_.end()) return it->second;
+  }
+  auto order = MakeGoalOrder(graph_, g);
+  std::lock_guard<std::mutex> lock(mutex_);
+  return orders_.emplace(g, std::move(order)).first->second;
+}
+
+SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const {
+  SoftValues v;
+  solver_.Solve(Order(goal_cell), w, &v);
+  return v;
+}
+
+Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
+                                      double relative_tolerance) const {
+  const GoalOrder& o = *sv.order;
+  const int n = o.size();
+  const int sp = o.pos_of_node[node(start_cell)];
+  if (sp < 0)
+    throw Error("goal " + CellText(map_, graph_.cell_of_node[o.goal_node]) +
+                " is unreachable from " + CellText(map_, start_cell));
+  // Policy on the reverse edge, so the update gathers: D(p) = [p = s] + sum D(t) pi(t -> p).
+  std::vector<double> pin(o.targets.size(), 0.0);
+  for (int p = 1; p < n; ++p)
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) pin[o.reverse[e]] = sv.policy(p, e);
+  Visitation vis;
+  auto& d = vis.visits;
+  d.assign(n, 0.0);
+  double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
+  const int max_sweeps = solver_.options().max_sweeps;
+  bool converged = false;
+  for (int sweep = 1; sweep <= max_sweeps && !converged; ++sweep) {
+    double res = 0.0, dmax = 0.0;
+    auto update = [&](int p) {
+      double s = p == sp ? 1.0 : 0.0;
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+        const int t = o.targets[e];
+        if (t != 0) s += d[t] * pin[e];
+      }
+      res = std::max(res, std::abs(s - d[p]));
+      dmax = std::max(dmax, s);
+      d[p] = s;
+    };
+    // Flow runs from the start toward the goal, i.e. toward lower positions: backward first.
+    if (sweep % 2 == 1)
+      for (int p = n - 1; p >= 1; --p) update(p);
+    else
+      for (int p = 1; p < n; ++p) update(p);
+    vis.sweeps = sweep;
+    if (!std::isfinite(res)) throw Error("expected visitation diverged");
+    if (res <= relative_tolerance * dmax * 1e-3) converged = true;
+    if (sweep >= 3) {
+      const double q = std::sqrt(res / r2);
+      if (q < 1.0 && res * q / (1.0 - q) <= relative_tolerance * dmax) converged = true;
+    }
+    r2 = r1;
+    r1 = res;
+  }
+  if (!converged) throw Error("expected visitation did not converge");
+  const int D = graph_.num_features;
+  vis.expected_features.assign(D, 0.0);
+  for (int e = o.offsets[0]; e < o.offsets[1]; ++e) vis.arrival += d[o.targets[e]] * pin[e];
+  for (int p = 1; p < n; ++p) {
+    if (d[p] == 0.0) continue;
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+      const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
+      vis.expected_length += flow;
+      const double* phi =
+          &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
+      for (int k = 0; k < D; ++k) vis.expected_features[k] += flow * phi[k];
+    }
+  }
+  return vis;
+}
+
+std::vector<double> RobotModel::FeatureCounts(const std::vector<int>& cells) const {
+  const int D = graph_.num_features;
+  std::vector<double> f(D, 0.0);
+  for (std::size_t k = 1; k < cells.size(); ++k) {
+    const Cell a = map_.cell(cells[k - 1]), b = map_.cell(cells[k]);
+    const double l = (a.col != b.col && a.row != b.row) ? kSqrt2 : 1.0;
+    for (int j = 0; j < D; ++j) f[j] += l * map_.feature(j, cells[k]);
+  }
+  return f;
+}
+
+double RobotModel::PathCost(const std::vector<double>& w, const std::vector<int>& cells) const {
+  const std::vector<double> r = graph_.Rewards(w);
+  const double kappa = solver_.Kappa(r);
+  double c = 0.0;
+  for (std::size_t k = 1; k < cells.size(); ++k) {
+    const Cell a = map_.cell(cells[k - 1]), b = map_.cell(cells[k]);
+    const double l = (a.col != b.col && a.row != b.row) ? kSqrt2 : 1.0;
+    c += l * (kappa - r[node(cells[k])]);
+  }
+  return c;
+}
+
+double RobotModel::LogLikelihood(const SoftValues& sv, const Demonstration& demo) const {
+  if (graph_.cell_of_node[sv.order->goal_node] != demo.goal())
+    throw Error("LogLikelihood: solution is for another goal");
+  if (!IsValidPath(map_, demo.cells))
+    throw Error("demonstration '" + demo.name + "' is not a valid 8-connected path");
+  const double v = sv.ValueAtNode(node(demo.start()));
+  if (!std::isfinite(v))
+    throw Error("demonstration '" + demo.name + "': goal unreachable from its start");
+  return -PathCost(sv.weights, demo.cells) + v;
+}
+
+DemoEvaluation RobotModel::Evaluate(const std::vector<double>& w, const Demonstration& demo) const {
+  return Evaluate(Solve(w, demo.goal()), demo);
+}
+
+DemoEvaluation RobotModel::Evaluate(const SoftValues& sv, const Demonstration& demo) const {
+  DemoEvaluation ev;
+  ev.log_likelihood = LogLikelihood(sv, demo);
+  ev.log_partition = -sv.ValueAtNode(node(demo.start()));
+  ev.cost = PathCost(sv.weights, demo.cells);
+  ev.feature_counts = FeatureCounts(demo.cells);
+  ev.length = PathLength(map_, demo.cells) / map_.resolution();
+  const Visitation vis = ExpectedVisits(sv, demo.start());
+  ev.expected_feature_counts = vis.expected_features;
+  ev.expected_length = vis.expected_length;
+  // s*: the first free cell of largest reward (kappa's argmax).
+  const std::vector<double> r = graph_.Rewards(sv.weights);
+  const int star = static_cast<int>(std::max_element(r.begin(), r.end()) - r.begin());
+  const int D = graph_.num_features;
+  ev.gradient.resize(D);
+  for (int k = 0; k < D; ++k)
+    ev.gradient[k] = ev.feature_counts[k] - ev.expected_feature_counts[k] -
+                     (ev.length - ev.expected_length) *
+                         graph_.features[static_cast<std::size_t>(star) * D + k];
+  return ev;
+}
+
+std::vector<int> RobotModel::SamplePath(const SoftValues& sv, int start_cell, Rng& rng) const {
+  const GoalOrder& o = *sv.order;
+  int p = o.pos_of_node[node(start_cell)];
+  if (p < 0) throw Error("goal unreachable from " + CellText(map_, start_cell));
+  std::vector<int> cells{start_cell};
+  const long max_steps = 1000L * o.size() + 1000;
+  while (p != 0) {
+    if (static_cast<long>(cells.size()) > max_steps) throw Error("path sampling did not terminate");
+    const double x = rng.uniform();
+    double acc = 0.0;
+    int next = o.targets[o.offsets[p + 1] - 1];
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+      acc += sv.policy(p, e);
+      if (x < acc) {
+        next = o.targets[e];
+        break;
+      }
+    }
+    p = next;
+    cells.push_back(graph_.cell_of_node[o.node_of_pos[p]]);
+  }
+  return cells;
+}
+
+BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
+                              const std::vector<Demonstration>& demos, bool expected_counts,
+                              int threads,
+                              const std::function<void(std::size_t, std::size_t)>& progress) {
+  // Group demonstrations by goal: one solve per (vector, goal).
+  std::vector<int> goals;
+  std::vector<std::vector<int>> by_goal;
+  for (std::size_t j = 0; j < demos.size(); ++j) {
+    auto it = std::find(goals.begin(), goals.end(), demos[j].goal());
+    if (it == goals.end()) {
+      goals.push_back(demos[j].goal());
+      by_goal.emplace_back();
+      it = goals.end() - 1;
+    }
+    by_goal[it - goals.begin()].push_back(static_cast<int>(j));
+  }
+  std::vector<std::shared_ptr<const GoalOrder>> orders;
+  for (int g : goals) orders.push_back(model.Order(g));
+
+  BatchEvaluation out;
+  out.log_likelihood.assign(ws.size(), std::vector<double>(demos.size(), 0.0));
+  if (expected_counts)
+    out.expected_features.assign(ws.size(), std::vector<std::vector<double>>(demos.size()));
+  const long tasks = static_cast<long>(ws.size() * goals.size());
+  std::atomic<long> done{0}, sweeps{0};
+  std::string error;
+  std::mutex error_mutex;
+  if (threads <= 0) threads = omp_get_max_threads();
+#pragma omp parallel num_threads(threads)
+  {
+    SoftValues sv;
+#pragma omp for schedule(dynamic, 1)
+    for (long t = 0; t < tasks; ++t) {
+      const std::size_t i = t / goals.size(), gi = t % goals.size();
+      try {
+        model.solver().Solve(orders[gi], ws[i], &sv);
+        sweeps += sv.summary.sweeps;
+        for (int j : by_goal[gi]) {
+          out.log_likelihood[i][j] = model.LogLikelihood(sv, demos[j]);
+          if (expected_counts)
+            out.expected_features[i][j] = model.ExpectedVisits(sv, demos[j].start()).expected_features;
+        }
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (error.empty()) error = e.what();
+      }
+      const long d = ++done;
+      if (progress && omp_get_thread_num() == 0) progress(d, tasks);
+    }
+  }
+  if (!error.empty()) throw Error(error);
+  if (progress) progress(tasks, tasks);
+  out.solves = tasks;
+  out.sweeps = sweeps;
+  return out;
+}
+
+}  // namespace rabrl

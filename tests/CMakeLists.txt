@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+set(RABRL_TESTS
+  feature_map_test
+  map_io_test
+  demonstration_test
+  costmap_test
+  planner_test
+  movingai_test
+  soft_value_iteration_test
+  robot_model_test
+  maxent_irl_test
+  reward_space_test
+  prior_test
+  posterior_test
+  cli_test
+)
+foreach(t ${RABRL_TESTS})
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
+    add_executable(${t} ${t}.cpp test_util.cpp)
+    target_link_libraries(${t} PRIVATE rabrl_io Eigen3::Eigen GTest::gtest_main)
+    target_compile_definitions(${t} PRIVATE
+      RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared/data"
+      RABRL_BINARY="$<TARGET_FILE:rabrl_cli>"
+      RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/.."
+      RABRL_PYTHON="${Python3_EXECUTABLE}")
+    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endforeach()

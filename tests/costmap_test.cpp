@@ -1,0 +1,87 @@
+#include "rabrl/costmap.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "rabrl/error.h"
+#include "rabrl/io.h"
+#include "test_util.h"
+
+namespace rabrl {
+
+TEST(Costmap, CostIsRmaxMinusRewardPlusBase) {
+  const FeatureMap m = test::CharMap({"g.m", "#.."});
+  // w = (grass, mud, asphalt): r = -0.7, -1.25, 1 -> r_max = 1.
+  const Costmap cm = MakeCostmap(m, {-0.7, -1.25, 1.0}, 2.0);
+  EXPECT_DOUBLE_EQ(cm.cost[m.index(0, 0)], 1.0 + 0.7 + 2.0);
+  EXPECT_DOUBLE_EQ(cm.cost[m.index(1, 0)], 2.0);
+  EXPECT_DOUBLE_EQ(cm.cost[m.index(2, 0)], 1.0 + 1.25 + 2.0);
+  EXPECT_TRUE(cm.is_lethal(m.index(0, 1)));
+  // r_max is over cells present on the map: without asphalt, grass is the best terrain.
+  const Costmap cm2 = MakeCostmap(test::CharMap({"gm"}), {-0.7, -1.25, 1.0}, 2.0);
+  EXPECT_DOUBLE_EQ(cm2.cost[0], 2.0);
+  EXPECT_DOUBLE_EQ(cm2.cost[1], 2.0 + 0.55);
+}
+
+TEST(Costmap, RejectsBadInput) {
+  const FeatureMap m = test::CharMap({"g."});
+  EXPECT_THROW(MakeCostmap(m, {1.0, 2.0}), Error);
+  EXPECT_THROW(MakeCostmap(m, {1.0, std::nan(""), 0.0}), Error);
+  EXPECT_THROW(MakeCostmap(m, {1.0, 0.0, 0.0}, 0.0), Error);
+  EXPECT_THROW(MakeCostmap(test::CharMap({"##"}), {1.0, 0.0, 0.0}), Error);
+}
+
+TEST(Costmap, PgmIsRosRawModeByteByByte) {
+  const FeatureMap m = test::CharMap({"g.m", "#.g"}, 0.5);
+  const Costmap cm = MakeCostmap(m, {-1.0, -2.0, 1.0}, 2.0);  // costs 4, 2, 5, lethal, 2, 4
+  const std::string dir = test::TempDir("costmap_pgm");
+  const auto files = io::WriteCostmap(cm, dir + "/c");
+  std::ifstream in(files.pgm, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  const std::string header = "P5\n3 2\n255\n";
+  ASSERT_EQ(bytes.substr(0, header.size()), header);
+  ASSERT_EQ(bytes.size(), header.size() + 6);
+  // Linear map of [2, 5] onto 1..99: v = 1 + round(98 (c - 2) / 3).
+  const int expected[6] = {1 + 65, 1, 99, 100, 1, 1 + 65};
+  for (int i = 0; i < 6; ++i)
+    EXPECT_EQ(static_cast<unsigned char>(bytes[header.size() + i]), expected[i]) << i;
+  // The YAML is map_server's, raw mode, with the geometry.
+  std::ifstream y(files.yaml);
+  std::string yaml((std::istreambuf_iterator<char>(y)), {});
+  EXPECT_NE(yaml.find("image: c.pgm\n"), std::string::npos);
+  EXPECT_NE(yaml.find("mode: raw\n"), std::string::npos);
+  EXPECT_NE(yaml.find("resolution: 0.5\n"), std::string::npos);
+  EXPECT_NE(yaml.find("origin: [0, 0, 0]\n"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(files.png));
+}
+
+TEST(Costmap, NpyHoldsExactFloat32Costs) {
+  const FeatureMap m = test::CharMap({"g.m", "#.g"});
+  const Costmap cm = MakeCostmap(m, {-0.7, -1.25, 1.0}, 2.0);
+  const std::string dir = test::TempDir("costmap_npy");
+  const auto files = io::WriteCostmap(cm, dir + "/c");
+  std::ifstream in(files.npy, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  ASSERT_EQ(bytes.substr(0, 6), "\x93NUMPY");
+  const std::size_t hlen = static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
+  EXPECT_EQ((10 + hlen) % 64, 0u);
+  EXPECT_NE(bytes.find("'shape': (2, 3)"), std::string::npos);
+  ASSERT_EQ(bytes.size(), 10 + hlen + 6 * 4);
+  for (int i = 0; i < 6; ++i) {
+    float f;
+    std::memcpy(&f, &bytes[10 + hlen + 4 * i], 4);
+    if (cm.is_lethal(i)) EXPECT_TRUE(std::isinf(f));
+    else EXPECT_EQ(f, static_cast<float>(cm.cost[i]));
+  }
+  const Costmap back = io::ReadCostmap(files.yaml);
+  EXPECT_EQ(back.width, 3);
+  EXPECT_TRUE(back.is_lethal(3));
+  EXPECT_FLOAT_EQ(back.cost[0], 3.7f);
+}
+
+}  // namespace rabrl

@@ -1,0 +1,40 @@
+#include "test_util.h"
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+
+namespace rabrl::test {
+
+FeatureMap CharMap(const std::vector<std::string>& rows, double resolution) {
+  std::vector<TerrainClass> classes = {{"grass", {0, 128, 0}, false, -1},
+                                       {"mud", {139, 69, 19}, false, -1},
+                                       {"asphalt", {128, 128, 128}, false, -1},
+                                       {"building", {0, 0, 0}, true, -1}};
+  const int h = static_cast<int>(rows.size()), w = static_cast<int>(rows[0].size());
+  std::vector<int> labels;
+  for (const auto& r : rows)
+    for (char c : r) labels.push_back(c == 'g' ? 0 : c == 'm' ? 1 : c == '.' ? 2 : 3);
+  return FeatureMap::FromLabels(w, h, resolution, Origin{}, classes, labels);
+}
+
+std::string TempDir(const std::string& name) {
+  const auto p = std::filesystem::temp_directory_path() / ("rabrl_test_" + name);
+  std::filesystem::remove_all(p);
+  std::filesystem::create_directories(p);
+  return p.string();
+}
+
+int Run(const std::string& command, std::string* output) {
+  std::string out;
+  FILE* f = popen((command + " 2>&1").c_str(), "r");
+  if (!f) return -1;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), f)) > 0) out.append(buf.data(), n);
+  const int status = pclose(f);
+  if (output) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace rabrl::test
