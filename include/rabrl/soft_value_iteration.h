@@ -77,13 +77,15 @@ struct SoftValues {
   std::vector<double> reference;    // V0 per position
   std::vector<double> scale;        // u per position
   std::vector<double> edge_weight;  // g per edge
+  std::vector<double> policy_norm;  // sum_e g_e u(t_e) per position (normalises pi exactly)
   SolveSummary summary;
 
   double value(int pos) const;           // V at a position
   double ValueAtNode(int node) const;    // +inf when the goal is unreachable from node
-  // pi(a|s) = exp(-c - V(s') + V(s)) for edge e leaving position p.
+  // pi(a|s) = exp(-c - V(s') + V(s)) for edge e leaving position p, normalised over the moves
+  // of p so that it is a distribution exactly, not only to the solver's tolerance.
   double policy(int p, int e) const {
-    return edge_weight[e] * scale[order->targets[e]] / scale[p];
+    return edge_weight[e] * scale[order->targets[e]] / policy_norm[p];
   }
 };
 

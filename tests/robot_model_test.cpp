@@ -1,0 +1,174 @@
+#include "rabrl/robot_model.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rabrl/error.h"
+#include "rabrl/random.h"
+#include "test_util.h"
+
+namespace rabrl {
+namespace {
+
+const std::vector<std::string> kRows = {"..g.m.", ".##gm.", "g..g..", "mm.#..", "..g..."};
+
+Demonstration Demo(const FeatureMap& m, std::vector<Cell> cells) {
+  Demonstration d{"d", {}};
+  for (Cell c : cells) d.cells.push_back(m.index(c));
+  return d;
+}
+
+double LogZ(const RobotModel& model, const std::vector<double>& w, int start, int goal) {
+  return -model.Solve(w, goal).ValueAtNode(model.graph().node_of_cell[start]);
+}
+
+}  // namespace
+
+SolverOptions Tight();
+
+TEST(RobotModel, ExpectedCountsAreTheDerivativeOfLogZ) {
+  const FeatureMap m = test::CharMap(kRows);
+  const RobotModel model(m, Tight());
+  const std::vector<double> w = {-0.6, -1.1, 0.4};  // asphalt (k = 2) is the argmax
+  const int start = m.index(0, 4), goal = m.index(5, 0);
+  const SoftValues sv = model.Solve(w, goal);
+  const Visitation vis = model.ExpectedVisits(sv, start);
+  const double h = 1e-4;
+  for (int k = 0; k < 3; ++k) {
+    auto wp = w, wm = w;
+    wp[k] += h;
+    wm[k] -= h;
+    const double fd = (LogZ(model, wp, start, goal) - LogZ(model, wm, start, goal)) / (2 * h);
+    // d log Z / dw_k = mu_k, minus E[L] for the argmax feature (kappa moves with it).
+    const double analytic = vis.expected_features[k] - (k == 2 ? vis.expected_length : 0.0);
+    EXPECT_NEAR(fd, analytic, 1e-6 * std::max(1.0, std::abs(analytic))) << k;
+  }
+}
+
+SolverOptions Tight() {
+  SolverOptions o;
+  o.tolerance = 1e-11;  // finite differences divide solver error by h
+  return o;
+}
+
+TEST(RobotModel, LogLikelihoodGradientMatchesFiniteDifferences) {
+  const FeatureMap m = test::CharMap(kRows);
+  const RobotModel model(m, Tight());
+  const Demonstration d = Demo(m, {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {3, 1}, {4, 0}, {5, 0}});
+  ASSERT_TRUE(IsValidPath(m, d.cells));
+  for (const std::vector<double>& w : {std::vector<double>{-0.6, -1.1, 0.4},
+                                       std::vector<double>{0.8, -0.2, 0.1}}) {
+    const DemoEvaluation ev = model.Evaluate(w, d);
+    const double h = 1e-4;
+    for (int k = 0; k < 3; ++k) {
+      auto wp = w, wm = w;
+      wp[k] += h;
+      wm[k] -= h;
+      const double fd =
+          (model.Evaluate(wp, d).log_likelihood - model.Evaluate(wm, d).log_likelihood) / (2 * h);
+      EXPECT_NEAR(fd, ev.gradient[k], 1e-6 * std::max(1.0, std::abs(fd))) << k;
+    }
+    EXPECT_NEAR(ev.log_likelihood, -ev.cost - ev.log_partition, 1e-9);
+    EXPECT_LT(ev.log_likelihood, 0.0);
+  }
+}
+
+TEST(RobotModel, PolicySumsToOneAndFlowIsConserved) {
+  const FeatureMap m = test::CharMap(kRows);
+  const RobotModel model(m, SolverOptions{});
+  const SoftValues sv = model.Solve({-0.6, -1.1, 0.4}, m.index(5, 0));
+  const GoalOrder& o = *sv.order;
+  for (int p = 1; p < o.size(); ++p) {
+    double s = 0.0;
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) s += sv.policy(p, e);
+    EXPECT_NEAR(s, 1.0, 1e-9) << p;
+  }
+  const int start = m.index(0, 4);
+  const Visitation vis = model.ExpectedVisits(sv, start);
+  EXPECT_NEAR(vis.arrival, 1.0, 1e-9);
+  // D(s) = [s = start] + inflow(s) and every non-goal cell sends all of D(s) onward.
+  std::vector<double> inflow(o.size(), 0.0);
+  for (int p = 1; p < o.size(); ++p)
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)
+      inflow[o.targets[e]] += vis.visits[p] * sv.policy(p, e);
+  const int sp = o.pos_of_node[model.graph().node_of_cell[start]];
+  for (int p = 1; p < o.size(); ++p)
+    EXPECT_NEAR(vis.visits[p], (p == sp ? 1.0 : 0.0) + inflow[p], 1e-9) << p;
+  EXPECT_NEAR(inflow[0], 1.0, 1e-9);
+}
+
+TEST(RobotModel, SampledCountsAverageToExpectedCounts) {
+  const FeatureMap m = test::CharMap(kRows);
+  const RobotModel model(m, SolverOptions{});
+  const std::vector<double> w = {-0.3, -0.8, 0.2};
+  const int start = m.index(0, 4), goal = m.index(5, 0);
+  const SoftValues sv = model.Solve(w, goal);
+  const Visitation vis = model.ExpectedVisits(sv, start);
+  Rng rng(123);
+  const int n = 20000;
+  std::vector<double> mean(3, 0.0), sq(3, 0.0);
+  for (int i = 0; i < n; ++i) {
+    const auto path = model.SamplePath(sv, start, rng);
+    ASSERT_TRUE(IsValidPath(m, path));
+    ASSERT_EQ(path.back(), goal);
+    const auto f = model.FeatureCounts(path);
+    for (int k = 0; k < 3; ++k) {
+      mean[k] += f[k] / n;
+      sq[k] += f[k] * f[k] / n;
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    const double sd = std::sqrt((sq[k] - mean[k] * mean[k]) / n);
+    EXPECT_NEAR(mean[k], vis.expected_features[k], 5 * sd + 1e-9) << k;
+  }
+  // Same seed, same path.
+  Rng a(5), b(5);
+  EXPECT_EQ(model.SamplePath(sv, start, a), model.SamplePath(sv, start, b));
+}
+
+TEST(RobotModel, ShiftInvarianceOnALabelMap) {
+  const FeatureMap m = test::CharMap(kRows);
+  const RobotModel model(m, SolverOptions{});
+  const Demonstration d = Demo(m, {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {3, 1}, {4, 0}, {5, 0}});
+  const DemoEvaluation a = model.Evaluate({-0.6, -1.1, 0.4}, d);
+  const DemoEvaluation b = model.Evaluate({-0.6 + 3.7, -1.1 + 3.7, 0.4 + 3.7}, d);
+  EXPECT_NEAR(a.log_likelihood, b.log_likelihood, 1e-9);
+  EXPECT_NEAR(a.log_partition, b.log_partition, 1e-9);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(a.expected_feature_counts[k], b.expected_feature_counts[k], 1e-9);
+    EXPECT_NEAR(a.gradient[k], b.gradient[k], 1e-9);
+  }
+}
+
+TEST(RobotModel, FeatureWithoutCellsChangesNothing) {
+  const FeatureMap m = test::CharMap({"..g...", ".##g..", "g..g..", "...#.."});  // no mud
+  const RobotModel model(m, SolverOptions{});
+  const Demonstration d = Demo(m, {{0, 3}, {1, 2}, {2, 2}, {3, 2}, {4, 1}, {5, 0}});
+  const DemoEvaluation a = model.Evaluate({-0.6, -2.0, 0.4}, d);
+  const DemoEvaluation b = model.Evaluate({-0.6, 1.0, 0.4}, d);
+  EXPECT_EQ(a.log_likelihood, b.log_likelihood);
+  EXPECT_EQ(a.gradient[1], 0.0);
+  EXPECT_EQ(b.gradient[1], 0.0);
+}
+
+TEST(RobotModel, BatchedAndSingleSolvesAgree) {
+  const FeatureMap m = test::CharMap(kRows);
+  const RobotModel model(m, SolverOptions{});
+  const std::vector<Demonstration> demos = {
+      Demo(m, {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {3, 1}, {4, 0}, {5, 0}}),
+      Demo(m, {{5, 4}, {4, 4}, {3, 4}, {2, 4}}), Demo(m, {{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 0}})};
+  std::vector<std::vector<double>> ws;
+  for (double g : {-1.0, 0.0})
+    for (double a : {-0.5, 1.0}) ws.push_back({g, -1.0, a});
+  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, true, 2);
+  for (std::size_t i = 0; i < ws.size(); ++i)
+    for (std::size_t j = 0; j < demos.size(); ++j) {
+      const DemoEvaluation ev = model.Evaluate(ws[i], demos[j]);
+      EXPECT_EQ(batch.log_likelihood[i][j], ev.log_likelihood);  // bit for bit
+      for (int k = 0; k < 3; ++k)
+        EXPECT_EQ(batch.expected_features[i][j][k], ev.expected_feature_counts[k]);
+    }
+}
+
+}  // namespace rabrl

@@ -1,0 +1,213 @@
+// Soft value iteration against first-principles oracles: a dense linear solve of z = b + M z and
+// brute-force path enumeration with a bounded tail.
+#include "rabrl/soft_value_iteration.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <functional>
+
+#include "rabrl/error.h"
+#include "rabrl/random.h"
+#include "rabrl/robot_model.h"
+#include "test_util.h"
+
+namespace rabrl {
+namespace {
+
+struct Edge {
+  int to;
+  double cost;
+};
+
+// The model's moves and costs, written out independently of MotionGraph.
+std::vector<std::vector<Edge>> Moves(const FeatureMap& m, const std::vector<double>& w, double b) {
+  auto reward = [&](int cell) {
+    double r = 0;
+    for (int k = 0; k < m.num_features(); ++k) r += w[k] * m.feature(k, cell);
+    return r;
+  };
+  double rmax = -INFINITY;
+  for (int i = 0; i < m.num_cells(); ++i)
+    if (!m.is_obstacle(i)) rmax = std::max(rmax, reward(i));
+  const double kappa = rmax + b;
+  std::vector<std::vector<Edge>> out(m.num_cells());
+  for (int i = 0; i < m.num_cells(); ++i) {
+    if (m.is_obstacle(i)) continue;
+    const Cell c = m.cell(i);
+    for (int dr = -1; dr <= 1; ++dr)
+      for (int dc = -1; dc <= 1; ++dc) {
+        if (!dc && !dr) continue;
+        if (!m.is_free(c.col + dc, c.row + dr)) continue;
+        if (dc && dr && (!m.is_free(c.col + dc, c.row) || !m.is_free(c.col, c.row + dr))) continue;
+        const int t = m.index(c.col + dc, c.row + dr);
+        const double l = (dc && dr) ? std::sqrt(2.0) : 1.0;
+        out[i].push_back({t, l * (kappa - reward(t))});
+      }
+  }
+  return out;
+}
+
+// log Z(s, goal) for every cell from (I - M) z = b, z(goal) = 1.
+std::vector<double> DenseLogZ(const FeatureMap& m, const std::vector<double>& w, double b,
+                              int goal) {
+  const auto moves = Moves(m, w, b);
+  const int n = m.num_cells();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  for (int s = 0; s < n; ++s) {
+    if (s == goal || m.is_obstacle(s)) {
+      rhs[s] = s == goal ? 1.0 : 0.0;
+      continue;
+    }
+    for (const Edge& e : moves[s]) A(s, e.to) -= std::exp(-e.cost);
+  }
+  const Eigen::VectorXd z = A.partialPivLu().solve(rhs);
+  std::vector<double> out(n);
+  for (int s = 0; s < n; ++s) out[s] = std::log(z[s]);
+  return out;
+}
+
+FeatureMap RandomMap(int w, int h, double obstacles, std::uint64_t seed) {
+  Rng rng(seed);
+  std::vector<std::string> rows(h, std::string(w, '.'));
+  for (auto& r : rows)
+    for (auto& c : r) {
+      const double u = rng.uniform();
+      c = u < obstacles ? '#' : u < obstacles + 0.3 ? 'g' : u < obstacles + 0.45 ? 'm' : '.';
+    }
+  rows[0][0] = '.';
+  rows[h - 1][w - 1] = '.';
+  return test::CharMap(rows);
+}
+
+}  // namespace
+
+TEST(SoftValueIteration, MatchesDenseLinearSolve) {
+  const std::vector<std::vector<double>> weights = {{-1, 0, 1}, {0.5, -2, 0}, {0, 0, 0}};
+  int compared = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    const FeatureMap m = RandomMap(3 + seed % 4, 3 + (seed * 7) % 4, 0.2, seed);
+    for (const auto& w : weights)
+      for (double b : {2.0, 2.5, 3.5})
+        for (auto sched : {SweepSchedule::kAlternating, SweepSchedule::kForward,
+                           SweepSchedule::kJacobi}) {
+          SolverOptions o;
+          o.base_cost = b;
+          o.schedule = sched;
+          const RobotModel model(m, o);
+          const int goal = m.num_cells() - 1;
+          const auto oracle = DenseLogZ(m, w, b, goal);
+          const SoftValues sv = model.Solve(w, goal);
+          EXPECT_TRUE(sv.summary.converged);
+          for (int s = 0; s < m.num_cells(); ++s) {
+            if (m.is_obstacle(s)) continue;
+            const double v = sv.ValueAtNode(model.graph().node_of_cell[s]);
+            if (!std::isfinite(oracle[s]) || oracle[s] < -1e6) {
+              EXPECT_TRUE(std::isinf(v));  // not connected to the goal
+              continue;
+            }
+            // The stated guarantee: 1e-6 relative or 1e-4 absolute; we check 1e-5 absolute.
+            EXPECT_NEAR(-v, oracle[s], 1e-5) << "seed " << seed << " cell " << s;
+            ++compared;
+          }
+        }
+  }
+  EXPECT_GT(compared, 1000);
+}
+
+TEST(SoftValueIteration, MatchesBruteForcePathEnumeration) {
+  // 3 x 3 with one obstacle; b = 6 makes every move cost >= 6 so the tail past K moves is tiny.
+  const FeatureMap m = test::CharMap({"g.m", ".#.", "..g"});
+  const std::vector<double> w = {-0.5, -1.0, 0.3};
+  const double b = 6.0;
+  const auto moves = Moves(m, w, b);
+  const int start = m.index(0, 0), goal = m.index(2, 2);
+  // Sum exp(-C) over all paths of at most K moves that first reach the goal at their end;
+  // S_K = mass of the K-move prefixes that have not reached it.
+  const int K = 7;
+  double z = 0.0, open_mass = 0.0;
+  std::function<void(int, int, double)> walk = [&](int s, int depth, double cost) {
+    if (s == goal) {
+      z += std::exp(-cost);
+      return;
+    }
+    if (depth == K) {
+      open_mass += std::exp(-cost);
+      return;
+    }
+    for (const Edge& e : moves[s]) walk(e.to, depth + 1, cost + e.cost);
+  };
+  walk(start, 0, 0.0);
+  // Every row of M sums to at most rho; z(s) <= 1 / (1 - rho) bounds what an open prefix adds.
+  double rho = 0.0;
+  for (int s = 0; s < m.num_cells(); ++s) {
+    double r = 0.0;
+    for (const Edge& e : moves[s]) r += std::exp(-e.cost);
+    rho = std::max(rho, r);
+  }
+  ASSERT_LT(rho, 1.0);
+  const double tail = open_mass / (1.0 - rho);
+  ASSERT_LT(tail / z, 1e-5);
+  SolverOptions o;
+  o.base_cost = b;
+  const RobotModel model(m, o);
+  const double logz = -model.Solve(w, goal).ValueAtNode(model.graph().node_of_cell[start]);
+  EXPECT_GE(logz, std::log(z) - 1e-9);
+  EXPECT_LE(logz, std::log(z + tail) + 1e-9);
+}
+
+TEST(SoftValueIteration, LargeValuesStayAccurate) {
+  // 80 x 80 with costly terrain: V reaches thousands of nats. Independent schedules agree.
+  const FeatureMap m = RandomMap(80, 80, 0.15, 99);
+  const std::vector<double> w = {-5, -10, 0};
+  SolverOptions a, j;
+  a.base_cost = j.base_cost = 8.0;
+  j.schedule = SweepSchedule::kJacobi;
+  const RobotModel ma(m, a), mj(m, j);
+  const SoftValues va = ma.Solve(w, 0), vj = mj.Solve(w, 0);
+  double vmax = 0.0;
+  for (int n = 0; n < ma.graph().num_nodes(); ++n) {
+    const double x = va.ValueAtNode(n), y = vj.ValueAtNode(n);
+    if (std::isinf(x)) {
+      EXPECT_TRUE(std::isinf(y));
+      continue;
+    }
+    vmax = std::max(vmax, x);
+    EXPECT_NEAR(x, y, std::max(1e-4, 1e-6 * std::abs(x)));
+  }
+  EXPECT_GT(vmax, 1000.0);
+  EXPECT_LT(va.summary.sweeps * 3, vj.summary.sweeps);  // Gauss-Seidel converges much faster
+}
+
+TEST(SoftValueIteration, DivergenceIsReportedWithTheWeights) {
+  const FeatureMap m = test::CharMap(std::vector<std::string>(12, std::string(12, '.')));
+  SolverOptions o;
+  o.base_cost = 0.05;  // row sums of M near 7.7: Z is infinite
+  const RobotModel model(m, o);
+  try {
+    model.Solve({0, 0, 0}, 0);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("diverged"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("asphalt=0"), std::string::npos) << msg;
+  }
+}
+
+TEST(SoftValueIteration, OptionsValidate) {
+  SolverOptions o;
+  std::string err;
+  EXPECT_TRUE(o.Validate(&err));
+  o.base_cost = 0;
+  EXPECT_FALSE(o.Validate(&err));
+  EXPECT_FALSE(err.empty());
+  SweepSchedule s;
+  EXPECT_TRUE(StringToSweepSchedule("jacobi", &s));
+  EXPECT_EQ(s, SweepSchedule::kJacobi);
+  EXPECT_STREQ(SweepScheduleToString(s), "jacobi");
+  EXPECT_FALSE(StringToSweepSchedule("nope", &s));
+}
+
+}  // namespace rabrl
