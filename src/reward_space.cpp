@@ -21,6 +21,8 @@ RewardSpace::RewardSpace(std::vector<std::string> features, std::vector<double> 
   const double n = std::pow(static_cast<double>(values_.size()), features_.size());
   if (n > max_vectors) {
     std::ostringstream o;
+    o.setf(std::ios::fixed);
+    o.precision(0);
     o << "reward space too large: |W|^D = " << values_.size() << "^" << features_.size() << " = "
       << n << " vectors, over the limit of " << max_vectors << " (--max-vectors)";
     throw Error(o.str());

@@ -75,8 +75,11 @@ TEST(Costmap, NpyHoldsExactFloat32Costs) {
   for (int i = 0; i < 6; ++i) {
     float f;
     std::memcpy(&f, &bytes[10 + hlen + 4 * i], 4);
-    if (cm.is_lethal(i)) EXPECT_TRUE(std::isinf(f));
-    else EXPECT_EQ(f, static_cast<float>(cm.cost[i]));
+    if (cm.is_lethal(i)) {
+      EXPECT_TRUE(std::isinf(f));
+    } else {
+      EXPECT_EQ(f, static_cast<float>(cm.cost[i]));
+    }
   }
   const Costmap back = io::ReadCostmap(files.yaml);
   EXPECT_EQ(back.width, 3);

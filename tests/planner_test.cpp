@@ -52,8 +52,11 @@ TEST(Planner, AStarMatchesBellmanFordOnRandomCostmaps) {
     EXPECT_NEAR(p.cost, d[s], 1e-9);
     const auto ctg = CostToGo(cm, {w - 1, h - 1});
     for (int i = 0; i < w * h; ++i) {
-      if (std::isfinite(d[i])) EXPECT_NEAR(ctg[i], d[i], 1e-9);
-      else EXPECT_TRUE(std::isinf(ctg[i]));
+      if (std::isfinite(d[i])) {
+        EXPECT_NEAR(ctg[i], d[i], 1e-9);
+      } else {
+        EXPECT_TRUE(std::isinf(ctg[i]));
+      }
     }
     // The path is a sequence of legal moves whose costs add up to p.cost.
     double c = 0.0;
