@@ -43,6 +43,9 @@ add_library(rabrl
   src/prior.cpp
   src/posterior.cpp
   src/risk.cpp
+  src/statistics.cpp
+  src/village.cpp
+  src/experiment.cpp
 )
 target_include_directories(rabrl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rabrl PUBLIC OpenMP::OpenMP_CXX PRIVATE hwy::hwy Boost::boost)
@@ -68,6 +71,7 @@ add_executable(rabrl_cli
   apps/cmd_evaluate.cpp
   apps/cmd_likelihood.cpp
   apps/cmd_learn.cpp
+  apps/cmd_reproduce.cpp
 )
 set_target_properties(rabrl_cli PROPERTIES OUTPUT_NAME rabrl)
 target_compile_definitions(rabrl_cli PRIVATE

@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   AddEvaluate(app);
   AddLikelihood(app);
   AddLearn(app);
-  // AddReproduce(app);
+  AddReproduce(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

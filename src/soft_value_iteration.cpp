@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <queue>
 #include <sstream>
@@ -159,17 +160,26 @@ void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order_ptr,
   std::vector<double> unit_cost(n);
   for (int p = 0; p < n; ++p) unit_cost[p] = out->kappa - r_node[o.node_of_pos[p]];
 
-  // V0: one forward pass of the hard Bellman equation over earlier neighbours (an upper bound
-  // of V; every position > 0 has an earlier neighbour, its Dijkstra parent).
+  // V0: one forward pass of the soft Bellman equation restricted to earlier neighbours, i.e.
+  // the soft value over paths that approach the goal monotonically in the order. It bounds V
+  // from above (fewer paths) and already carries most of the path entropy, so the sweeps start
+  // close to the fixed point. Every position > 0 has an earlier neighbour (its Dijkstra parent).
   auto& v0 = out->reference;
   v0.assign(n, 0.0);
+  double x[8];
   for (int p = 1; p < n; ++p) {
     double best = kInf;
+    int k = 0;
     for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
       const int t = o.targets[e];
-      if (t < p) best = std::min(best, (o.diagonal[e] ? kSqrt2 : 1.0) * unit_cost[t] + v0[t]);
+      if (t < p) {
+        x[k] = (o.diagonal[e] ? kSqrt2 : 1.0) * unit_cost[t] + v0[t];
+        best = std::min(best, x[k++]);
+      }
     }
-    v0[p] = best;
+    double z = 0.0;
+    for (int j = 0; j < k; ++j) z += std::exp(best - x[j]);
+    v0[p] = best - std::log(z);
   }
   auto& g = out->edge_weight;
   g.resize(m);
@@ -192,9 +202,11 @@ void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order_ptr,
   int stalled = 0;
   for (int sweep = 1; sweep <= options_.max_sweeps; ++sweep) {
     double res = 0.0, umax = 1.0;
+    bool finite = true;
     auto update = [&](int p, const std::vector<double>& src, std::vector<double>& dst) {
       double s = 0.0;
       for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) s += g[e] * src[o.targets[e]];
+      finite &= std::isfinite(s) && s > 0.0;
       const double d = (s - dst[p]) / dst[p];
       // |log(1 + d)| <= d for d >= 0 and <= -d / (1 + d) for d < 0.
       res = std::max(res, d >= 0 ? d : -d / (1.0 + d));
@@ -215,7 +227,7 @@ void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order_ptr,
     }
     sum.sweeps = sweep;
     sum.residual = res;
-    if (!std::isfinite(res) || !std::isfinite(umax))
+    if (!finite || !std::isfinite(res) || !std::isfinite(umax))
       throw Error("soft value iteration diverged for w = " +
                   FormatWeights(graph_.feature_names, weights) + " with base cost " +
                   std::to_string(b) + ": the partition function is infinite (raise --base-cost)");
@@ -227,7 +239,8 @@ void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order_ptr,
     if (sweep >= 3) {
       const double q = std::sqrt(res / r2);
       sum.contraction = q;
-      if (q < 1.0) {
+      // Trust the geometric estimate only once the updates are small (linear regime).
+      if (q < 1.0 && res < 1e-3) {
         sum.error_bound = res * q / (1.0 - q);
         if (sum.error_bound <= options_.tolerance) {
           sum.converged = true;

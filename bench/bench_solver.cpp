@@ -1,0 +1,174 @@
+// Solver benchmarks (docs/benchmarks.md): one solve on random terrain maps, the sweep schedules
+// side by side, the exp/log-sum-exp kernels alone, and the posterior workload (64 vectors x 5
+// goals on 512^2) batched against vector-by-vector.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <memory>
+
+#include "rabrl/posterior.h"
+#include "rabrl/random.h"
+#include "rabrl/robot_model.h"
+#include "rabrl/vector_math.h"
+
+namespace rabrl {
+namespace {
+
+// Random terrain: blobs of grass / mud / asphalt, 20% obstacles, seeded.
+FeatureMap RandomTerrain(int n, std::uint64_t seed, double obstacles = 0.2) {
+  Rng rng(seed);
+  std::vector<TerrainClass> classes = {{"grass", {0, 128, 0}, false, -1},
+                                       {"mud", {139, 69, 19}, false, -1},
+                                       {"asphalt", {128, 128, 128}, false, -1},
+                                       {"building", {0, 0, 0}, true, -1}};
+  std::vector<int> labels(static_cast<std::size_t>(n) * n);
+  // Smooth-ish labels: 8 x 8 blocks with random class, 20% of single cells obstacles.
+  const int bs = 8;
+  std::vector<int> block((n / bs + 1) * (n / bs + 1));
+  for (auto& b : block) b = static_cast<int>(rng.below(3));
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+      labels[r * n + c] = rng.uniform() < obstacles ? 3 : block[(r / bs) * (n / bs + 1) + c / bs];
+  labels[0] = 2;
+  return FeatureMap::FromLabels(n, n, 0.5, {}, classes, labels);
+}
+
+struct Fixture {
+  FeatureMap map;
+  std::unique_ptr<RobotModel> model;
+};
+
+Fixture& Get(int n, SweepSchedule s) {
+  static std::map<std::pair<int, int>, std::unique_ptr<Fixture>> cache;
+  auto& f = cache[{n, static_cast<int>(s)}];
+  if (!f) {
+    f = std::make_unique<Fixture>();
+    f->map = RandomTerrain(n, 42);
+    SolverOptions o;
+    o.schedule = s;
+    f->model = std::make_unique<RobotModel>(f->map, o);
+  }
+  return *f;
+}
+
+void BM_Solve(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const auto sched = static_cast<SweepSchedule>(state.range(1));
+  Fixture& f = Get(n, sched);
+  const int goal = f.map.index(n / 2, n / 2);
+  auto order = f.model->Order(goal);
+  SoftValues sv;
+  long updates = 0;
+  for (auto _ : state) {
+    f.model->solver().Solve(order, {-1.0, -2.0, 0.5}, &sv);
+    updates += static_cast<long>(sv.summary.sweeps) * order->size();
+  }
+  state.counters["sweeps"] = sv.summary.sweeps;
+  state.counters["cell_updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+  state.SetLabel(SweepScheduleToString(sched));
+}
+BENCHMARK(BM_Solve)
+    ->ArgsProduct({{256, 512, 1024}, {static_cast<int>(SweepSchedule::kAlternating)}})
+    ->Args({256, static_cast<int>(SweepSchedule::kForward)})
+    ->Args({256, static_cast<int>(SweepSchedule::kJacobi)})
+    ->Args({512, static_cast<int>(SweepSchedule::kForward)})
+    ->Unit(benchmark::kMillisecond);
+
+void BM_ExpKernel(benchmark::State& state) {
+  std::vector<double> x(1 << 16), y(x.size());
+  Rng rng(1);
+  for (auto& v : x) v = -10.0 * rng.uniform();
+  for (auto _ : state) {
+    ExpArray(x.data(), y.data(), x.size());
+    benchmark::DoNotOptimize(y.data());
+  }
+  state.SetItemsProcessed(state.iterations() * x.size());
+  state.SetLabel(SimdTargetName());
+}
+BENCHMARK(BM_ExpKernel);
+
+void BM_ExpScalar(benchmark::State& state) {
+  std::vector<double> x(1 << 16), y(x.size());
+  Rng rng(1);
+  for (auto& v : x) v = -10.0 * rng.uniform();
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < x.size(); ++i) y[i] = std::exp(x[i]);
+    benchmark::DoNotOptimize(y.data());
+  }
+  state.SetItemsProcessed(state.iterations() * x.size());
+}
+BENCHMARK(BM_ExpScalar);
+
+void BM_LogSumExp8(benchmark::State& state) {
+  // The log-space soft-min of 8 moves per cell: what a log-space sweep would pay per cell.
+  const std::size_t rows = 1 << 14;
+  std::vector<double> x(rows * 8), y(rows);
+  Rng rng(2);
+  for (auto& v : x) v = -20.0 * rng.uniform();
+  for (auto _ : state) {
+    LogSumExpRows(x.data(), rows, 8, y.data());
+    benchmark::DoNotOptimize(y.data());
+  }
+  state.SetItemsProcessed(state.iterations() * rows);
+}
+BENCHMARK(BM_LogSumExp8);
+
+// The posterior workload: 64 reward vectors x 5 goals (5 demonstrations) on 512^2.
+std::vector<Demonstration> FiveDemos(const Fixture& f, int n) {
+  std::vector<Demonstration> demos;
+  Rng rng(9);
+  const std::vector<double> w = {-1.0, -2.0, 0.5};
+  for (int k = 0; k < 5; ++k) {
+    int goal;
+    do goal = f.map.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
+    while (f.map.is_obstacle(goal));
+    const SoftValues sv = f.model->Solve(w, goal);
+    int start;
+    do start = f.map.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
+    while (f.map.is_obstacle(start) || start == goal ||
+           !std::isfinite(sv.ValueAtNode(f.model->graph().node_of_cell[start])));
+    Demonstration d;
+    d.name = std::string("d") += std::to_string(k);
+    d.cells = f.model->SamplePath(sv, start, rng);
+    demos.push_back(d);
+  }
+  return demos;
+}
+
+void BM_PosteriorWorkload(benchmark::State& state) {
+  const int n = 512;
+  Fixture& f = Get(n, SweepSchedule::kAlternating);
+  static const auto demos = FiveDemos(f, n);
+  PosteriorOptions o;
+  o.prior = PriorKind::kFlat;  // all 64 vectors solved
+  o.threads = static_cast<int>(state.range(0));
+  Posterior p;
+  for (auto _ : state) p = ComputePosterior(*f.model, demos, o);
+  state.counters["solves"] = static_cast<double>(p.solves);
+  state.counters["sweeps_per_solve"] = static_cast<double>(p.sweeps) / p.solves;
+  state.SetLabel("batched, threads=" + std::to_string(o.threads));
+}
+BENCHMARK(BM_PosteriorWorkload)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1);
+
+void BM_PosteriorVectorByVector(benchmark::State& state) {
+  // Baseline: no batching, each (vector, demonstration) solved on its own, one thread.
+  const int n = 512;
+  Fixture& f = Get(n, SweepSchedule::kAlternating);
+  static const auto demos = FiveDemos(f, n);
+  const RewardSpace space(f.map.feature_names(), {-2, -1, 0, 1});
+  for (auto _ : state) {
+    double s = 0.0;
+    for (long i = 0; i < space.size(); ++i)
+      for (const auto& d : demos) s += f.model->LogLikelihood(f.model->Solve(space.vector(i), d.goal()), d);
+    benchmark::DoNotOptimize(s);
+  }
+  state.SetLabel("vector by vector, 1 thread");
+}
+BENCHMARK(BM_PosteriorVectorByVector)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace
+}  // namespace rabrl
+
+BENCHMARK_MAIN();

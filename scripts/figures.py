@@ -1,0 +1,76 @@
+#!/usr/bin/python3
+"""Figures of `rabrl reproduce` from DIR/results.json (matplotlib, Debian's python3-matplotlib)."""
+import json, os, sys
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.patches import Rectangle
+
+out = sys.argv[1]
+R = json.load(open(os.path.join(out, "results.json")))
+img = plt.imread(os.path.join(out, R["map"]["image"]))
+COL = {"rabrl_uniform": "tab:blue", "rabrl_dirichlet": "tab:orange", "maxent": "tab:red"}
+NAME = {m["key"]: m["name"] for m in R["models"]}
+MARK = {"T1": "o", "T2": "s", "T3": "^"}
+
+# Fig. 3: the village, the training area and the scenarios.
+fig, ax = plt.subplots(figsize=(7, 7))
+ax.imshow(img, interpolation="nearest")
+ax.add_patch(Rectangle((0, 0), R["map"]["train_cols"], R["map"]["train_rows"], fill=False, ec="yellow", lw=2, label="training area"))
+for s in R["scenarios"]:
+    ax.plot(*s["start"], "w" + MARK[s["name"]], ms=9, mec="k")
+    ax.plot(*s["goal"], "c" + MARK[s["name"]], ms=9, mec="k")
+    ax.annotate(s["name"], s["start"], color="white", fontsize=12, xytext=(5, 5), textcoords="offset points")
+ax.set_title("Village: grass (green), mud (brown), asphalt (grey); start white, goal cyan")
+ax.legend(loc="lower right")
+fig.savefig(os.path.join(out, "fig_village.png"), dpi=110, bbox_inches="tight")
+plt.close(fig)
+
+# Fig. 4: trajectories of every model and run per scenario.
+for s in R["scenarios"]:
+    fig, ax = plt.subplots(figsize=(7, 7))
+    ax.imshow(img, interpolation="nearest")
+    xs, ys = [], []
+    for run in R["runs"]:
+        if run["scenario"] != s["name"]:
+            continue
+        p = run["path"]
+        ax.plot([c[0] for c in p], [c[1] for c in p], color=COL[run["model"]], lw=1.5, alpha=0.7,
+                label=NAME[run["model"]] if run["run"] == 0 else None)
+        xs += [c[0] for c in p]; ys += [c[1] for c in p]
+    pad = 25
+    ax.set_xlim(min(xs) - pad, max(xs) + pad); ax.set_ylim(max(ys) + pad, min(ys) - pad)
+    ax.plot(*s["start"], "wo", ms=9, mec="k"); ax.plot(*s["goal"], "co", ms=10, mec="k")
+    ax.set_title(f"Scenario {s['name']}: trajectories of all runs")
+    ax.legend(loc="best", fontsize=8)
+    fig.savefig(os.path.join(out, f"fig_trajectories_{s['name']}.png"), dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+# Fig. 5: risk against path length, every run.
+fig, ax = plt.subplots(figsize=(7, 5))
+for run in R["runs"]:
+    ax.scatter(run["length_m"], run["risk"], color=COL[run["model"]], marker=MARK[run["scenario"]], alpha=0.7)
+for k, c in COL.items():
+    ax.scatter([], [], color=c, label=NAME[k])
+for sname, m in MARK.items():
+    ax.scatter([], [], color="gray", marker=m, label=sname)
+ax.set_xlabel("path length (m)"); ax.set_ylabel("risk (fraction of path cells on mud)")
+ax.set_title("Trade-off between risk and path length"); ax.legend(fontsize=8)
+fig.savefig(os.path.join(out, "fig_scatter.png"), dpi=110, bbox_inches="tight")
+plt.close(fig)
+
+# Posterior marginals per feature.
+bay = [m for m in R["models"] if "per_feature" in m]
+fig, axes = plt.subplots(1, 3, figsize=(11, 3.5), sharey=True)
+for ax, f in zip(axes, R["features"]):
+    W = bay[0]["W"]
+    width = 0.8 / len(bay)
+    for i, m in enumerate(bay):
+        pf = m["per_feature"][f]
+        ax.bar([x + i * width for x in range(len(W))], pf["marginal"], width, color=COL[m["key"]],
+               label=f"{m['name']} (H={pf['entropy']:.3f})")
+    ax.set_xticks([x + width / 2 for x in range(len(W))]); ax.set_xticklabels([str(w) for w in W])
+    ax.set_title(f"marginal of w_{f}"); ax.legend(fontsize=7)
+axes[0].set_ylabel("posterior probability")
+fig.savefig(os.path.join(out, "fig_marginals.png"), dpi=110, bbox_inches="tight")
+plt.close(fig)

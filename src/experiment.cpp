@@ -1,0 +1,183 @@
+#include "rabrl/experiment.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "rabrl/costmap.h"
+#include "rabrl/error.h"
+#include "rabrl/planner.h"
+#include "rabrl/random.h"
+#include "rabrl/risk.h"
+
+namespace rabrl {
+namespace {
+
+double Since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The simulated human: the best path under the demonstrator's weights, driven with a smooth
+// lateral wobble (an AR(1) offset), rasterized like a recorded demonstration.
+Demonstration Drive(const FeatureMap& map, const std::vector<double>& w, double base, Cell s,
+                    Cell g, double wobble, Rng& rng, const std::string& name) {
+  const PlanResult plan = PlanPath(MakeCostmap(map, w, base), s, g);
+  for (double scale : {1.0, 0.5, 0.0}) {
+    std::vector<Pose> poses;
+    double ox = 0, oy = 0;
+    for (std::size_t k = 0; k < plan.cells.size(); ++k) {
+      ox = 0.8 * ox + 0.6 * wobble * scale * rng.normal();
+      oy = 0.8 * oy + 0.6 * wobble * scale * rng.normal();
+      auto xy = map.cell_to_world(map.cell(plan.cells[k]));
+      if (k > 0 && k + 1 < plan.cells.size()) {
+        const auto c = map.world_to_cell(xy[0] + ox, xy[1] + oy);
+        if (c && !map.is_obstacle(map.index(*c))) {
+          xy[0] += ox;
+          xy[1] += oy;
+        }
+      }
+      poses.push_back({xy[0], xy[1], name + " pose " + std::to_string(k)});
+    }
+    try {
+      return MakeDemonstration(map, poses, name);
+    } catch (const Error&) {
+      // the wobble pushed a gap through an obstacle corner: drive steadier
+    }
+  }
+  return Demonstration{name, plan.cells};
+}
+
+}  // namespace
+
+bool ExperimentOptions::Validate(std::string* error) const {
+  auto fail = [&](const char* m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!village.Validate(error)) return false;
+  if (runs < 2) return fail("runs must be >= 2 (the t-tests need two per sample)");
+  if (alpha.size() != 3 || demonstrator_weights.size() != 3)
+    return fail("alpha and demonstrator weights need one value per feature (grass, mud, asphalt)");
+  if (!(beta >= 0 && beta <= 1) || !(epsilon >= 0 && epsilon <= 1)) return fail("beta, epsilon in [0, 1]");
+  if (!(label_noise >= 0 && label_noise < 0.5)) return fail("label_noise in [0, 0.5)");
+  return true;
+}
+
+double ExperimentResult::Mean(const std::string& scenario, const std::string& model, bool risk) const {
+  double s = 0;
+  int n = 0;
+  for (const auto& r : runs)
+    if (r.scenario == scenario && r.model == model) {
+      s += risk ? r.risk : r.length;
+      ++n;
+    }
+  return n ? s / n : NAN;
+}
+
+ExperimentResult RunExperiment(const ExperimentOptions& o,
+                               const std::function<void(const std::string&)>& stage) {
+  std::string err;
+  if (!o.Validate(&err)) throw Error("experiment: " + err);
+  auto say = [&](const std::string& s) {
+    if (stage) stage(s);
+  };
+  ExperimentResult res;
+  auto t0 = std::chrono::steady_clock::now();
+  say("world");
+  VillageOptions vo = o.village;
+  vo.seed = o.seed;
+  res.village = MakeVillage(vo);
+  res.seconds_world = Since(t0);
+
+  // Demonstrations on the true training area, perceived through a noisy labelling.
+  t0 = std::chrono::steady_clock::now();
+  say("demonstrations");
+  Rng rng(o.seed * 7919 + 1);
+  const FeatureMap& train = res.village.training;
+  int k = 0;
+  for (const auto& [s, g] : res.village.demo_endpoints)
+    res.demos.push_back(Drive(train, o.demonstrator_weights, o.base_cost, s, g, o.wobble_m, rng,
+                              "demo" + std::to_string(++k)));
+  res.observed_training = train;
+  const int grass = train.class_index("grass"), asphalt = train.class_index("asphalt");
+  for (int i = 0; i < train.num_cells(); ++i) {
+    const double u = rng.uniform();
+    if (u < o.label_noise && (train.label(i) == grass || train.label(i) == asphalt))
+      res.observed_training.set_label(i, train.label(i) == grass ? asphalt : grass);
+  }
+  res.seconds_demos = Since(t0);
+
+  // Learning. Both RABRL models share one likelihood evaluation (same W, beta, demos).
+  SolverOptions so;
+  so.base_cost = o.base_cost;
+  const RobotModel model(res.observed_training, so);
+  t0 = std::chrono::steady_clock::now();
+  say("likelihood of 64 reward vectors");
+  const RewardSpace space(res.observed_training.feature_names(), o.values);
+  const BatchEvaluation batch = EvaluateBatch(model, space.all(), res.demos, false, o.threads);
+  std::vector<double> log_lik(space.size(), 0.0);
+  for (long i = 0; i < space.size(); ++i)
+    for (double v : batch.log_likelihood[i]) log_lik[i] += o.beta * v;
+  res.seconds_likelihood = Since(t0);
+  for (int which = 0; which < 2; ++which) {
+    const auto t1 = std::chrono::steady_clock::now();
+    LearnedModel m;
+    m.bayesian = true;
+    m.name = which == 0 ? "(i) RABRL w/ Uniform" : "(ii) RABRL w/ Dirichlet";
+    m.key = which == 0 ? "rabrl_uniform" : "rabrl_dirichlet";
+    const auto lp = LogPrior(space, which == 0 ? PriorKind::kUniform : PriorKind::kDirichlet, o.alpha);
+    m.posterior = PosteriorFromLogTerms(space, lp, log_lik, o.epsilon);
+    m.posterior.solves = batch.solves;
+    m.posterior.sweeps = batch.sweeps;
+    m.weights = m.posterior.selected;
+    m.seconds = res.seconds_likelihood + Since(t1);
+    res.models.push_back(m);
+  }
+  {
+    say("MaxEnt IRL");
+    const auto t1 = std::chrono::steady_clock::now();
+    LearnedModel m;
+    m.name = "(iii) Maximum Entropy IRL";
+    m.key = "maxent";
+    MaxEntIrlOptions mo;
+    mo.max_iterations = o.maxent_iterations;
+    mo.threads = o.threads;
+    const auto fit = FitMaxEntIrl(model, res.demos, mo);
+    m.weights = fit.weights;
+    m.maxent = fit.summary;
+    m.seconds = Since(t1);
+    res.models.push_back(m);
+  }
+
+  // Runs: every (scenario, model) on `runs` imperfect maps; risk and length on the true map.
+  t0 = std::chrono::steady_clock::now();
+  say("planning");
+  for (int run = 0; run < o.runs; ++run) {
+    const FeatureMap observed = PerturbMap(res.village.map, o.seed * 100003 + run, o.boundary_flip, o.blobs);
+    for (const auto& m : res.models) {
+      const Costmap cm = MakeCostmap(observed, m.weights, o.base_cost);
+      AStarPlanner planner(cm);
+      for (const auto& sc : res.village.scenarios) {
+        const PlanResult p = planner.Plan(sc.start, sc.goal);
+        res.runs.push_back({sc.name, m.key, run, Risk(res.village.map, p.cells, o.danger),
+                            PathLength(res.village.map, p.cells), p.cells});
+      }
+    }
+  }
+  res.seconds_planning = Since(t0);
+  for (const auto& sc : res.village.scenarios)
+    for (const auto& m : res.models) {
+      if (m.key == "maxent") continue;
+      for (bool risk : {true, false}) {
+        std::vector<double> a, b;
+        for (const auto& r : res.runs)
+          if (r.scenario == sc.name) {
+            if (r.model == m.key) a.push_back(risk ? r.risk : r.length);
+            if (r.model == "maxent") b.push_back(risk ? r.risk : r.length);
+          }
+        res.comparisons.push_back({sc.name, m.key, risk ? "risk" : "length", WelchTTest(a, b)});
+      }
+    }
+  return res;
+}
+
+}  // namespace rabrl
