@@ -13,11 +13,13 @@ set(RABRL_TESTS
   prior_test
   posterior_test
   cli_test
+  experiment_test
 )
 foreach(t ${RABRL_TESTS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
     add_executable(${t} ${t}.cpp test_util.cpp)
     target_link_libraries(${t} PRIVATE rabrl_io Eigen3::Eigen GTest::gtest_main)
+    add_dependencies(${t} rabrl_cli)
     target_compile_definitions(${t} PRIVATE
       RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared/data"
       RABRL_BINARY="$<TARGET_FILE:rabrl_cli>"

@@ -1,0 +1,63 @@
+#include "rabrl/experiment.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "rabrl/statistics.h"
+#include "test_util.h"
+
+namespace rabrl {
+
+TEST(Statistics, WelchMatchesAHandComputation) {
+  // a = {1, 2, 3, 4}, b = {2, 4, 6, 8, 10}: t = (2.5 - 6) / sqrt((5/3)/4 + 10/5) = -2.25144,
+  // Welch df = (5/12 + 2)^2 / ((5/12)^2 / 3 + 2^2 / 4) = 5.52079, and p = 0.069134 from a numeric
+  // integration of the Student t density (200000-point midpoint rule).
+  const WelchResult r = WelchTTest({1, 2, 3, 4}, {2, 4, 6, 8, 10});
+  EXPECT_NEAR(r.t, -2.2514363, 1e-6);
+  EXPECT_NEAR(r.df, 5.5207877, 1e-6);
+  EXPECT_NEAR(r.p, 0.0691336, 1e-6);
+  const WelchResult z = WelchTTest({0, 0}, {0, 0});
+  EXPECT_FALSE(z.defined);
+  EXPECT_EQ(z.p, 1.0);
+  EXPECT_FALSE(z.note.empty());
+}
+
+TEST(Experiment, ReducedRunShowsThePapersPattern) {
+  ExperimentOptions o;
+  o.village.size_m = 80.0;
+  o.runs = 2;
+  const ExperimentResult r = RunExperiment(o);
+  ASSERT_EQ(r.models.size(), 3u);
+  ASSERT_EQ(r.village.scenarios.size(), 3u);
+  const auto& u = r.models[0].posterior.uncertainty;
+  EXPECT_GE(u[1].entropy, u[0].entropy);
+  EXPECT_GE(u[1].entropy, u[2].entropy);
+  EXPECT_LE(r.models[0].weights[1], r.models[0].weights[0]);
+  EXPECT_LE(r.models[0].weights[1], r.models[0].weights[2]);
+  EXPECT_EQ(r.models[2].weights[1], 0.0);
+  int zero = 0;
+  for (const auto& s : r.village.scenarios) {
+    EXPECT_LE(r.Mean(s.name, "rabrl_uniform", true), r.Mean(s.name, "maxent", true)) << s.name;
+    zero += r.Mean(s.name, "rabrl_uniform", true) == 0.0;
+  }
+  EXPECT_GE(zero, 2);
+  // The training map has no mud cell but knows the class.
+  for (int i = 0; i < r.village.training.num_cells(); ++i)
+    ASSERT_NE(r.village.training.label(i), r.village.training.class_index("mud"));
+  EXPECT_EQ(r.runs.size(), 2u * 3u * 3u);
+}
+
+TEST(Experiment, SameSeedSameResult) {
+  ExperimentOptions o;
+  o.village.size_m = 70.0;
+  o.runs = 2;
+  const ExperimentResult a = RunExperiment(o), b = RunExperiment(o);
+  ASSERT_EQ(a.runs.size(), b.runs.size());
+  for (std::size_t i = 0; i < a.runs.size(); ++i) EXPECT_EQ(a.runs[i].path, b.runs[i].path);
+  EXPECT_EQ(a.models[0].weights, b.models[0].weights);
+}
+
+}  // namespace rabrl
