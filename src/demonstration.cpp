@@ -89,10 +89,7 @@ bool IsValidPath(const FeatureMap& map, const std::vector<int>& cells) {
 
 double PathLength(const FeatureMap& map, const std::vector<int>& cells) {
   double len = 0.0;
-  for (std::size_t k = 1; k < cells.size(); ++k) {
-    const Cell a = map.cell(cells[k - 1]), b = map.cell(cells[k]);
-    len += (a.col != b.col && a.row != b.row) ? std::sqrt(2.0) : 1.0;
-  }
+  for (std::size_t k = 1; k < cells.size(); ++k) len += StepLength(map.cell(cells[k - 1]), map.cell(cells[k]));
   return len * map.resolution();
 }
 

@@ -5,6 +5,7 @@
 #include <queue>
 #include <string>
 
+#include "rabrl/demonstration.h"
 #include "rabrl/error.h"
 
 namespace rabrl {
@@ -90,10 +91,9 @@ PlanResult AStarPlanner::Plan(Cell start, Cell goal) {
   for (int c = t; c != -1; c = parent_[c]) out.cells.push_back(c);
   std::reverse(out.cells.begin(), out.cells.end());
   out.cost = g_[t];
-  for (std::size_t k = 1; k < out.cells.size(); ++k) {
-    const int a = out.cells[k - 1], b = out.cells[k];
-    out.length += ((a % cm_.width != b % cm_.width) && (a / cm_.width != b / cm_.width) ? kSqrt2 : 1.0);
-  }
+  auto cell = [&](int i) { return Cell{i % cm_.width, i / cm_.width}; };
+  for (std::size_t k = 1; k < out.cells.size(); ++k)
+    out.length += StepLength(cell(out.cells[k - 1]), cell(out.cells[k]));
   out.length *= res;
   return out;
 }

@@ -10,7 +10,7 @@
 
 namespace rabrl {
 namespace {
-const double kSqrt2 = std::sqrt(2.0);
+const double kSqrt2 = std::sqrt(2.0);  // diagonal edges of the GoalOrder
 
 std::string CellText(const FeatureMap& map, int cell) {
   const Cell c = map.cell(cell);
@@ -114,21 +114,25 @@ std::vector<double> RobotModel::FeatureCounts(const std::vector<int>& cells) con
   const int D = graph_.num_features;
   std::vector<double> f(D, 0.0);
   for (std::size_t k = 1; k < cells.size(); ++k) {
-    const Cell a = map_.cell(cells[k - 1]), b = map_.cell(cells[k]);
-    const double l = (a.col != b.col && a.row != b.row) ? kSqrt2 : 1.0;
+    const double l = StepLength(map_.cell(cells[k - 1]), map_.cell(cells[k]));
     for (int j = 0; j < D; ++j) f[j] += l * map_.feature(j, cells[k]);
   }
   return f;
 }
 
 double RobotModel::PathCost(const std::vector<double>& w, const std::vector<int>& cells) const {
-  const std::vector<double> r = graph_.Rewards(w);
-  const double kappa = solver_.Kappa(r);
+  return PathCost(w, solver_.Kappa(graph_.Rewards(w)), cells);
+}
+
+double RobotModel::PathCost(const std::vector<double>& w, double kappa,
+                            const std::vector<int>& cells) const {
+  // C_w(xi) = sum over moves of l (kappa - r(s')); r only on the path's cells.
   double c = 0.0;
   for (std::size_t k = 1; k < cells.size(); ++k) {
-    const Cell a = map_.cell(cells[k - 1]), b = map_.cell(cells[k]);
-    const double l = (a.col != b.col && a.row != b.row) ? kSqrt2 : 1.0;
-    c += l * (kappa - r[node(cells[k])]);
+    const double* phi = &graph_.features[static_cast<std::size_t>(node(cells[k])) * graph_.num_features];
+    double r = 0.0;
+    for (int j = 0; j < graph_.num_features; ++j) r += w[j] * phi[j];
+    c += StepLength(map_.cell(cells[k - 1]), map_.cell(cells[k])) * (kappa - r);
   }
   return c;
 }
@@ -141,7 +145,7 @@ double RobotModel::LogLikelihood(const SoftValues& sv, const Demonstration& demo
   const double v = sv.ValueAtNode(node(demo.start()));
   if (!std::isfinite(v))
     throw Error("demonstration '" + demo.name + "': goal unreachable from its start");
-  return -PathCost(sv.weights, demo.cells) + v;
+  return -PathCost(sv.weights, sv.kappa, demo.cells) + v;
 }
 
 DemoEvaluation RobotModel::Evaluate(const std::vector<double>& w, const Demonstration& demo) const {
@@ -152,7 +156,7 @@ DemoEvaluation RobotModel::Evaluate(const SoftValues& sv, const Demonstration& d
   DemoEvaluation ev;
   ev.log_likelihood = LogLikelihood(sv, demo);
   ev.log_partition = -sv.ValueAtNode(node(demo.start()));
-  ev.cost = PathCost(sv.weights, demo.cells);
+  ev.cost = PathCost(sv.weights, sv.kappa, demo.cells);
   ev.feature_counts = FeatureCounts(demo.cells);
   ev.length = PathLength(map_, demo.cells) / map_.resolution();
   const Visitation vis = ExpectedVisits(sv, demo.start());

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <queue>
 #include <sstream>
@@ -265,20 +264,18 @@ void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order_ptr,
       ++sum.rebases;
     }
   }
-  if (sum.converged) {
-    auto& norm = out->policy_norm;
-    norm.assign(n, 1.0);
-    for (int p = 1; p < n; ++p) {
-      double z = 0.0;
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) z += g[e] * u[o.targets[e]];
-      norm[p] = z;
-    }
-  }
   if (!sum.converged)
     throw Error("soft value iteration did not converge for w = " +
                 FormatWeights(graph_.feature_names, weights) + " in " +
                 std::to_string(options_.max_sweeps) + " sweeps (residual " +
                 std::to_string(sum.residual) + " nats); raise --base-cost");
+  auto& norm = out->policy_norm;
+  norm.assign(n, 1.0);
+  for (int p = 1; p < n; ++p) {
+    double z = 0.0;
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) z += g[e] * u[o.targets[e]];
+    norm[p] = z;
+  }
 }
 
 }  // namespace rabrl

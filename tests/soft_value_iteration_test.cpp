@@ -181,8 +181,37 @@ TEST(SoftValueIteration, LargeValuesStayAccurate) {
   EXPECT_LT(va.summary.sweeps * 3, vj.summary.sweeps);  // Gauss-Seidel converges much faster
 }
 
+TEST(SoftValueIteration, HugeEarlyCorrectionsDoNotFakeConvergence) {
+  // Open terrain (8 x 8 blocks of grass, mud, asphalt, no obstacle) at b = 2: the path entropy
+  // makes u grow by ~50 orders of magnitude in the first sweep, so early residual ratios are
+  // tiny although the iterate is far from the fixed point. Every schedule must still agree with
+  // plain value iteration.
+  const int n = 256;
+  Rng rng(42);
+  std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
+  for (auto& b : block) b = "gm."[rng.below(3)];
+  std::vector<std::string> rows(n, std::string(n, '.'));
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) rows[r][c] = block[(r / 8) * (n / 8 + 1) + c / 8];
+  rows[n / 2][n / 2] = '.';
+  const FeatureMap m = test::CharMap(rows);
+  SolverOptions a, f, j;
+  f.schedule = SweepSchedule::kForward;
+  j.schedule = SweepSchedule::kJacobi;
+  const RobotModel ma(m, a), mf(m, f), mj(m, j);
+  const int goal = m.index(n / 2, n / 2);
+  const std::vector<double> w = {-1, -2, 0.5};
+  const SoftValues va = ma.Solve(w, goal), vf = mf.Solve(w, goal), vj = mj.Solve(w, goal);
+  EXPECT_GT(va.summary.sweeps, 10);
+  for (int cell : {m.index(0, 0), m.index(n - 1, 0), m.index(0, n - 1), m.index(n / 2 + 9, n / 2 + 1)}) {
+    const int node = ma.graph().node_of_cell[cell];
+    EXPECT_NEAR(va.ValueAtNode(node), vj.ValueAtNode(node), 1e-4);
+    EXPECT_NEAR(vf.ValueAtNode(node), vj.ValueAtNode(node), 1e-4);
+  }
+}
+
 TEST(SoftValueIteration, DivergenceIsReportedWithTheWeights) {
-  const FeatureMap m = test::CharMap(std::vector<std::string>(12, std::string(12, '.')));
+  const FeatureMap m = test::CharMap(std::vector<std::string>(256, std::string(256, '.')));
   SolverOptions o;
   o.base_cost = 0.05;  // row sums of M near 7.7: Z is infinite
   const RobotModel model(m, o);

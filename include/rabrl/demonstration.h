@@ -35,6 +35,11 @@ Demonstration MakeDemonstration(const FeatureMap& map, const std::vector<Pose>& 
 // cuts a corner: the moves the robot model and the planner allow.
 bool IsValidPath(const FeatureMap& map, const std::vector<int>& cells);
 
+// Length of the move between two 8-neighbour cells, in cells: 1 or sqrt 2.
+inline double StepLength(Cell a, Cell b) {
+  return (a.col != b.col && a.row != b.row) ? 1.4142135623730951 : 1.0;
+}
+
 // Path length in metres (1 or sqrt 2 cells per step, times resolution).
 double PathLength(const FeatureMap& map, const std::vector<int>& cells);
 

@@ -58,6 +58,8 @@ class RobotModel {
   // f(xi), C_w(xi) and L(xi) of a cell path.
   std::vector<double> FeatureCounts(const std::vector<int>& cells) const;
   double PathCost(const std::vector<double>& w, const std::vector<int>& cells) const;
+  // The same with kappa_w already known (from a SoftValues of the same w).
+  double PathCost(const std::vector<double>& w, double kappa, const std::vector<int>& cells) const;
   // Full evaluation of one demonstration (likelihood, counts, gradient).
   DemoEvaluation Evaluate(const std::vector<double>& w, const Demonstration& demo) const;
   DemoEvaluation Evaluate(const SoftValues& values, const Demonstration& demo) const;
