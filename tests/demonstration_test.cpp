@@ -14,14 +14,7 @@
 namespace rabrl {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::ErrorOf;
 
 std::string Csv(const std::string& name, const std::string& text) {
   const std::string dir = test::TempDir("demo_" + name);

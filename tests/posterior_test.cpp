@@ -122,12 +122,14 @@ TEST(Posterior, SelectionAtTheThresholdBoundary) {
   lp[0] = std::log(0.5);   // (-1, -1)
   lp[3] = std::log(0.25);  // (0, -1)
   lp[7] = std::log(0.25);  // (1, 0)
-  const double h = 1.5 / std::log2(3.0);
-  const Posterior at = PosteriorFromLogTerms(s, lp, ll, 1.0 - h);  // H exactly 1 - epsilon
-  EXPECT_NEAR(at.uncertainty[0].entropy, h, 1e-15);
-  if (at.uncertainty[0].entropy >= h) {
-    EXPECT_EQ(at.uncertainty[0].rule, "lowest");
-  }
+  // H exactly 1 - epsilon: take H from the computation itself; for H >= 0.5 the subtractions
+  // 1 - H and 1 - (1 - H) are exact (Sterbenz), so the comparison sees H >= H.
+  const double h = PosteriorFromLogTerms(s, lp, ll, 0.0).uncertainty[0].entropy;
+  EXPECT_NEAR(h, 1.5 / std::log2(3.0), 1e-15);
+  ASSERT_GE(h, 0.5);
+  const Posterior at = PosteriorFromLogTerms(s, lp, ll, 1.0 - h);
+  EXPECT_EQ(at.uncertainty[0].entropy, h);
+  EXPECT_EQ(at.uncertainty[0].rule, "lowest");
   const Posterior above = PosteriorFromLogTerms(s, lp, ll, 1.0 - h - 1e-9);
   EXPECT_EQ(above.uncertainty[0].rule, "mean");
   EXPECT_NEAR(above.uncertainty[0].selected, -0.5 + 0.25, 1e-12);  // E[w_a]

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 
 #include "rabrl/error.h"
 #include "rabrl/random.h"
@@ -23,9 +24,22 @@ double LogZ(const RobotModel& model, const std::vector<double>& w, int start, in
   return -model.Solve(w, goal).ValueAtNode(model.graph().node_of_cell[start]);
 }
 
-}  // namespace
+SolverOptions Tight() {
+  SolverOptions o;
+  o.tolerance = 1e-11;  // finite differences divide solver error by h
+  return o;
+}
 
-SolverOptions Tight();
+// (f(w + h e_k) - f(w - h e_k)) / 2h
+double CentralDifference(const std::function<double(const std::vector<double>&)>& f,
+                         const std::vector<double>& w, int k, double h = 1e-4) {
+  auto wp = w, wm = w;
+  wp[k] += h;
+  wm[k] -= h;
+  return (f(wp) - f(wm)) / (2 * h);
+}
+
+}  // namespace
 
 TEST(RobotModel, ExpectedCountsAreTheDerivativeOfLogZ) {
   const FeatureMap m = test::CharMap(kRows);
@@ -34,22 +48,13 @@ TEST(RobotModel, ExpectedCountsAreTheDerivativeOfLogZ) {
   const int start = m.index(0, 4), goal = m.index(5, 0);
   const SoftValues sv = model.Solve(w, goal);
   const Visitation vis = model.ExpectedVisits(sv, start);
-  const double h = 1e-4;
   for (int k = 0; k < 3; ++k) {
-    auto wp = w, wm = w;
-    wp[k] += h;
-    wm[k] -= h;
-    const double fd = (LogZ(model, wp, start, goal) - LogZ(model, wm, start, goal)) / (2 * h);
+    const double fd = CentralDifference(
+        [&](const std::vector<double>& v) { return LogZ(model, v, start, goal); }, w, k);
     // d log Z / dw_k = mu_k, minus E[L] for the argmax feature (kappa moves with it).
     const double analytic = vis.expected_features[k] - (k == 2 ? vis.expected_length : 0.0);
     EXPECT_NEAR(fd, analytic, 1e-6 * std::max(1.0, std::abs(analytic))) << k;
   }
-}
-
-SolverOptions Tight() {
-  SolverOptions o;
-  o.tolerance = 1e-11;  // finite differences divide solver error by h
-  return o;
 }
 
 TEST(RobotModel, LogLikelihoodGradientMatchesFiniteDifferences) {
@@ -60,13 +65,9 @@ TEST(RobotModel, LogLikelihoodGradientMatchesFiniteDifferences) {
   for (const std::vector<double>& w : {std::vector<double>{-0.6, -1.1, 0.4},
                                        std::vector<double>{0.8, -0.2, 0.1}}) {
     const DemoEvaluation ev = model.Evaluate(w, d);
-    const double h = 1e-4;
     for (int k = 0; k < 3; ++k) {
-      auto wp = w, wm = w;
-      wp[k] += h;
-      wm[k] -= h;
-      const double fd =
-          (model.Evaluate(wp, d).log_likelihood - model.Evaluate(wm, d).log_likelihood) / (2 * h);
+      const double fd = CentralDifference(
+          [&](const std::vector<double>& v) { return model.Evaluate(v, d).log_likelihood; }, w, k);
       EXPECT_NEAR(fd, ev.gradient[k], 1e-6 * std::max(1.0, std::abs(fd))) << k;
     }
     EXPECT_NEAR(ev.log_likelihood, -ev.cost - ev.log_partition, 1e-9);

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "rabrl/error.h"
+
 namespace rabrl::test {
 
 FeatureMap CharMap(const std::vector<std::string>& rows, double resolution) {
@@ -16,6 +18,15 @@ FeatureMap CharMap(const std::vector<std::string>& rows, double resolution) {
   for (const auto& r : rows)
     for (char c : r) labels.push_back(c == 'g' ? 0 : c == 'm' ? 1 : c == '.' ? 2 : 3);
   return FeatureMap::FromLabels(w, h, resolution, Origin{}, classes, labels);
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 std::string TempDir(const std::string& name) {
