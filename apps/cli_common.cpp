@@ -49,4 +49,18 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
   return *c;
 }
 
+bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const std::string& model,
+                        double base, bool base_given, Costmap* out) {
+  if (!model.empty()) {
+    const auto m = io::ReadModelWeights(model);
+    *out = MakeCostmap(map, io::WeightsForMap(m, map, model), base_given ? base : m.base_cost);
+    return true;
+  }
+  if (!weights.empty()) {
+    *out = MakeCostmap(map, io::ParseNamedValues(weights, map.feature_names(), "--weights"), base);
+    return true;
+  }
+  return false;
+}
+
 }  // namespace rabrl::cli

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "rabrl/costmap.h"
 #include "rabrl/feature_map.h"
 
 namespace rabrl::cli {
@@ -40,6 +41,11 @@ void Note(const std::string& message);
 
 // "x,y" in world metres -> cell, with a clear error naming the option.
 Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string& option);
+
+// The costmap that --model (with the model's base cost unless --base-cost was given) or
+// --weights asks for; false when neither was given.
+bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const std::string& model,
+                        double base, bool base_given, Costmap* out);
 
 void AddInfo(CLI::App& root);
 void AddCostmap(CLI::App& root);

@@ -19,23 +19,15 @@ void AddCostmap(CLI::App& root) {
   app->add_option("--out", out, "Output prefix DIR/NAME (writes NAME.yaml/.pgm/.npy/.png)")->required();
   commands().push_back({app, [] {
     const FeatureMap map = io::ReadMap(map_path);
-    std::vector<double> wv;
-    if (!model.empty()) {
-      const auto m = io::ReadModelWeights(model);
-      wv = io::WeightsForMap(m, map, model);
-      if (base_opt->count() == 0) base = m.base_cost;
-    } else if (!weights.empty()) {
-      wv = io::ParseNamedValues(weights, map.feature_names(), "--weights");
-    } else {
+    Costmap cm;
+    if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm))
       throw Error("costmap needs --weights or --model");
-    }
-    const Costmap cm = MakeCostmap(map, wv, base);
     io::MakeDirs(io::DirName(out));
     const auto files = io::WriteCostmap(cm, out);
     const auto [lo, hi] = cm.finite_range();
     std::printf("costmap: %s %s %s %s\n", files.yaml.c_str(), files.pgm.c_str(), files.npy.c_str(),
                 files.png.c_str());
-    std::printf("cost range: %.6g .. %.6g (base %.6g)\n", lo, hi, base);
+    std::printf("cost range: %.6g .. %.6g (base %.6g)\n", lo, hi, cm.base_cost);
     return 0;
   }});
 }

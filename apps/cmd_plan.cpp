@@ -4,29 +4,9 @@
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 #include "rabrl/planner.h"
+#include "rabrl/risk.h"
 
 namespace rabrl::cli {
-
-// Fraction of the path's cells on each class (label maps) or feature (> 0.5).
-std::vector<std::pair<std::string, double>> ClassFractions(const FeatureMap& map,
-                                                            const std::vector<int>& cells) {
-  std::vector<std::pair<std::string, double>> out;
-  const double n = static_cast<double>(cells.size());
-  if (map.has_labels()) {
-    for (std::size_t c = 0; c < map.classes().size(); ++c) {
-      long k = 0;
-      for (int cell : cells) k += map.label(cell) == static_cast<int>(c);
-      if (!map.classes()[c].obstacle) out.emplace_back(map.classes()[c].name, k / n);
-    }
-  } else {
-    for (int f = 0; f < map.num_features(); ++f) {
-      long k = 0;
-      for (int cell : cells) k += map.feature(f, cell) > 0.5f;
-      out.emplace_back(map.feature_names()[f], k / n);
-    }
-  }
-  return out;
-}
 
 void AddPlan(CLI::App& root) {
   auto* app = root.add_subcommand("plan", "Plan an A* path on a costmap");
@@ -50,12 +30,7 @@ void AddPlan(CLI::App& root) {
         throw Error(costmap + ": costmap size differs from the map's");
       cm.resolution = map.resolution();
       cm.origin = map.origin();
-    } else if (!model.empty()) {
-      const auto m = io::ReadModelWeights(model);
-      cm = MakeCostmap(map, io::WeightsForMap(m, map, model), base_opt->count() ? base : m.base_cost);
-    } else if (!weights.empty()) {
-      cm = MakeCostmap(map, io::ParseNamedValues(weights, map.feature_names(), "--weights"), base);
-    } else {
+    } else if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm)) {
       cm = UniformCostmap(map);
     }
     const Cell s = ParseCell(map, start, "--start"), g = ParseCell(map, goal, "--goal");
@@ -67,8 +42,8 @@ void AddPlan(CLI::App& root) {
     std::printf("length_m: %.6f\ncost: %.6f\ncells: %zu\nexpansions: %ld\n", plan.length,
                 plan.cost, plan.cells.size(), plan.expansions);
     std::printf("fraction:");
-    for (const auto& [name, frac] : ClassFractions(map, plan.cells))
-      std::printf(" %s=%.4f", name.c_str(), frac);
+    for (const auto& name : TerrainNames(map))
+      std::printf(" %s=%.4f", name.c_str(), ClassFraction(map, plan.cells, name));
     std::printf("\n");
     return 0;
   }});

@@ -13,6 +13,7 @@ set(RABRL_TESTS
   prior_test
   posterior_test
   cli_test
+  risk_test
   experiment_test
 )
 foreach(t ${RABRL_TESTS})

@@ -87,4 +87,21 @@ TEST(Costmap, NpyHoldsExactFloat32Costs) {
   EXPECT_FLOAT_EQ(back.cost[0], 3.7f);
 }
 
+TEST(Costmap, ReadingABadNpyNamesTheFile) {
+  const std::string dir = test::TempDir("costmap_badnpy");
+  std::ofstream(dir + "/x.npy") << "not numpy at all";
+  EXPECT_NE(test::ErrorOf([&] { io::ReadCostmap(dir + "/x.npy"); }).find("x.npy: not a .npy"),
+            std::string::npos);
+  // A valid file cut short: its size no longer matches its shape.
+  const FeatureMap m = test::CharMap({"g.m", "#.g"});
+  const auto files = io::WriteCostmap(MakeCostmap(m, {0, 0, 1}), dir + "/c");
+  std::ifstream in(files.npy, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(dir + "/cut.npy", std::ios::binary) << bytes.substr(0, bytes.size() - 4);
+  EXPECT_NE(test::ErrorOf([&] { io::ReadCostmap(dir + "/cut.npy"); }).find("does not match"),
+            std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { io::ReadCostmap(dir + "/none.npy"); }).find("cannot open"),
+            std::string::npos);
+}
+
 }  // namespace rabrl

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "rabrl/error.h"
 #include "rabrl/statistics.h"
 #include "test_util.h"
 
@@ -48,6 +49,22 @@ TEST(Experiment, ReducedRunShowsThePapersPattern) {
   for (int i = 0; i < r.village.training.num_cells(); ++i)
     ASSERT_NE(r.village.training.label(i), r.village.training.class_index("mud"));
   EXPECT_EQ(r.runs.size(), 2u * 3u * 3u);
+}
+
+TEST(Experiment, OptionsValidate) {
+  ExperimentOptions o;
+  std::string e;
+  EXPECT_TRUE(o.Validate(&e));
+  o.runs = 1;
+  EXPECT_FALSE(o.Validate(&e));
+  EXPECT_NE(e.find("runs"), std::string::npos);
+  o = ExperimentOptions{};
+  o.village.size_m = 20;  // 40 cells: too small for the road grid
+  EXPECT_FALSE(o.Validate(&e));
+  EXPECT_THROW(MakeVillage(o.village), Error);
+  o = ExperimentOptions{};
+  o.alpha = {2.0, 3.0};
+  EXPECT_FALSE(o.Validate(&e));
 }
 
 TEST(Experiment, SameSeedSameResult) {

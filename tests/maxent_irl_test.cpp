@@ -64,4 +64,19 @@ TEST(MaxEntIrl, UnseenFeatureKeepsItsInitialWeightExactly) {
   EXPECT_GT(r.summary.iterations, 0);
 }
 
+TEST(MaxEntIrl, OptionsValidate) {
+  MaxEntIrlOptions o;
+  std::string e;
+  EXPECT_TRUE(o.Validate(&e));
+  o.gradient_tolerance = 0;
+  EXPECT_FALSE(o.Validate(&e));
+  o = MaxEntIrlOptions{};
+  o.initial_weights = {0.0, NAN, 0.0};
+  EXPECT_FALSE(o.Validate(&e));
+  EXPECT_NE(e.find("finite"), std::string::npos);
+  o = MaxEntIrlOptions{};
+  o.memory = 0;
+  EXPECT_FALSE(o.Validate(&e));
+}
+
 }  // namespace rabrl

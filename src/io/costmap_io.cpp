@@ -1,3 +1,5 @@
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -133,15 +135,16 @@ Costmap ReadCostmap(const std::string& path) {
   // Geometry from the YAML next to it, when there is one.
   const std::string yaml_path = fs::path(npy_path).replace_extension(".yaml");
   if (fs::exists(yaml_path)) {
-    std::istringstream in(ReadText(yaml_path));
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.rfind("resolution:", 0) == 0) cm.resolution = ParseNumber(line.substr(11), yaml_path);
-      if (line.rfind("origin:", 0) == 0) {
-        double x, y, yaw;
-        if (std::sscanf(line.c_str(), "origin: [%lf, %lf, %lf]", &x, &y, &yaw) == 3)
-          cm.origin = {x, y, yaw};
+    try {
+      const YAML::Node y = YAML::LoadFile(yaml_path);
+      if (y["resolution"]) cm.resolution = y["resolution"].as<double>();
+      if (y["origin"]) {
+        const auto o = y["origin"].as<std::vector<double>>();
+        if (o.size() != 3) throw Error(yaml_path + ": origin must be [x, y, yaw]");
+        cm.origin = {o[0], o[1], o[2]};
       }
+    } catch (const YAML::Exception& e) {
+      throw Error(yaml_path + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
     }
   }
   return cm;

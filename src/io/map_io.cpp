@@ -261,12 +261,12 @@ void WriteMap(const FeatureMap& map, const std::string& prefix) {
   const std::string base = fs::path(prefix).filename().string();
   std::ostringstream y;
   y.precision(17);
-  y << "# rabrl semantic map (docs/formats.md)\n";
   const Origin& o = map.origin();
+  y << "# rabrl semantic map (docs/formats.md)\n"
+    << "resolution: " << map.resolution() << "\n"
+    << "origin: [" << o.x << ", " << o.y << ", " << o.yaw << "]\n";
   if (map.has_labels()) {
     y << "image: " << base << ".png\n";
-    y << "resolution: " << map.resolution() << "\n";
-    y << "origin: [" << o.x << ", " << o.y << ", " << o.yaw << "]\n";
     y << "classes:\n";
     for (const auto& c : map.classes())
       y << "  - {name: " << c.name << ", color: [" << int(c.color[0]) << ", " << int(c.color[1])
@@ -277,8 +277,6 @@ void WriteMap(const FeatureMap& map, const std::string& prefix) {
       for (int k = 0; k < 3; ++k) img.pixels[3 * i + k] = map.classes()[map.label(i)].color[k];
     WritePng(prefix + ".png", img);
   } else {
-    y << "resolution: " << map.resolution() << "\n";
-    y << "origin: [" << o.x << ", " << o.y << ", " << o.yaw << "]\n";
     y << "layers:\n";
     for (int f = 0; f < map.num_features(); ++f) {
       const std::string file = base + "_" + map.feature_names()[f] + ".png";
