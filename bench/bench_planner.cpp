@@ -29,21 +29,29 @@ void BM_MovingAi(benchmark::State& state, const std::string& name) {
     ls >> b >> n >> w >> h >> sx >> sy >> gx >> gy >> opt;
     qs.push_back({{sx, sy}, {gx, gy}});
   }
-  rabrl::AStarPlanner planner(cm);
+  const int threads = static_cast<int>(state.range(0));
   long expansions = 0, queries = 0;
-  for (auto _ : state)
-    for (const auto& q : qs) {
-      expansions += planner.Plan(q.s, q.g).expansions;
-      ++queries;
+  for (auto _ : state) {
+    // One planner (with its own buffers) per thread; queries spread dynamically.
+#pragma omp parallel num_threads(threads) reduction(+ : expansions, queries)
+    {
+      rabrl::AStarPlanner planner(cm);
+#pragma omp for schedule(dynamic, 16)
+      for (std::size_t i = 0; i < qs.size(); ++i) {
+        expansions += planner.Plan(qs[i].s, qs[i].g).expansions;
+        ++queries;
+      }
     }
+  }
   state.counters["queries"] = static_cast<double>(qs.size());
   state.counters["queries_per_s"] = benchmark::Counter(static_cast<double>(queries), benchmark::Counter::kIsRate);
   state.counters["mean_expansions"] = static_cast<double>(expansions) / queries;
+  state.counters["threads"] = threads;
 }
-BENCHMARK_CAPTURE(BM_MovingAi, London_0_512, std::string("London_0_512.map"))->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_MovingAi, random512_10_1, std::string("random512-10-1.map"))->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_MovingAi, maze512_8_6, std::string("maze512-8-6.map"))->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_MovingAi, room_004, std::string("8room_004.map"))->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_MovingAi, London_0_512, std::string("London_0_512.map"))->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_MovingAi, random512_10_1, std::string("random512-10-1.map"))->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_MovingAi, maze512_8_6, std::string("maze512-8-6.map"))->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_MovingAi, room_004, std::string("8room_004.map"))->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
 
 void BM_DijkstraLondon(benchmark::State& state) {
   const rabrl::FeatureMap map = rabrl::io::ReadMap(std::string(RABRL_DATA_DIR) + "/movingai/London_0_512.map");
