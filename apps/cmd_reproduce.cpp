@@ -20,49 +20,60 @@ std::string Fmt(double v, const char* f = "%.4f") {
   return b;
 }
 
-std::string Report(const ExperimentResult& r, const ExperimentOptions& o, double figures_s,
-                   double total_s) {
-  const std::vector<std::string> feats = {"grass", "mud", "asphalt"};
+std::string Row(const std::string& name, const std::vector<double>& v, const char* f) {
+  std::string row = "| " + name;
+  for (double x : v) row += " | " + Fmt(x, f);
+  return row + " |\n";
+}
+
+std::string Report(const ExperimentResult& r, double figures_s, double total_s) {
+  const ExperimentOptions& o = r.options;
+  const auto& feats = r.observed_training.feature_names();
+  const std::string& danger = r.world.danger;
+  std::string header = "| Reward model |", rule = "|---|";
+  for (const auto& f : feats) {
+    header += " " + f + " |";
+    rule += "---|";
+  }
   std::ostringstream md;
-  md << "# rabrl reproduce: the paper's experiment on a generated village\n\n";
-  md << "World: " << r.village.map.width() << " x " << r.village.map.height() << " cells at "
-     << o.village.resolution << " m (" << o.village.size_m << " m square), seed " << o.seed
-     << "; training area " << r.village.train_cols << " x " << r.village.train_rows
-     << " cells (top-left, no mud); " << r.demos.size() << " demonstrations; " << o.runs
-     << " runs per (scenario, model).\n\n";
-  md << "Settings: W = {";
-  for (std::size_t i = 0; i < o.values.size(); ++i) md << (i ? ", " : "") << o.values[i];
-  md << "}, beta = " << o.beta << ", epsilon = " << o.epsilon << ", base cost = " << o.base_cost
-     << ", Dirichlet alpha (grass, mud, asphalt) = (" << o.alpha[0] << ", " << o.alpha[1] << ", "
-     << o.alpha[2] << "), demonstrator weights = (" << o.demonstrator_weights[0] << ", "
-     << o.demonstrator_weights[1] << ", " << o.demonstrator_weights[2] << "), label noise "
-     << o.label_noise << ", boundary flip " << o.boundary_flip << ", blobs " << o.blobs << ".\n\n";
-  md << "## Table I: marginal entropy H(w_i)\n\n| Reward model | grass | mud | asphalt |\n|---|---|---|---|\n";
+  md << "# rabrl reproduce: the paper's experiment on the generated " << r.world.name << "\n\n";
+  md << "World: " << r.world.map.width() << " x " << r.world.map.height() << " cells at "
+     << r.world.map.resolution() << " m, seed " << o.seed << "; training map "
+     << r.world.training.width() << " x " << r.world.training.height() << " cells"
+     << (r.world.train_cols ? " (the top-left corner of the world)" : " (a separate map)")
+     << " without " << danger << "; " << r.demos.size() << " demonstrations; " << o.runs
+     << " runs per (scenario, model); dangerous class: " << danger << ".\n\n";
+  auto list = [](const std::vector<double>& v) {
+    std::string s = "(";
+    for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + Fmt(v[i], "%g");
+    return s + ")";
+  };
+  md << "Settings: W = " << list(o.values) << ", beta = " << o.beta << ", epsilon = " << o.epsilon
+     << ", base cost = " << o.base_cost << ", Dirichlet alpha " << list(o.alpha)
+     << ", demonstrator weights " << list(o.demonstrator_weights) << " (features in the order of "
+     << "the tables), label noise " << o.label_noise << ", boundary flip " << o.boundary_flip
+     << ", blobs " << o.blobs << ".\n\n";
+  md << "## Table I: marginal entropy H(w_i)\n\n" << header << "\n" << rule << "\n";
   for (const auto& m : r.models)
     if (m.bayesian) {
-      md << "| " << m.name;
-      for (const auto& u : m.posterior.uncertainty) md << " | " << Fmt(u.entropy, "%.4g");
-      md << " |\n";
+      std::vector<double> h;
+      for (const auto& u : m.posterior.uncertainty) h.push_back(u.entropy);
+      md << Row(m.name, h, "%.4g");
     }
-  md << "\n## Table II: feature weight vectors\n\n| Reward model | grass | mud | asphalt |\n|---|---|---|---|\n";
-  for (const auto& m : r.models) {
-    md << "| " << m.name;
-    for (double w : m.weights) md << " | " << Fmt(w, "%.3f");
-    md << " |\n";
-  }
+  md << "\n## Table II: feature weight vectors\n\n" << header << "\n" << rule << "\n";
+  for (const auto& m : r.models) md << Row(m.name, m.weights, "%.3f");
   for (const char* metric : {"risk", "length"}) {
     const bool risk = std::string(metric) == "risk";
     md << "\n## Table " << (risk ? "III: total average risk" : "IV: average path length (m)")
        << "\n\n| Reward model |";
-    for (const auto& s : r.village.scenarios) md << " " << s.name << " |";
+    for (const auto& s : r.world.scenarios) md << " " << s.name << " |";
     md << "\n|---|";
-    for (std::size_t i = 0; i < r.village.scenarios.size(); ++i) md << "---|";
+    for (std::size_t i = 0; i < r.world.scenarios.size(); ++i) md << "---|";
     md << "\n";
     for (const auto& m : r.models) {
-      md << "| " << m.name;
-      for (const auto& s : r.village.scenarios)
-        md << " | " << Fmt(r.Mean(s.name, m.key, risk), risk ? "%.4f" : "%.1f");
-      md << " |\n";
+      std::vector<double> v;
+      for (const auto& s : r.world.scenarios) v.push_back(r.Mean(s.name, m.key, risk));
+      md << Row(m.name, v, risk ? "%.4f" : "%.1f");
     }
   }
   md << "\n## Two-tailed Welch t-tests against MaxEnt IRL\n\n| Scenario | Model | Metric | mean | MaxEnt mean | t | df | p | note |\n|---|---|---|---|---|---|---|---|---|\n";
@@ -71,32 +82,17 @@ std::string Report(const ExperimentResult& r, const ExperimentOptions& o, double
        << Fmt(c.test.mean_a) << " | " << Fmt(c.test.mean_b) << " | " << Fmt(c.test.t, "%.3f")
        << " | " << Fmt(c.test.df, "%.2f") << " | " << Fmt(c.test.p, "%.6g") << " | " << c.test.note
        << " |\n";
-  // The paper's pattern, stated as findings.
-  const auto& uni = r.models[0];
-  const auto& ent = uni.posterior.uncertainty;
-  const bool mud_highest = ent[1].entropy >= ent[0].entropy && ent[1].entropy >= ent[2].entropy &&
-                           r.models[1].posterior.uncertainty[1].entropy >= r.models[1].posterior.uncertainty[0].entropy &&
-                           r.models[1].posterior.uncertainty[1].entropy >= r.models[1].posterior.uncertainty[2].entropy;
-  const bool mud_lowest = uni.weights[1] <= uni.weights[0] && uni.weights[1] <= uni.weights[2];
-  const bool maxent_zero = r.models[2].weights[1] == 0.0;
-  bool risk_le = true;
-  int zero_scen = 0;
-  for (const auto& s : r.village.scenarios) {
-    bool all_zero = true;
-    for (int k = 0; k < 2; ++k) {
-      risk_le &= r.Mean(s.name, r.models[k].key, true) <= r.Mean(s.name, "maxent", true);
-      all_zero &= r.Mean(s.name, r.models[k].key, true) == 0.0;
-    }
-    zero_scen += all_zero;
-  }
+  const Findings f = r.FindPattern();
   auto yes = [](bool b) { return b ? "yes" : "**no**"; };
   md << "\n## The paper's pattern (findings, not targets)\n\n"
-     << "- mud has the highest marginal entropy in both RABRL models: " << yes(mud_highest) << "\n"
-     << "- RABRL with the uniform prior gives mud the lowest weight: " << yes(mud_lowest) << "\n"
-     << "- MaxEnt IRL leaves mud at its initial 0: " << yes(maxent_zero) << "\n"
-     << "- RABRL's mean risk is at most MaxEnt's in every scenario: " << yes(risk_le) << "\n"
-     << "- RABRL's mean risk is exactly 0 in at least two scenarios: " << yes(zero_scen >= 2)
-     << " (" << zero_scen << ")\n";
+     << "- " << danger << " has the highest marginal entropy in both RABRL models: "
+     << yes(f.danger_highest_entropy) << "\n"
+     << "- RABRL with the uniform prior gives " << danger << " the lowest weight: "
+     << yes(f.uniform_danger_lowest) << "\n"
+     << "- MaxEnt IRL leaves " << danger << " at its initial 0: " << yes(f.maxent_danger_at_initial) << "\n"
+     << "- RABRL's mean risk is at most MaxEnt's in every scenario: " << yes(f.risk_at_most_maxent) << "\n"
+     << "- scenarios where RABRL's mean risk is exactly 0: " << f.zero_risk_scenarios << " of "
+     << r.world.scenarios.size() << "\n";
   md << "\n## MaxEnt IRL optimiser\n\n" << r.models[2].maxent.BriefReport() << "\n";
   md << "\n## Timings (s)\n\n| stage | seconds |\n|---|---|\n"
      << "| world | " << Fmt(r.seconds_world, "%.2f") << " |\n"
@@ -108,28 +104,29 @@ std::string Report(const ExperimentResult& r, const ExperimentOptions& o, double
   md << "| planning (" << r.runs.size() << " plans) | " << Fmt(r.seconds_planning, "%.2f") << " |\n"
      << "| figures | " << Fmt(figures_s, "%.2f") << " |\n"
      << "| total | " << Fmt(total_s, "%.2f") << " |\n";
-  md << "\nFigures: fig_village.png, fig_trajectories_T1.png .. T3, fig_scatter.png, fig_marginals.png.\n";
+  md << "\nFigures: fig_world.png, fig_trajectories_<scenario>.png, fig_scatter.png, fig_marginals.png.\n";
   return md.str();
 }
 
-nlohmann::json Results(const ExperimentResult& r, const ExperimentOptions& o) {
+nlohmann::json Results(const ExperimentResult& r) {
+  const ExperimentOptions& o = r.options;
   nlohmann::json j;
-  const auto& map = r.village.map;
-  j["settings"] = {{"size_m", o.village.size_m}, {"resolution", o.village.resolution},
+  const auto& map = r.world.map;
+  j["settings"] = {{"world", r.world.name}, {"size_m", o.village.size_m}, {"resolution", o.village.resolution},
                    {"seed", o.seed}, {"runs", o.runs}, {"W", o.values}, {"beta", o.beta},
                    {"epsilon", o.epsilon}, {"alpha", o.alpha}, {"base_cost", o.base_cost},
                    {"demonstrator_weights", o.demonstrator_weights}, {"label_noise", o.label_noise},
-                   {"boundary_flip", o.boundary_flip}, {"blobs", o.blobs}, {"danger", o.danger}};
-  j["features"] = {"grass", "mud", "asphalt"};
+                   {"boundary_flip", o.boundary_flip}, {"blobs", o.blobs}, {"danger", r.world.danger}};
+  j["features"] = r.observed_training.feature_names();
   j["map"] = {{"width", map.width()}, {"height", map.height()}, {"resolution", map.resolution()},
-              {"image", "world/village.png"}, {"train_cols", r.village.train_cols},
-              {"train_rows", r.village.train_rows}};
-  for (const auto& s : r.village.scenarios)
+              {"image", "world/" + r.world.name + ".png"}, {"training_image", "world/training.png"}, {"train_cols", r.world.train_cols},
+              {"train_rows", r.world.train_rows}};
+  for (const auto& s : r.world.scenarios)
     j["scenarios"].push_back({{"name", s.name}, {"start", {s.start.col, s.start.row}},
-                              {"goal", {s.goal.col, s.goal.row}}, {"mud_avoidable", s.mud_avoidable}});
+                              {"goal", {s.goal.col, s.goal.row}}, {"danger_avoidable", s.danger_avoidable}});
   for (const auto& d : r.demos) {
     nlohmann::json cells = nlohmann::json::array();
-    for (int c : d.cells) cells.push_back({c % r.village.training.width(), c / r.village.training.width()});
+    for (int c : d.cells) cells.push_back({c % r.world.training.width(), c / r.world.training.width()});
     j["demonstrations"].push_back({{"name", d.name}, {"cells", cells}});
   }
   for (const auto& m : r.models) {
@@ -169,10 +166,13 @@ void AddReproduce(CLI::App& root) {
   auto* app = root.add_subcommand("reproduce", "Run the paper's experiment on a generated village (report, results, figures)");
   static std::string out = "out/reproduce";
   static ExperimentOptions o;
+  app->add_option("--world", o.world, "village (the paper's Sec. IV) or gridworld (its Fig. 1)")
+      ->check(CLI::IsMember({"village", "gridworld"}))
+      ->capture_default_str();
   static bool no_figures = false;
   app->add_option("--out", out, "Output directory")->capture_default_str();
   app->add_option("--runs", o.runs, "Runs per (scenario, model)")->capture_default_str();
-  app->add_option("--size", o.village.size_m, "World side in metres")->capture_default_str();
+  app->add_option("--size", o.village.size_m, "Village side in metres")->capture_default_str();
   app->add_option("--resolution", o.village.resolution, "Metres per cell")->capture_default_str();
   app->add_option("--beta", o.beta, "Confidence in the demonstrator")->capture_default_str();
   app->add_option("--epsilon", o.epsilon, "Risk threshold")->capture_default_str();
@@ -184,11 +184,11 @@ void AddReproduce(CLI::App& root) {
     const ExperimentResult r = RunExperiment(o, [](const std::string& s) { Note("reproduce: " + s); });
     namespace fs = std::filesystem;
     io::MakeDirs(out + "/world");
-    io::WriteMap(r.village.map, out + "/world/village");
-    io::WriteMap(r.village.training, out + "/world/training");
+    io::WriteMap(r.world.map, out + "/world/" + r.world.name);
+    io::WriteMap(r.world.training, out + "/world/training");
     io::WriteMap(r.observed_training, out + "/world/training_observed");
-    io::WritePaths(out + "/world/demos.csv", r.village.training, r.demos);
-    io::WriteTextAtomic(out + "/results.json", Results(r, o).dump(1) + "\n");
+    io::WritePaths(out + "/world/demos.csv", r.world.training, r.demos);
+    io::WriteTextAtomic(out + "/results.json", Results(r).dump(1) + "\n");
     double figures_s = 0.0;
     if (!no_figures) {
       Note("reproduce: figures");
@@ -199,7 +199,7 @@ void AddReproduce(CLI::App& root) {
       figures_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
     }
     const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const std::string report = Report(r, o, figures_s, total);
+    const std::string report = Report(r, figures_s, total);
     io::WriteTextAtomic(out + "/report.md", report);
     std::printf("%s", report.c_str());
     Note("wrote " + out + "/report.md, results.json and figures");

@@ -11,19 +11,28 @@ R = json.load(open(os.path.join(out, "results.json")))
 img = plt.imread(os.path.join(out, R["map"]["image"]))
 COL = {"rabrl_uniform": "tab:blue", "rabrl_dirichlet": "tab:orange", "maxent": "tab:red"}
 NAME = {m["key"]: m["name"] for m in R["models"]}
-MARK = {"T1": "o", "T2": "s", "T3": "^"}
+MARK = {s["name"]: "os^vD"[i % 5] for i, s in enumerate(R["scenarios"])}
+H, W = img.shape[0], img.shape[1]
+danger = R["settings"]["danger"]
 
-# Fig. 3: the village, the training area and the scenarios.
-fig, ax = plt.subplots(figsize=(7, 7))
+# Fig. 3 (village) / Fig. 1 left and middle (gridworld): the world, the training area and the
+# scenarios.
+if R["map"]["train_cols"]:
+    fig, ax = plt.subplots(figsize=(7, 7))
+    ax.add_patch(Rectangle((0, 0), R["map"]["train_cols"], R["map"]["train_rows"], fill=False, ec="yellow", lw=2, label="training area"))
+else:
+    fig, (tax, ax) = plt.subplots(1, 2, figsize=(12, 6))
+    tax.imshow(plt.imread(os.path.join(out, R["map"]["training_image"])), interpolation="nearest")
+    tax.set_title(f"Training environment (no {danger})")
 ax.imshow(img, interpolation="nearest")
-ax.add_patch(Rectangle((0, 0), R["map"]["train_cols"], R["map"]["train_rows"], fill=False, ec="yellow", lw=2, label="training area"))
 for s in R["scenarios"]:
     ax.plot(*s["start"], "w" + MARK[s["name"]], ms=9, mec="k")
     ax.plot(*s["goal"], "c" + MARK[s["name"]], ms=9, mec="k")
     ax.annotate(s["name"], s["start"], color="white", fontsize=12, xytext=(5, 5), textcoords="offset points")
-ax.set_title("Village: grass (green), mud (brown), asphalt (grey); start white, goal cyan")
-ax.legend(loc="lower right")
-fig.savefig(os.path.join(out, "fig_village.png"), dpi=110, bbox_inches="tight")
+ax.set_title(f"{R['settings']['world']}: start white, goal cyan; dangerous class {danger}")
+if R["map"]["train_cols"]:
+    ax.legend(loc="lower right")
+fig.savefig(os.path.join(out, "fig_world.png"), dpi=110, bbox_inches="tight")
 plt.close(fig)
 
 # Fig. 4: trajectories of every model and run per scenario.
@@ -39,7 +48,8 @@ for s in R["scenarios"]:
                 label=NAME[run["model"]] if run["run"] == 0 else None)
         xs += [c[0] for c in p]; ys += [c[1] for c in p]
     pad = 25
-    ax.set_xlim(min(xs) - pad, max(xs) + pad); ax.set_ylim(max(ys) + pad, min(ys) - pad)
+    ax.set_xlim(max(-0.5, min(xs) - pad), min(W - 0.5, max(xs) + pad))
+    ax.set_ylim(min(H - 0.5, max(ys) + pad), max(-0.5, min(ys) - pad))
     ax.plot(*s["start"], "wo", ms=9, mec="k"); ax.plot(*s["goal"], "co", ms=10, mec="k")
     ax.set_title(f"Scenario {s['name']}: trajectories of all runs")
     ax.legend(loc="best", fontsize=8)
@@ -54,14 +64,15 @@ for k, c in COL.items():
     ax.scatter([], [], color=c, label=NAME[k])
 for sname, m in MARK.items():
     ax.scatter([], [], color="gray", marker=m, label=sname)
-ax.set_xlabel("path length (m)"); ax.set_ylabel("risk (fraction of path cells on mud)")
+ax.set_xlabel("path length (m)"); ax.set_ylabel(f"risk (fraction of path cells on {danger})")
 ax.set_title("Trade-off between risk and path length"); ax.legend(fontsize=8)
 fig.savefig(os.path.join(out, "fig_scatter.png"), dpi=110, bbox_inches="tight")
 plt.close(fig)
 
 # Posterior marginals per feature.
 bay = [m for m in R["models"] if "per_feature" in m]
-fig, axes = plt.subplots(1, 3, figsize=(11, 3.5), sharey=True)
+nf = len(R["features"])
+fig, axes = plt.subplots(1, nf, figsize=(3.7 * nf, 3.5), sharey=True)
 for ax, f in zip(axes, R["features"]):
     W = bay[0]["W"]
     width = 0.8 / len(bay)

@@ -1,5 +1,6 @@
 #include "rabrl/experiment.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -53,10 +54,9 @@ bool ExperimentOptions::Validate(std::string* error) const {
     if (error) *error = m;
     return false;
   };
-  if (!village.Validate(error)) return false;
+  if (world != "village" && world != "gridworld") return fail("world must be village or gridworld");
+  if (world == "village" && !village.Validate(error)) return false;
   if (runs < 2) return fail("runs must be >= 2 (the t-tests need two per sample)");
-  if (alpha.size() != 3 || demonstrator_weights.size() != 3)
-    return fail("alpha and demonstrator weights need one value per feature (grass, mud, asphalt)");
   if (!(beta >= 0 && beta <= 1) || !(epsilon >= 0 && epsilon <= 1)) return fail("beta, epsilon in [0, 1]");
   if (!(label_noise >= 0 && label_noise < 0.5)) return fail("label_noise in [0, 0.5)");
   return true;
@@ -73,6 +73,30 @@ double ExperimentResult::Mean(const std::string& scenario, const std::string& mo
   return n ? s / n : NAN;
 }
 
+Findings ExperimentResult::FindPattern() const {
+  Findings f;
+  const int k = world.training.feature_index(world.danger);
+  auto highest = [&](const Posterior& p) {
+    for (const auto& u : p.uncertainty)
+      if (u.entropy > p.uncertainty[k].entropy) return false;
+    return true;
+  };
+  f.danger_highest_entropy = highest(models[0].posterior) && highest(models[1].posterior);
+  f.uniform_danger_lowest = true;
+  for (double w : models[0].weights) f.uniform_danger_lowest &= models[0].weights[k] <= w;
+  f.maxent_danger_at_initial = models[2].weights[k] == 0.0;
+  f.risk_at_most_maxent = true;
+  for (const auto& s : world.scenarios) {
+    bool zero = true;
+    for (int m = 0; m < 2; ++m) {
+      f.risk_at_most_maxent &= Mean(s.name, models[m].key, true) <= Mean(s.name, "maxent", true);
+      zero &= Mean(s.name, models[m].key, true) == 0.0;
+    }
+    f.zero_risk_scenarios += zero;
+  }
+  return f;
+}
+
 ExperimentResult RunExperiment(const ExperimentOptions& o,
                                const std::function<void(const std::string&)>& stage) {
   std::string err;
@@ -83,26 +107,52 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
   ExperimentResult res;
   auto t0 = std::chrono::steady_clock::now();
   say("world");
-  VillageOptions vo = o.village;
-  vo.seed = o.seed;
-  res.village = MakeVillage(vo);
+  if (o.world == "village") {
+    VillageOptions vo = o.village;
+    vo.seed = o.seed;
+    res.world = MakeVillage(vo);
+  } else {
+    res.world = MakeGridworld(o.seed);
+  }
   res.seconds_world = Since(t0);
+  res.options = o;
+  ExperimentOptions& opt = res.options;
+  const int D = res.world.training.num_features();
+  if (opt.alpha.empty()) opt.alpha = res.world.default_alpha;
+  if (opt.demonstrator_weights.empty()) opt.demonstrator_weights = res.world.default_demonstrator_weights;
+  if (static_cast<int>(opt.alpha.size()) != D || static_cast<int>(opt.demonstrator_weights.size()) != D)
+    throw Error("experiment: alpha and demonstrator weights need one value per feature of the " +
+                res.world.name + " (" + std::to_string(D) + ")");
+  if (opt.blobs < 0) opt.blobs = res.world.map.num_cells() / 4000;
 
   // Demonstrations on the true training area, perceived through a noisy labelling.
   t0 = std::chrono::steady_clock::now();
   say("demonstrations");
   Rng rng(o.seed * 7919 + 1);
-  const FeatureMap& train = res.village.training;
+  const FeatureMap& train = res.world.training;
   int k = 0;
-  for (const auto& [s, g] : res.village.demo_endpoints)
-    res.demos.push_back(Drive(train, o.demonstrator_weights, o.base_cost, s, g, o.wobble_m, rng,
+  for (const auto& [s, g] : res.world.demo_endpoints)
+    res.demos.push_back(Drive(train, opt.demonstrator_weights, o.base_cost, s, g, o.wobble_m, rng,
                               "demo" + std::to_string(++k)));
   res.observed_training = train;
-  const int grass = train.class_index("grass"), asphalt = train.class_index("asphalt");
+  // Mislabel among the terrain classes the training map has (never into the danger class).
+  std::vector<int> present;
+  {
+    std::vector<long> count(train.classes().size(), 0);
+    for (int i = 0; i < train.num_cells(); ++i) ++count[train.label(i)];
+    for (std::size_t c = 0; c < count.size(); ++c)
+      if (count[c] > 0 && !train.classes()[c].obstacle) present.push_back(static_cast<int>(c));
+  }
   for (int i = 0; i < train.num_cells(); ++i) {
     const double u = rng.uniform();
-    if (u < o.label_noise && (train.label(i) == grass || train.label(i) == asphalt))
-      res.observed_training.set_label(i, train.label(i) == grass ? asphalt : grass);
+    const int l = train.label(i);
+    if (u >= o.label_noise || present.size() < 2 ||
+        std::find(present.begin(), present.end(), l) == present.end())
+      continue;
+    std::vector<int> others;
+    for (int c : present)
+      if (c != l) others.push_back(c);
+    res.observed_training.set_label(i, others.size() == 1 ? others[0] : others[rng.below(others.size())]);
   }
   res.seconds_demos = Since(t0);
 
@@ -124,7 +174,7 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     m.bayesian = true;
     m.name = which == 0 ? "(i) RABRL w/ Uniform" : "(ii) RABRL w/ Dirichlet";
     m.key = which == 0 ? "rabrl_uniform" : "rabrl_dirichlet";
-    const auto lp = LogPrior(space, which == 0 ? PriorKind::kUniform : PriorKind::kDirichlet, o.alpha);
+    const auto lp = LogPrior(space, which == 0 ? PriorKind::kUniform : PriorKind::kDirichlet, opt.alpha);
     m.posterior = PosteriorFromLogTerms(space, lp, log_lik, o.epsilon);
     m.posterior.solves = batch.solves;
     m.posterior.sweeps = batch.sweeps;
@@ -152,19 +202,19 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
   t0 = std::chrono::steady_clock::now();
   say("planning");
   for (int run = 0; run < o.runs; ++run) {
-    const FeatureMap observed = PerturbMap(res.village.map, o.seed * 100003 + run, o.boundary_flip, o.blobs);
+    const FeatureMap observed = PerturbMap(res.world.map, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
     for (const auto& m : res.models) {
       const Costmap cm = MakeCostmap(observed, m.weights, o.base_cost);
       AStarPlanner planner(cm);
-      for (const auto& sc : res.village.scenarios) {
+      for (const auto& sc : res.world.scenarios) {
         const PlanResult p = planner.Plan(sc.start, sc.goal);
-        res.runs.push_back({sc.name, m.key, run, Risk(res.village.map, p.cells, o.danger),
-                            PathLength(res.village.map, p.cells), p.cells});
+        res.runs.push_back({sc.name, m.key, run, Risk(res.world.map, p.cells, res.world.danger),
+                            PathLength(res.world.map, p.cells), p.cells});
       }
     }
   }
   res.seconds_planning = Since(t0);
-  for (const auto& sc : res.village.scenarios)
+  for (const auto& sc : res.world.scenarios)
     for (const auto& m : res.models) {
       if (m.key == "maxent") continue;
       for (bool risk : {true, false}) {

@@ -32,7 +32,7 @@ bool VillageOptions::Validate(std::string* error) const {
   return true;
 }
 
-Village MakeVillage(const VillageOptions& o) {
+World MakeVillage(const VillageOptions& o) {
   std::string err;
   if (!o.Validate(&err)) throw Error("village: " + err);
   Rng rng(o.seed);
@@ -83,7 +83,7 @@ Village MakeVillage(const VillageOptions& o) {
   }
   const int tn = S(o.train_fraction);
   // Mud, only outside the training area, around the scenarios.
-  Village v;
+  World v;
   const double m = 1.0 / o.resolution;  // cells per metre
   // T2: a mud patch across the vertical road cols[2] between rows[1] and rows[2]: the road goes
   // through it; grass around it is a mud-free detour.
@@ -112,6 +112,10 @@ Village MakeVillage(const VillageOptions& o) {
     const Cell goal{(c0 + c1) / 2, std::min(n - 1, r0 + depth / 2)};
     v.scenarios.push_back({"T1", {cols[0], rows[2]}, goal, false});
   }
+  v.name = "village";
+  v.danger = "mud";
+  v.default_alpha = {2.0, 1.2, 4.0};                  // grass, mud, asphalt
+  v.default_demonstrator_weights = {-1.0, -2.0, 1.0};
   std::sort(v.scenarios.begin(), v.scenarios.end(), [](const Scenario& a, const Scenario& b) { return a.name < b.name; });
   for (auto& s : v.scenarios)
     for (Cell c : {s.start, s.goal}) at(c.col, c.row) = at(c.col, c.row) == kMud ? kMud : (at(c.col, c.row) == kAsphalt ? kAsphalt : kGrass);
@@ -132,6 +136,61 @@ Village MakeVillage(const VillageOptions& o) {
   v.demo_endpoints = {{{2, b}, {e, b}},   {{a, 2}, {a, e}},     {{2, b}, {a, e}},
                       {{e, b}, {a, 2}},   {{a, e}, {e, b}}};
   return v;
+}
+
+World MakeGridworld(std::uint64_t seed) {
+  Rng rng(seed);
+  const std::vector<TerrainClass> classes = {{"grass", {0, 150, 0}, false, -1},
+                                             {"dirt", {160, 120, 70}, false, -1},
+                                             {"road", {128, 128, 128}, false, -1},
+                                             {"water", {30, 90, 220}, false, -1},
+                                             {"rock", {40, 40, 40}, true, -1}};
+  enum { kG = 0, kD = 1, kR = 2, kW = 3, kX = 4 };
+  const int n = 24;
+  auto blank = [&] { return std::vector<int>(n * n, kG); };
+  auto set = [&](std::vector<int>& l, int c, int r, int v) {
+    if (c >= 0 && r >= 0 && c < n && r < n) l[r * n + c] = v;
+  };
+  // Training: a road cross, two dirt patches, a few rocks; no water.
+  std::vector<int> t = blank();
+  for (int k = 0; k < n; ++k)
+    for (int w = 11; w <= 12; ++w) {
+      set(t, k, w, kR);
+      set(t, w, k, kR);
+    }
+  // Dirt in the four inner corners of the crossing: a turning demonstrator could cut through
+  // it, and does not.
+  for (int r = 6; r <= 17; ++r)
+    for (int c = 6; c <= 17; ++c)
+      if ((r < 11 || r > 12) && (c < 11 || c > 12)) set(t, c, r, kD);
+  for (int k = 0; k < 6; ++k) {
+    const int c = static_cast<int>(rng.below(n)), r = static_cast<int>(rng.below(n));
+    if (t[r * n + c] == kG) t[r * n + c] = kX;
+  }
+  // Test: start and goal on grass at the left and right edges, a pond on the straight line
+  // between them, and a road loop around the pond: the short way is through the water.
+  std::vector<int> s = blank();
+  for (int k = 5; k <= 18; ++k) {
+    set(s, k, 5, kR);
+    set(s, k, 19, kR);
+    set(s, 5, k, kR);
+    set(s, 18, k, kR);
+  }
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+      if (std::hypot(c - 11.5, r - 12.0) <= 5.0) set(s, c, r, kW);
+  for (int c = 2; c <= 21; ++c) set(s, c, 22, kD);
+  World w;
+  w.name = "gridworld";
+  w.danger = "water";
+  w.training = FeatureMap::FromLabels(n, n, 1.0, {}, classes, t);
+  w.map = FeatureMap::FromLabels(n, n, 1.0, {}, classes, s);
+  w.scenarios = {{"G1", {1, 12}, {22, 12}, true}};
+  w.demo_endpoints = {{{0, 11}, {23, 12}}, {{11, 0}, {12, 23}}, {{0, 12}, {12, 23}},
+                      {{23, 11}, {11, 0}}, {{12, 23}, {23, 11}}};
+  w.default_alpha = {2.0, 2.0, 4.0, 1.2};  // grass, dirt, road, water
+  w.default_demonstrator_weights = {-0.4, -1.0, 1.0, -3.0};
+  return w;
 }
 
 FeatureMap PerturbMap(const FeatureMap& map, std::uint64_t seed, double boundary_flip, int blobs) {

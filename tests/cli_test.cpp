@@ -77,6 +77,35 @@ TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {
   }
 }
 
+TEST(Cli, ReproduceWritesEveryOutput) {
+  // A reduced run (80 m village, 2 runs): every output file exists and parses.
+  const std::string dir = test::TempDir("cli_reproduce");
+  std::string out;
+  ASSERT_EQ(Rabrl("reproduce --quiet --size 80 --runs 2 --out " + dir, &out), 0) << out;
+  const auto j = nlohmann::json::parse(std::ifstream(dir + "/results.json"));
+  EXPECT_EQ(j["runs"].size(), 2u * 3u * 3u);
+  EXPECT_EQ(j["models"].size(), 3u);
+  EXPECT_EQ(j["features"], (std::vector<std::string>{"grass", "mud", "asphalt"}));
+  std::ifstream rep(dir + "/report.md");
+  const std::string report((std::istreambuf_iterator<char>(rep)), {});
+  for (const char* t : {"Table I", "Table II", "Table III", "Table IV", "Welch", "Timings"})
+    EXPECT_NE(report.find(t), std::string::npos) << t;
+  EXPECT_NE(out.find("Table III"), std::string::npos);  // printed too
+  for (const char* f : {"fig_world.png", "fig_trajectories_T1.png", "fig_trajectories_T2.png",
+                        "fig_trajectories_T3.png", "fig_scatter.png", "fig_marginals.png"}) {
+    std::ifstream png(dir + "/" + f, std::ios::binary);
+    std::string magic(8, '\0');
+    ASSERT_TRUE(png.read(magic.data(), 8)) << f;
+    EXPECT_EQ(magic, "\x89PNG\r\n\x1a\n") << f;
+  }
+  // The world files are maps and demonstrations the other commands read.
+  std::string info;
+  ASSERT_EQ(Rabrl("info " + dir + "/world/village.yaml", &info), 0) << info;
+  EXPECT_NE(info.find("mud"), std::string::npos);
+  ASSERT_EQ(Rabrl("likelihood --map " + dir + "/world/training.yaml --demos " + dir +
+                  "/world/demos.csv --weights grass=-1,mud=-2,asphalt=0", &info), 0) << info;
+}
+
 TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {
   const std::string dir = test::TempDir("cli_err");
   ExpectOneLineError("info " + dir + "/nope.yaml", "cannot open");

@@ -32,7 +32,7 @@ TEST(Experiment, ReducedRunShowsThePapersPattern) {
   o.runs = 2;
   const ExperimentResult r = RunExperiment(o);
   ASSERT_EQ(r.models.size(), 3u);
-  ASSERT_EQ(r.village.scenarios.size(), 3u);
+  ASSERT_EQ(r.world.scenarios.size(), 3u);
   const auto& u = r.models[0].posterior.uncertainty;
   EXPECT_GE(u[1].entropy, u[0].entropy);
   EXPECT_GE(u[1].entropy, u[2].entropy);
@@ -40,15 +40,32 @@ TEST(Experiment, ReducedRunShowsThePapersPattern) {
   EXPECT_LE(r.models[0].weights[1], r.models[0].weights[2]);
   EXPECT_EQ(r.models[2].weights[1], 0.0);
   int zero = 0;
-  for (const auto& s : r.village.scenarios) {
+  for (const auto& s : r.world.scenarios) {
     EXPECT_LE(r.Mean(s.name, "rabrl_uniform", true), r.Mean(s.name, "maxent", true)) << s.name;
     zero += r.Mean(s.name, "rabrl_uniform", true) == 0.0;
   }
   EXPECT_GE(zero, 2);
   // The training map has no mud cell but knows the class.
-  for (int i = 0; i < r.village.training.num_cells(); ++i)
-    ASSERT_NE(r.village.training.label(i), r.village.training.class_index("mud"));
+  for (int i = 0; i < r.world.training.num_cells(); ++i)
+    ASSERT_NE(r.world.training.label(i), r.world.training.class_index("mud"));
   EXPECT_EQ(r.runs.size(), 2u * 3u * 3u);
+}
+
+TEST(Experiment, GridworldIsThePapersFigureOne) {
+  ExperimentOptions o;
+  o.world = "gridworld";
+  o.runs = 2;
+  const ExperimentResult r = RunExperiment(o);
+  EXPECT_EQ(r.world.danger, "water");
+  const int water = r.world.training.class_index("water");
+  for (int i = 0; i < r.world.training.num_cells(); ++i) ASSERT_NE(r.world.training.label(i), water);
+  const int k = r.world.training.feature_index("water");
+  EXPECT_EQ(r.models[2].weights[k], 0.0);  // MaxEnt keeps w0
+  for (double w : r.models[0].weights) EXPECT_LE(r.models[0].weights[k], w);
+  EXPECT_LT(r.Mean("G1", "rabrl_uniform", true), r.Mean("G1", "maxent", true));
+  const Findings f = r.FindPattern();
+  EXPECT_TRUE(f.uniform_danger_lowest);
+  EXPECT_TRUE(f.maxent_danger_at_initial);
 }
 
 TEST(Experiment, OptionsValidate) {
@@ -63,8 +80,12 @@ TEST(Experiment, OptionsValidate) {
   EXPECT_FALSE(o.Validate(&e));
   EXPECT_THROW(MakeVillage(o.village), Error);
   o = ExperimentOptions{};
-  o.alpha = {2.0, 3.0};
+  o.world = "moon";
   EXPECT_FALSE(o.Validate(&e));
+  o = ExperimentOptions{};
+  o.alpha = {2.0, 3.0};  // the village has three features
+  EXPECT_NE(test::ErrorOf([&] { RunExperiment(o); }).find("one value per feature"),
+            std::string::npos);
 }
 
 TEST(Experiment, SameSeedSameResult) {

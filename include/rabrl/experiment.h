@@ -16,23 +16,24 @@
 namespace rabrl {
 
 struct ExperimentOptions {
+  std::string world = "village";  // or "gridworld" (the paper's Fig. 1)
   VillageOptions village;
   int runs = 5;
   std::vector<double> values = {-2, -1, 0, 1};  // W
   double beta = 0.3;
   double epsilon = 0.01;
-  std::vector<double> alpha = {2.0, 1.2, 4.0};  // Dirichlet: grass, mud, asphalt (prefers asphalt)
-  // The simulated human's "true" weights (grass, mud, asphalt): asphalt over grass.
-  std::vector<double> demonstrator_weights = {-1.0, -2.0, 1.0};
+  // Dirichlet alpha and the simulated human's "true" weights, one per feature; empty = the
+  // world's defaults (village: alpha (grass 2, mud 1.2, asphalt 4), weights (-1, -2, 1)).
+  std::vector<double> alpha;
+  std::vector<double> demonstrator_weights;
   double wobble_m = 0.35;        // lateral wobble of the driven path (std. dev., metres)
-  double label_noise = 0.02;     // fraction of training cells mislabelled (grass <-> asphalt)
+  double label_noise = 0.02;     // fraction of training cells given another terrain class
   double boundary_flip = 0.15;   // imperfect mapping of the test world
-  int blobs = 40;
+  int blobs = -1;  // random blobs per perturbed map; -1 = one per 4000 cells (40 on the village)
   double base_cost = 2.0;
   int maxent_iterations = 60;
   int threads = 0;
   std::uint64_t seed = 1;
-  std::string danger = "mud";
   bool Validate(std::string* error) const;
 };
 
@@ -58,8 +59,18 @@ struct Comparison {
   WelchResult test;
 };
 
+// The paper's pattern, as findings (never targets).
+struct Findings {
+  bool danger_highest_entropy = false;   // in both RABRL models
+  bool uniform_danger_lowest = false;    // RABRL uniform gives the danger the lowest weight
+  bool maxent_danger_at_initial = false;  // MaxEnt leaves it at exactly w0 = 0
+  bool risk_at_most_maxent = false;      // both RABRL models, every scenario
+  int zero_risk_scenarios = 0;           // scenarios where both RABRL models have mean risk 0
+};
+
 struct ExperimentResult {
-  Village village;
+  World world;
+  ExperimentOptions options;  // as run, world defaults filled in
   FeatureMap observed_training;  // what the learner saw (label noise)
   std::vector<Demonstration> demos;
   std::vector<LearnedModel> models;
@@ -68,6 +79,7 @@ struct ExperimentResult {
   double seconds_world = 0, seconds_demos = 0, seconds_likelihood = 0, seconds_planning = 0;
   // Mean of a metric over runs of (scenario, model).
   double Mean(const std::string& scenario, const std::string& model, bool risk) const;
+  Findings FindPattern() const;
 };
 
 ExperimentResult RunExperiment(const ExperimentOptions& options,
