@@ -127,6 +127,7 @@ void AddLearn(CLI::App& root) {
       j["map_vector"] = p.map_vector;
       j["mean_vector"] = p.mean_vector;
       j["solves"] = p.solves;
+      j["distinct_vectors"] = p.distinct_vectors;
       j["sweeps"] = p.sweeps;
       j["timings"]["likelihood_s"] = p.seconds_likelihood;
       j["timings"]["posterior_s"] = p.seconds_total;

@@ -70,10 +70,10 @@ void BM_Solve(benchmark::State& state) {
   state.SetLabel(SweepScheduleToString(sched));
 }
 BENCHMARK(BM_Solve)
-    ->ArgsProduct({{256, 512, 1024}, {static_cast<int>(SweepSchedule::kAlternating)}})
-    ->Args({256, static_cast<int>(SweepSchedule::kForward)})
+    ->ArgsProduct({{256, 512, 1024}, {static_cast<int>(SweepSchedule::kForward)}})
+    ->Args({256, static_cast<int>(SweepSchedule::kAlternating)})
     ->Args({256, static_cast<int>(SweepSchedule::kJacobi)})
-    ->Args({512, static_cast<int>(SweepSchedule::kForward)})
+    ->Args({512, static_cast<int>(SweepSchedule::kAlternating)})
     ->Unit(benchmark::kMillisecond);
 
 void BM_ExpKernel(benchmark::State& state) {
@@ -139,7 +139,7 @@ std::vector<Demonstration> FiveDemos(const Fixture& f, int n) {
 
 void BM_PosteriorWorkload(benchmark::State& state) {
   const int n = 512;
-  Fixture& f = Get(n, SweepSchedule::kAlternating);
+  Fixture& f = Get(n, SweepSchedule::kForward);
   static const auto demos = FiveDemos(f, n);
   PosteriorOptions o;
   o.prior = PriorKind::kFlat;  // all 64 vectors solved
@@ -147,6 +147,7 @@ void BM_PosteriorWorkload(benchmark::State& state) {
   Posterior p;
   for (auto _ : state) p = ComputePosterior(*f.model, demos, o);
   state.counters["solves"] = static_cast<double>(p.solves);
+  state.counters["vectors"] = static_cast<double>(p.vectors.size());
   state.counters["sweeps_per_solve"] = static_cast<double>(p.sweeps) / p.solves;
   state.SetLabel("batched, threads=" + std::to_string(o.threads));
 }
@@ -155,7 +156,7 @@ BENCHMARK(BM_PosteriorWorkload)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Itera
 void BM_PosteriorVectorByVector(benchmark::State& state) {
   // Baseline: no batching, each (vector, demonstration) solved on its own, one thread.
   const int n = 512;
-  Fixture& f = Get(n, SweepSchedule::kAlternating);
+  Fixture& f = Get(n, SweepSchedule::kForward);
   static const auto demos = FiveDemos(f, n);
   const RewardSpace space(f.map.feature_names(), {-2, -1, 0, 1});
   for (auto _ : state) {

@@ -178,6 +178,7 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     m.posterior = PosteriorFromLogTerms(space, lp, log_lik, o.epsilon);
     m.posterior.solves = batch.solves;
     m.posterior.sweeps = batch.sweeps;
+    m.posterior.distinct_vectors = batch.distinct_vectors;
     m.weights = m.posterior.selected;
     m.seconds = res.seconds_likelihood + Since(t1);
     res.models.push_back(m);

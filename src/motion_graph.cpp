@@ -1,5 +1,7 @@
 #include "rabrl/motion_graph.h"
 
+#include <set>
+
 #include "rabrl/error.h"
 #include "rabrl/planner.h"
 
@@ -37,6 +39,11 @@ MotionGraph MotionGraph::Build(const FeatureMap& map) {
     for (int k = 0; k < g.num_features; ++k)
       g.features[static_cast<std::size_t>(n) * g.num_features + k] =
           map.feature(k, g.cell_of_node[n]);
+  std::set<std::vector<double>> rows;
+  for (int n = 0; n < g.num_nodes(); ++n)
+    rows.emplace(g.features.begin() + static_cast<std::ptrdiff_t>(n) * g.num_features,
+                 g.features.begin() + static_cast<std::ptrdiff_t>(n + 1) * g.num_features);
+  for (const auto& r : rows) g.distinct_rows.insert(g.distinct_rows.end(), r.begin(), r.end());
   return g;
 }
 

@@ -140,6 +140,7 @@ Posterior ComputePosterior(const RobotModel& model, const std::vector<Demonstrat
   Posterior post = PosteriorFromLogTerms(space, std::move(log_prior), std::move(log_lik),
                                          options.epsilon);
   post.solves = batch.solves;
+  post.distinct_vectors = batch.distinct_vectors;
   post.sweeps = batch.sweeps;
   post.seconds_likelihood = std::chrono::duration<double>(t1 - t0).count();
   post.seconds_total =
@@ -174,7 +175,7 @@ std::string Posterior::FullReport() const {
   }
   o << "  MAP vector  " << FormatWeights(features, map_vector) << "\n";
   o << "  mean vector " << FormatWeights(features, mean_vector) << "\n";
-  o << "  " << solves << " solves, " << sweeps << " sweeps, likelihood " << seconds_likelihood
+  o << "  " << distinct_vectors << " distinct cost fields, " << solves << " solves, " << sweeps << " sweeps, likelihood " << seconds_likelihood
     << " s\n";
   return o.str();
 }

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <omp.h>
 
 #include "rabrl/error.h"
@@ -217,11 +218,36 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   std::vector<std::shared_ptr<const GoalOrder>> orders;
   for (int g : goals) orders.push_back(model.Order(g));
 
+  // The cost field of w is fixed by the costs of the distinct feature rows, kappa - w . phi: the
+  // same arithmetic the solver does per cell, so equal keys mean bit-identical solves.
+  const MotionGraph& graph = model.graph();
+  const int D = graph.num_features;
+  const std::size_t rows = graph.distinct_rows.size() / D;
+  std::map<std::vector<double>, std::size_t> first_with_key;
+  std::vector<std::size_t> reps, rep_of(ws.size());
+  for (std::size_t i = 0; i < ws.size(); ++i) {
+    if (static_cast<int>(ws[i].size()) != D)
+      throw Error("expected " + std::to_string(D) + " weights, got " + std::to_string(ws[i].size()));
+    std::vector<double> key(rows);
+    double r_max = -INFINITY;
+    for (std::size_t k = 0; k < rows; ++k) {
+      double s = 0.0;
+      for (int j = 0; j < D; ++j) s += ws[i][j] * graph.distinct_rows[k * D + j];
+      key[k] = s;
+      r_max = std::max(r_max, s);
+    }
+    const double kappa = r_max + model.options().base_cost;
+    for (auto& c : key) c = kappa - c;
+    const auto [it, inserted] = first_with_key.emplace(std::move(key), i);
+    if (inserted) reps.push_back(i);
+    rep_of[i] = it->second;
+  }
   BatchEvaluation out;
+  out.distinct_vectors = static_cast<long>(reps.size());
   out.log_likelihood.assign(ws.size(), std::vector<double>(demos.size(), 0.0));
   if (expected_counts)
     out.expected_features.assign(ws.size(), std::vector<std::vector<double>>(demos.size()));
-  const long tasks = static_cast<long>(ws.size() * goals.size());
+  const long tasks = static_cast<long>(reps.size() * goals.size());
   std::atomic<long> done{0}, sweeps{0};
   std::string error;
   std::mutex error_mutex;
@@ -231,7 +257,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     SoftValues sv;
 #pragma omp for schedule(dynamic, 1)
     for (long t = 0; t < tasks; ++t) {
-      const std::size_t i = t / goals.size(), gi = t % goals.size();
+      const std::size_t i = reps[t / goals.size()], gi = t % goals.size();
       try {
         model.solver().Solve(orders[gi], ws[i], &sv);
         sweeps += sv.summary.sweeps;
@@ -249,6 +275,11 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     }
   }
   if (!error.empty()) throw Error(error);
+  for (std::size_t i = 0; i < ws.size(); ++i)
+    if (rep_of[i] != i) {
+      out.log_likelihood[i] = out.log_likelihood[rep_of[i]];
+      if (expected_counts) out.expected_features[i] = out.expected_features[rep_of[i]];
+    }
   if (progress) progress(tasks, tasks);
   out.solves = tasks;
   out.sweeps = sweeps;

@@ -172,4 +172,23 @@ TEST(RobotModel, BatchedAndSingleSolvesAgree) {
     }
 }
 
+TEST(RobotModel, EquivalentVectorsShareOneSolve) {
+  // No mud on the map: vectors equal up to a shift, or differing only in mud, are one model.
+  const FeatureMap m = test::CharMap({"..g...", ".##g..", "g..g..", "...#.."});
+  const RobotModel model(m, SolverOptions{});
+  const std::vector<Demonstration> demos = {
+      Demo(m, {{0, 3}, {1, 2}, {2, 2}, {3, 2}, {4, 1}, {5, 0}}), Demo(m, {{5, 3}, {4, 3}, {4, 2}, {3, 2}})};
+  const std::vector<std::vector<double>> ws = {
+      {-2, -1, 0}, {-1, 0, 1}, {-2, 1, 0}, {0, 0, 0}, {1, 1, 1}, {1, -2, -1}};
+  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, true, 2);
+  EXPECT_EQ(batch.distinct_vectors, 3);
+  EXPECT_EQ(batch.solves, 3 * 2);
+  for (std::size_t i = 0; i < ws.size(); ++i)
+    for (std::size_t j = 0; j < demos.size(); ++j) {
+      const DemoEvaluation ev = model.Evaluate(ws[i], demos[j]);
+      EXPECT_EQ(batch.log_likelihood[i][j], ev.log_likelihood) << i << " " << j;
+      EXPECT_EQ(batch.expected_features[i][j], ev.expected_feature_counts) << i << " " << j;
+    }
+}
+
 }  // namespace rabrl

@@ -19,6 +19,7 @@ struct MotionGraph {
   std::vector<int> targets;          // edge -> target node
   std::vector<std::uint8_t> diagonal;  // edge -> 1 for a diagonal (length sqrt 2)
   std::vector<double> features;      // node-major phi: features[node * D + k]
+  std::vector<double> distinct_rows;  // the distinct phi(s) of the nodes, row-major (D each)
 
   int num_nodes() const { return static_cast<int>(cell_of_node.size()); }
   int num_edges() const { return static_cast<int>(targets.size()); }

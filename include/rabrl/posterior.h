@@ -56,6 +56,7 @@ struct Posterior {
   std::vector<FeatureUncertainty> uncertainty;
   std::vector<double> selected, map_vector, mean_vector;
   double seconds_likelihood = 0.0, seconds_total = 0.0;
+  long distinct_vectors = 0;  // distinct cost fields actually solved (robot_model.h)
   long solves = 0, sweeps = 0;
   std::string BriefReport() const;
   std::string FullReport() const;

@@ -79,9 +79,14 @@ class RobotModel {
 // The posterior's workload: every demonstration under every reward vector, solving once per
 // (vector, distinct goal), vectors spread over threads. log_likelihood[i][j] = log P(xi_j | w_i);
 // with `expected_counts`, mu_w(start_j, goal_j) too (for the paper's Eq. 10).
+//
+// Vectors whose move costs agree bit for bit on every cell (on a label map: vectors equal up to
+// a common shift, or differing only in a feature without cells) have identical soft values,
+// likelihoods and expected counts; they are solved once (`distinct_vectors`).
 struct BatchEvaluation {
   std::vector<std::vector<double>> log_likelihood;
   std::vector<std::vector<std::vector<double>>> expected_features;
+  long distinct_vectors = 0;
   long solves = 0;
   long sweeps = 0;
 };

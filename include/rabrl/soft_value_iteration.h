@@ -14,8 +14,8 @@
 // grows past 1e150 the reference is re-based (V0 <- V0 - log u, u <- 1).
 //
 // Order. Cells are swept in order of geometric (unit-cost) distance from the goal, computed once
-// per goal and shared by every reward vector; kAlternating sweeps that order forward and
-// backward (Gauss-Seidel), kForward forward only, kJacobi is plain value iteration.
+// per goal and shared by every reward vector; kForward (default) sweeps that order outward from
+// the goal (Gauss-Seidel), kAlternating outward then inward, kJacobi is plain value iteration.
 //
 // Stopping rule. From u = 1 the iterates increase monotonically to the fixed point. After each
 // sweep the residual r_k = max_s |Delta V(s)| and the contraction estimate q = sqrt(r_k/r_{k-2})
@@ -39,7 +39,9 @@ struct SolverOptions {
   double base_cost = 2.0;    // b: the most preferred terrain costs b per cell length
   double tolerance = 1e-6;   // error bound on V at every cell, in nats
   int max_sweeps = 20000;
-  SweepSchedule schedule = SweepSchedule::kAlternating;
+  // kForward: measured 1.3-1.5x fewer sweeps than kAlternating on random terrain
+  // (docs/benchmarks.md).
+  SweepSchedule schedule = SweepSchedule::kForward;
   // Returns false and says why when an option is out of range.
   bool Validate(std::string* error) const;
 };
