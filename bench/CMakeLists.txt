@@ -6,3 +6,6 @@ foreach(b bench_planner bench_solver)
     target_compile_definitions(${b} PRIVATE RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared/data")
   endif()
 endforeach()
+
+add_executable(solve_map solve_map.cpp)
+target_link_libraries(solve_map PRIVATE rabrl_io)

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# `make bench`: every benchmark behind docs/benchmarks.md (takes about ten minutes on 2 cores).
+set -euo pipefail
+BUILD=${1:-build}
+"$BUILD/bench/bench_planner"
+"$BUILD/bench/bench_solver"
+/usr/bin/python3 bench/reference/compare.py "$BUILD" 128 256 512
+"$BUILD/rabrl" reproduce --out out/bench-reproduce --quiet | sed -n '/## Timings/,$p'
