@@ -24,17 +24,21 @@ Progress::Progress(std::string label)
     : label_(std::move(label)), enabled_(!globals().quiet && ::isatty(2)) {}
 
 Progress::~Progress() {
-  if (enabled_ && last_ >= 0) std::fprintf(stderr, "\n");
+  if (enabled_ && last_ >= 0 && !finished_) std::fprintf(stderr, "\n");
 }
 
 void Progress::operator()(std::size_t done, std::size_t total) {
-  if (!enabled_ || total == 0) return;
+  if (!enabled_ || total == 0 || finished_) return;
   const int pct = static_cast<int>(100 * done / total);
   if (pct == last_) return;
   last_ = pct;
   const int width = 30, fill = pct * width / 100;
   std::fprintf(stderr, "\r%s [%s%s] %3d%% (%zu/%zu)", label_.c_str(), std::string(fill, '#').c_str(),
                std::string(width - fill, '.').c_str(), pct, done, total);
+  if (done >= total) {
+    std::fprintf(stderr, "\n");  // end the bar before the results are printed
+    finished_ = true;
+  }
   std::fflush(stderr);
 }
 

@@ -34,6 +34,7 @@ class Progress {
   std::string label_;
   bool enabled_;
   int last_ = -1;
+  bool finished_ = false;
 };
 
 // Messages for people go to stderr unless --quiet.
