@@ -52,6 +52,22 @@ TEST(MapIo, LayeredMapRoundTrip) {
   EXPECT_DOUBLE_EQ(r.origin().x, 1.0);
 }
 
+TEST(MapIo, LayerImagesMustAgreeInSize) {
+  const std::string dir = test::TempDir("map_layer_sizes");
+  io::WriteMap(FeatureMap(3, 2, 1.0, {}, {"a"}), dir + "/small");
+  io::WriteMap(FeatureMap(4, 2, 1.0, {}, {"b"}), dir + "/wide");
+  WriteFile(dir + "/m.yaml",
+            "resolution: 1\norigin: [0, 0, 0]\nlayers:\n  - {name: a, image: small_a.png}\n"
+            "  - {name: b, image: wide_b.png}\n");
+  EXPECT_NE(ErrorOf([&] { io::ReadMap(dir + "/m.yaml"); }).find("wide_b.png: layer image size"),
+            std::string::npos);
+  WriteFile(dir + "/o.yaml",
+            "resolution: 1\norigin: [0, 0, 0]\nlayers:\n  - {name: a, image: small_a.png}\n"
+            "obstacles: wide_obstacles.png\n");
+  EXPECT_NE(ErrorOf([&] { io::ReadMap(dir + "/o.yaml"); }).find("obstacle image size"),
+            std::string::npos);
+}
+
 TEST(MapIo, UnknownColourNamesFileAndPixel) {
   const std::string dir = test::TempDir("map_badcolor");
   io::WriteMap(test::CharMap({"g.", ".."}), dir + "/m");
@@ -91,6 +107,12 @@ TEST(MapIo, RugdLegend) {
   EXPECT_EQ(r.num_features(), 3);
   EXPECT_TRUE(r.is_obstacle(r.index(0, 1)));
   EXPECT_EQ(r.label(r.index(1, 1)), r.class_index("mud"));
+  WriteFile(dir + "/m2.yaml",
+            "image: m.png\nresolution: 1\norigin: [0, 0, 0]\nlegend: legend.txt\n"
+            "obstacle_classes: [wall]\n");
+  const std::string e = ErrorOf([&] { io::ReadMap(dir + "/m2.yaml"); });
+  EXPECT_NE(e.find("m2.yaml:5"), std::string::npos) << e;
+  EXPECT_NE(e.find("'wall' is not in the legend"), std::string::npos) << e;
   WriteFile(dir + "/bad.txt", "1 grass 0 128\n");
   EXPECT_NE(ErrorOf([&] { io::ReadColorLegend(dir + "/bad.txt"); }).find("bad.txt:1"),
             std::string::npos);
