@@ -13,6 +13,9 @@ option(RABRL_BUILD_TESTS "Build the tests" ON)
 option(RABRL_BUILD_BENCH "Build the benchmarks" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# No implicit fused multiply-adds: the lane-batched solver is bit for bit equal to single solves
+# only if every lane rounds like the scalar code, on any CPU and with any -march.
+add_compile_options(-ffp-contract=off)
 if(RABRL_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -66,7 +66,8 @@ void BM_Solve(benchmark::State& state) {
     updates += static_cast<long>(sv.summary.sweeps) * order->size();
   }
   state.counters["sweeps"] = sv.summary.sweeps;
-  state.counters["cell_updates_per_s"] = benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+  state.counters["cell_updates_per_s"] =
+      benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
   state.SetLabel(SweepScheduleToString(sched));
 }
 BENCHMARK(BM_Solve)
@@ -75,6 +76,31 @@ BENCHMARK(BM_Solve)
     ->Args({256, static_cast<int>(SweepSchedule::kJacobi)})
     ->Args({512, static_cast<int>(SweepSchedule::kAlternating)})
     ->Unit(benchmark::kMillisecond);
+
+void BM_SolveBatch(benchmark::State& state) {
+  // kBatchLanes reward vectors toward one goal in SIMD lanes; time per vector.
+  const int n = static_cast<int>(state.range(0));
+  Fixture& f = Get(n, SweepSchedule::kForward);
+  const int goal = f.map.index(n / 2, n / 2);
+  auto order = f.model->Order(goal);
+  std::vector<std::vector<double>> ws;
+  for (int k = 0; k < SoftValueSolver::kBatchLanes; ++k)
+    ws.push_back({-1.0 - 0.05 * k, -2.0 + 0.1 * k, 0.5});
+  std::vector<SoftValues> svs;
+  long updates = 0, sweeps = 0;
+  for (auto _ : state) {
+    f.model->solver().SolveBatch(order, ws, &svs);
+    for (const auto& sv : svs) sweeps += sv.summary.sweeps;
+    updates += static_cast<long>(svs[0].summary.sweeps) * order->size() * svs.size();
+  }
+  state.counters["mean_sweeps"] = static_cast<double>(sweeps) / (state.iterations() * svs.size());
+  state.counters["ms_per_vector"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * svs.size()),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["cell_updates_per_s"] =
+      benchmark::Counter(static_cast<double>(updates), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SolveBatch)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
 
 void BM_ExpKernel(benchmark::State& state) {
   std::vector<double> x(1 << 16), y(x.size());
@@ -162,7 +188,8 @@ void BM_PosteriorVectorByVector(benchmark::State& state) {
   for (auto _ : state) {
     double s = 0.0;
     for (long i = 0; i < space.size(); ++i)
-      for (const auto& d : demos) s += f.model->LogLikelihood(f.model->Solve(space.vector(i), d.goal()), d);
+      for (const auto& d : demos)
+        s += f.model->LogLikelihood(f.model->Solve(space.vector(i), d.goal()), d);
     benchmark::DoNotOptimize(s);
   }
   state.SetLabel("vector by vector, 1 thread");

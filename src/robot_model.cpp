@@ -1,11 +1,12 @@
 #include "rabrl/robot_model.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
 #include <map>
-#include <omp.h>
 
 #include "rabrl/error.h"
 
@@ -130,7 +131,8 @@ double RobotModel::PathCost(const std::vector<double>& w, double kappa,
   // C_w(xi) = sum over moves of l (kappa - r(s')); r only on the path's cells.
   double c = 0.0;
   for (std::size_t k = 1; k < cells.size(); ++k) {
-    const double* phi = &graph_.features[static_cast<std::size_t>(node(cells[k])) * graph_.num_features];
+    const double* phi =
+        &graph_.features[static_cast<std::size_t>(node(cells[k])) * graph_.num_features];
     double r = 0.0;
     for (int j = 0; j < graph_.num_features; ++j) r += w[j] * phi[j];
     c += StepLength(map_.cell(cells[k - 1]), map_.cell(cells[k])) * (kappa - r);
@@ -169,9 +171,9 @@ DemoEvaluation RobotModel::Evaluate(const SoftValues& sv, const Demonstration& d
   const int D = graph_.num_features;
   ev.gradient.resize(D);
   for (int k = 0; k < D; ++k)
-    ev.gradient[k] = ev.feature_counts[k] - ev.expected_feature_counts[k] -
-                     (ev.length - ev.expected_length) *
-                         graph_.features[static_cast<std::size_t>(star) * D + k];
+    ev.gradient[k] =
+        ev.feature_counts[k] - ev.expected_feature_counts[k] -
+        (ev.length - ev.expected_length) * graph_.features[static_cast<std::size_t>(star) * D + k];
   return ev;
 }
 
@@ -227,7 +229,8 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   std::vector<std::size_t> reps, rep_of(ws.size());
   for (std::size_t i = 0; i < ws.size(); ++i) {
     if (static_cast<int>(ws[i].size()) != D)
-      throw Error("expected " + std::to_string(D) + " weights, got " + std::to_string(ws[i].size()));
+      throw Error("expected " + std::to_string(D) + " weights, got " +
+                  std::to_string(ws[i].size()));
     std::vector<double> key(rows);
     double r_max = -INFINITY;
     for (std::size_t k = 0; k < rows; ++k) {
@@ -247,31 +250,44 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   out.log_likelihood.assign(ws.size(), std::vector<double>(demos.size(), 0.0));
   if (expected_counts)
     out.expected_features.assign(ws.size(), std::vector<std::vector<double>>(demos.size()));
-  const long tasks = static_cast<long>(reps.size() * goals.size());
+  // Tasks: (goal, chunk of up to kBatchLanes distinct vectors), each one lane-batched solve.
+  const std::size_t lanes = SoftValueSolver::kBatchLanes;
+  const std::size_t chunks = (reps.size() + lanes - 1) / lanes;
+  const long tasks = static_cast<long>(chunks * goals.size());
+  const long units = static_cast<long>(reps.size() * goals.size());
   std::atomic<long> done{0}, sweeps{0};
   std::string error;
   std::mutex error_mutex;
   if (threads <= 0) threads = omp_get_max_threads();
 #pragma omp parallel num_threads(threads)
   {
-    SoftValues sv;
+    std::vector<SoftValues> svs;
+    std::vector<std::vector<double>> chunk_ws;
 #pragma omp for schedule(dynamic, 1)
     for (long t = 0; t < tasks; ++t) {
-      const std::size_t i = reps[t / goals.size()], gi = t % goals.size();
+      const std::size_t c = t / goals.size(), gi = t % goals.size();
+      const std::size_t first = c * lanes, last = std::min(reps.size(), first + lanes);
       try {
-        model.solver().Solve(orders[gi], ws[i], &sv);
-        sweeps += sv.summary.sweeps;
-        for (int j : by_goal[gi]) {
-          out.log_likelihood[i][j] = model.LogLikelihood(sv, demos[j]);
-          if (expected_counts)
-            out.expected_features[i][j] = model.ExpectedVisits(sv, demos[j].start()).expected_features;
+        chunk_ws.clear();
+        for (std::size_t k = first; k < last; ++k) chunk_ws.push_back(ws[reps[k]]);
+        model.solver().SolveBatch(orders[gi], chunk_ws, &svs);
+        for (std::size_t k = first; k < last; ++k) {
+          const std::size_t i = reps[k];
+          const SoftValues& sv = svs[k - first];
+          sweeps += sv.summary.sweeps;
+          for (int j : by_goal[gi]) {
+            out.log_likelihood[i][j] = model.LogLikelihood(sv, demos[j]);
+            if (expected_counts)
+              out.expected_features[i][j] =
+                  model.ExpectedVisits(sv, demos[j].start()).expected_features;
+          }
         }
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (error.empty()) error = e.what();
       }
-      const long d = ++done;
-      if (progress && omp_get_thread_num() == 0) progress(d, tasks);
+      const long d = (done += static_cast<long>(last - first));
+      if (progress && omp_get_thread_num() == 0) progress(d, units);
     }
   }
   if (!error.empty()) throw Error(error);
@@ -280,8 +296,8 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
       out.log_likelihood[i] = out.log_likelihood[rep_of[i]];
       if (expected_counts) out.expected_features[i] = out.expected_features[rep_of[i]];
     }
-  if (progress) progress(tasks, tasks);
-  out.solves = tasks;
+  if (progress) progress(units, units);
+  out.solves = units;
   out.sweeps = sweeps;
   return out;
 }

@@ -18,9 +18,12 @@ const double kSqrt2 = std::sqrt(2.0);
 
 const char* SweepScheduleToString(SweepSchedule s) {
   switch (s) {
-    case SweepSchedule::kAlternating: return "alternating";
-    case SweepSchedule::kForward: return "forward";
-    case SweepSchedule::kJacobi: return "jacobi";
+    case SweepSchedule::kAlternating:
+      return "alternating";
+    case SweepSchedule::kForward:
+      return "forward";
+    case SweepSchedule::kJacobi:
+      return "jacobi";
   }
   return "?";
 }
@@ -42,6 +45,8 @@ bool SolverOptions::Validate(std::string* error) const {
   if (!(base_cost > 0.0) || !std::isfinite(base_cost)) return fail("base_cost must be > 0");
   if (!(tolerance > 0.0) || !std::isfinite(tolerance)) return fail("tolerance must be > 0");
   if (max_sweeps < 1) return fail("max_sweeps must be >= 1");
+  if (!(rebase_threshold >= 1e3 && rebase_threshold <= 1e300))
+    return fail("rebase_threshold must be in [1e3, 1e300]");
   return true;
 }
 
@@ -58,7 +63,10 @@ std::string SolveSummary::FullReport() const {
     << "  last residual   " << residual << " nats\n"
     << "  contraction q   " << contraction << "\n"
     << "  rebases         " << rebases << "\n"
-    << "  row-sum bound   " << row_sum_bound << (row_sum_bound < 1 ? " (< 1: convergence guaranteed)" : " (>= 1: convergence not guaranteed a priori)") << "\n";
+    << "  row-sum bound   " << row_sum_bound
+    << (row_sum_bound < 1 ? " (< 1: convergence guaranteed)"
+                          : " (>= 1: convergence not guaranteed a priori)")
+    << "\n";
   return o.str();
 }
 
@@ -67,8 +75,10 @@ std::string FormatWeights(const std::vector<std::string>& names, const std::vect
   o << "(";
   for (std::size_t k = 0; k < w.size(); ++k) {
     if (k) o << ", ";
-    if (k < names.size()) o << names[k];
-    else o << 'w' << k;
+    if (k < names.size())
+      o << names[k];
+    else
+      o << 'w' << k;
     o << '=' << w[k];
   }
   o << ")";
@@ -141,140 +151,236 @@ double SoftValueSolver::Kappa(const std::vector<double>& r) const {
   return m + options_.base_cost;
 }
 
-void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order_ptr,
-                            const std::vector<double>& weights, SoftValues* out) const {
+namespace {
+
+[[noreturn]] void ThrowDiverged(const MotionGraph& graph, const std::vector<double>& w, double b,
+                                const std::string& detail) {
+  throw Error("soft value iteration diverged for w = " + FormatWeights(graph.feature_names, w) +
+              " with base cost " + std::to_string(b) + detail +
+              ": the partition function is infinite (raise --base-cost)");
+}
+
+// The solver for up to L reward vectors toward one goal at once. Lane l of every per-position
+// and per-edge array holds vector l (index * L + l), so the inner loop runs over lanes with
+// unit stride and the compiler vectorizes it; L independent dependency chains hide the
+// latency of the in-place Gauss-Seidel update. Every lane does exactly the arithmetic of a
+// solve on its own (L = 1), in the same order, and stops being updated when it converges, so
+// batched and single results are bit for bit equal.
+template <int L>
+void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
+                const std::shared_ptr<const GoalOrder>& order_ptr,
+                const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs) {
   const GoalOrder& o = *order_ptr;
   const int n = o.size();
   const int m = static_cast<int>(o.targets.size());
-  const std::vector<double> r_node = graph_.Rewards(weights);
-  out->order = order_ptr;
-  out->weights = weights;
-  out->kappa = Kappa(r_node);
-  out->summary = SolveSummary{};
-  SolveSummary& sum = out->summary;
-  const double b = options_.base_cost;
-  sum.row_sum_bound = 4.0 * std::exp(-b) + 4.0 * std::exp(-kSqrt2 * b);
+  const int count = static_cast<int>(ws.size());
+  const double b = options.base_cost;
+  const std::size_t nl = static_cast<std::size_t>(n) * L, ml = static_cast<std::size_t>(m) * L;
 
-  // Cost of entering each position per unit length: kappa - r >= b.
-  std::vector<double> unit_cost(n);
-  for (int p = 0; p < n; ++p) unit_cost[p] = out->kappa - r_node[o.node_of_pos[p]];
-
-  // V0: one forward pass of the soft Bellman equation restricted to earlier neighbours, i.e.
+  // Per lane: kappa, the cost of entering each position per unit length (kappa - r >= b), and
+  // V0, one forward pass of the soft Bellman equation restricted to earlier neighbours, i.e.
   // the soft value over paths that approach the goal monotonically in the order. It bounds V
   // from above (fewer paths) and already carries most of the path entropy, so the sweeps start
   // close to the fixed point. Every position > 0 has an earlier neighbour (its Dijkstra parent).
-  auto& v0 = out->reference;
-  v0.assign(n, 0.0);
-  double x[8];
-  for (int p = 1; p < n; ++p) {
-    double best = kInf;
-    int k = 0;
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-      const int t = o.targets[e];
-      if (t < p) {
-        x[k] = (o.diagonal[e] ? kSqrt2 : 1.0) * unit_cost[t] + v0[t];
-        best = std::min(best, x[k++]);
-      }
-    }
-    double z = 0.0;
-    for (int j = 0; j < k; ++j) z += std::exp(best - x[j]);
-    v0[p] = best - std::log(z);
-  }
-  auto& g = out->edge_weight;
-  g.resize(m);
-  auto compute_g = [&] {
-    for (int e = o.offsets[0]; e < o.offsets[1]; ++e) g[e] = -1e300;  // goal absorbs
-    for (int p = 1; p < n; ++p)
+  // Unused lanes (count < L) repeat lane 0 and are never updated.
+  // Per-thread buffers, reused across solves: at 512^2 the edge weights alone are 100 MB for
+  // 8 lanes, and fresh allocations cost more in page faults than the arithmetic.
+  struct Workspace {
+    std::vector<double> uc, v0, g, tmp, u, u_next;
+  };
+  thread_local Workspace ws_buf;
+  std::vector<double>&uc = ws_buf.uc, &v0 = ws_buf.v0, &g = ws_buf.g, &tmp = ws_buf.tmp,
+  &u = ws_buf.u, &u_next = ws_buf.u_next;
+  uc.resize(nl);
+  v0.assign(nl, 0.0);
+  double kappa[L];
+  for (int l = 0; l < L; ++l) {
+    const std::vector<double> r_node = graph.Rewards(*ws[l < count ? l : 0]);
+    double r_max = -kInf;
+    for (double v : r_node) r_max = std::max(r_max, v);
+    kappa[l] = r_max + b;
+    for (int p = 0; p < n; ++p) uc[p * L + l] = kappa[l] - r_node[o.node_of_pos[p]];
+    double x[8];
+    for (int p = 1; p < n; ++p) {
+      double best = kInf;
+      int k = 0;
       for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
         const int t = o.targets[e];
-        g[e] = v0[p] - (o.diagonal[e] ? kSqrt2 : 1.0) * unit_cost[t] - v0[t];
-      }
-    ExpArray(g.data(), g.data(), g.size());
-  };
-  compute_g();
-
-  auto& u = out->scale;
-  u.assign(n, 1.0);
-  std::vector<double> u_next;
-  if (options_.schedule == SweepSchedule::kJacobi) u_next.assign(n, 1.0);
-  double r1 = kInf, r2 = kInf;  // residuals of the previous two sweeps
-  int stalled = 0;
-  for (int sweep = 1; sweep <= options_.max_sweeps; ++sweep) {
-    double res = 0.0, umax = 1.0;
-    bool finite = true;
-    auto update = [&](int p, const std::vector<double>& src, std::vector<double>& dst) {
-      double s = 0.0;
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) s += g[e] * src[o.targets[e]];
-      finite &= std::isfinite(s) && s > 0.0;
-      const double d = (s - dst[p]) / dst[p];
-      // |log(1 + d)| <= d for d >= 0 and <= -d / (1 + d) for d < 0.
-      res = std::max(res, d >= 0 ? d : -d / (1.0 + d));
-      umax = std::max(umax, s);
-      dst[p] = s;
-    };
-    if (options_.schedule == SweepSchedule::kJacobi) {
-      u_next[0] = 1.0;
-      for (int p = 1; p < n; ++p) {
-        u_next[p] = u[p];
-        update(p, u, u_next);
-      }
-      u.swap(u_next);
-    } else if (options_.schedule == SweepSchedule::kForward || sweep % 2 == 1) {
-      for (int p = 1; p < n; ++p) update(p, u, u);
-    } else {
-      for (int p = n - 1; p >= 1; --p) update(p, u, u);
-    }
-    sum.sweeps = sweep;
-    sum.residual = res;
-    if (!finite || !std::isfinite(res) || !std::isfinite(umax))
-      throw Error("soft value iteration diverged for w = " +
-                  FormatWeights(graph_.feature_names, weights) + " with base cost " +
-                  std::to_string(b) + ": the partition function is infinite (raise --base-cost)");
-    if (res == 0.0) {
-      sum.converged = true;
-      sum.error_bound = 0.0;
-      break;
-    }
-    if (sweep >= 3) {
-      const double q = std::sqrt(res / r2);
-      sum.contraction = q;
-      // Trust the geometric estimate only once the updates are small (linear regime).
-      if (q < 1.0 && res < 1e-3) {
-        sum.error_bound = res * q / (1.0 - q);
-        if (sum.error_bound <= options_.tolerance) {
-          sum.converged = true;
-          break;
+        if (t < p) {
+          x[k] = (o.diagonal[e] ? kSqrt2 : 1.0) * uc[t * L + l] + v0[t * L + l];
+          best = std::min(best, x[k++]);
         }
       }
-      stalled = (q >= 0.9999) ? stalled + 1 : 0;
-      if (stalled >= 30 && res > 1e-3)
-        throw Error("soft value iteration diverged for w = " +
-                    FormatWeights(graph_.feature_names, weights) + " with base cost " +
-                    std::to_string(b) + " (residual " + std::to_string(res) +
-                    " nats not shrinking after " + std::to_string(sweep) +
-                    " sweeps: the partition function is infinite; raise --base-cost)");
-    }
-    r2 = r1;
-    r1 = res;
-    if (umax > 1e150) {  // re-base: V0 <- V0 - log u, u <- 1
-      for (int p = 1; p < n; ++p) v0[p] -= std::log(u[p]);
-      std::fill(u.begin(), u.end(), 1.0);
-      if (!u_next.empty()) std::fill(u_next.begin(), u_next.end(), 1.0);
-      compute_g();
-      ++sum.rebases;
+      double z = 0.0;
+      for (int j = 0; j < k; ++j) z += std::exp(best - x[j]);
+      v0[p * L + l] = best - std::log(z);
     }
   }
-  if (!sum.converged)
-    throw Error("soft value iteration did not converge for w = " +
-                FormatWeights(graph_.feature_names, weights) + " in " +
-                std::to_string(options_.max_sweeps) + " sweeps (residual " +
-                std::to_string(sum.residual) + " nats); raise --base-cost");
-  auto& norm = out->policy_norm;
-  norm.assign(n, 1.0);
-  for (int p = 1; p < n; ++p) {
-    double z = 0.0;
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) z += g[e] * u[o.targets[e]];
-    norm[p] = z;
+
+  // g(p, e) = exp(V0(p) - c(p, e) - V0(t)) for lane l; the goal's own row is absorbing.
+  g.resize(ml);
+  auto exponent = [&](int p, int e, int l) {
+    const int t = o.targets[e];
+    return v0[p * L + l] - (o.diagonal[e] ? kSqrt2 : 1.0) * uc[t * L + l] - v0[t * L + l];
+  };
+  for (int e = o.offsets[0] * L; e < o.offsets[1] * L; ++e) g[e] = -1e300;
+  for (int p = 1; p < n; ++p)
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)
+      for (int l = 0; l < L; ++l) g[e * L + l] = exponent(p, e, l);
+  ExpArray(g.data(), g.data(), g.size());  // elementwise: each lane's bits as if alone
+  auto rebase_lane = [&](int l, std::vector<double>& u) {
+    for (int p = 1; p < n; ++p) v0[p * L + l] -= std::log(u[p * L + l]);
+    for (int p = 0; p < n; ++p) u[p * L + l] = 1.0;
+    tmp.resize(m);
+    for (int e = 0; e < o.offsets[1]; ++e) tmp[e] = -1e300;
+    for (int p = 1; p < n; ++p)
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) tmp[e] = exponent(p, e, l);
+    ExpArray(tmp.data(), tmp.data(), tmp.size());
+    for (int e = 0; e < m; ++e) g[e * L + l] = tmp[e];
+  };
+
+  u.assign(nl, 1.0);
+  const bool jacobi = options.schedule == SweepSchedule::kJacobi;
+  if (jacobi) u_next.assign(nl, 1.0);
+  SolveSummary sum[L];
+  double r1[L], r2[L], active[L];
+  int stalled[L];
+  for (int l = 0; l < L; ++l) {
+    sum[l].row_sum_bound = 4.0 * std::exp(-b) + 4.0 * std::exp(-kSqrt2 * b);
+    r1[l] = r2[l] = kInf;
+    stalled[l] = 0;
+    active[l] = l < count ? 1.0 : 0.0;
+  }
+  int remaining = count;
+  for (int sweep = 1; sweep <= options.max_sweeps && remaining > 0; ++sweep) {
+    // Per lane: max relative change (a bound on |Delta V|), max u, min u and a running sum
+    // that turns NaN or inf anywhere into a non-finite total. Written branch-free so that the
+    // lane loops vectorize.
+    double res[L], umax[L];
+    for (int l = 0; l < L; ++l) res[l] = umax[l] = 0.0;
+    auto update = [&](int p, const double* src, double* dst) {
+      double s[L];
+      for (int l = 0; l < L; ++l) s[l] = 0.0;
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+        const double* ge = &g[static_cast<std::size_t>(e) * L];
+        const double* ut = &src[static_cast<std::size_t>(o.targets[e]) * L];
+        for (int l = 0; l < L; ++l) s[l] += ge[l] * ut[l];
+      }
+      double* up = &dst[static_cast<std::size_t>(p) * L];
+      for (int l = 0; l < L; ++l) {
+        // |log(s / u)| <= |s - u| / min(s, u). A NaN or inf anywhere makes res or umax inf.
+        res[l] = std::max(res[l], std::abs(s[l] - up[l]) / std::min(s[l], up[l]));
+        umax[l] = std::max(umax[l], s[l]);
+        up[l] = active[l] != 0.0 ? s[l] : up[l];
+      }
+    };
+    if (jacobi) {
+      for (int l = 0; l < L; ++l) u_next[l] = 1.0;
+      for (int p = 1; p < n; ++p) {
+        for (int l = 0; l < L; ++l) u_next[p * L + l] = u[p * L + l];
+        update(p, u.data(), u_next.data());
+      }
+      u.swap(u_next);
+    } else if (options.schedule == SweepSchedule::kForward || sweep % 2 == 1) {
+      for (int p = 1; p < n; ++p) update(p, u.data(), u.data());
+    } else {
+      for (int p = n - 1; p >= 1; --p) update(p, u.data(), u.data());
+    }
+    for (int l = 0; l < count; ++l) {
+      if (active[l] == 0.0) continue;
+      SolveSummary& sl = sum[l];
+      sl.sweeps = sweep;
+      sl.residual = res[l];
+      if (!std::isfinite(res[l]) || !std::isfinite(umax[l])) ThrowDiverged(graph, *ws[l], b, "");
+      bool done = false;
+      if (res[l] == 0.0) {
+        sl.error_bound = 0.0;
+        done = true;
+      } else if (sweep >= 3) {
+        const double q = std::sqrt(res[l] / r2[l]);
+        sl.contraction = q;
+        // Trust the geometric estimate only once the updates are small (linear regime).
+        if (q < 1.0 && res[l] < 1e-3) {
+          sl.error_bound = res[l] * q / (1.0 - q);
+          done = sl.error_bound <= options.tolerance;
+        }
+        stalled[l] = (q >= 0.9999) ? stalled[l] + 1 : 0;
+        if (!done && stalled[l] >= 30 && res[l] > 1e-3)
+          ThrowDiverged(graph, *ws[l], b,
+                        " (residual " + std::to_string(res[l]) + " nats not shrinking after " +
+                            std::to_string(sweep) + " sweeps)");
+      }
+      if (done) {
+        sl.converged = true;
+        active[l] = 0.0;
+        --remaining;
+        continue;
+      }
+      r2[l] = r1[l];
+      r1[l] = res[l];
+      if (umax[l] > options.rebase_threshold) {  // re-base: V0 <- V0 - log u, u <- 1
+        rebase_lane(l, u);
+        if (jacobi)
+          for (int p = 0; p < n; ++p) u_next[p * L + l] = 1.0;
+        ++sl.rebases;
+      }
+    }
+  }
+  for (int l = 0; l < count; ++l)
+    if (!sum[l].converged)
+      throw Error("soft value iteration did not converge for w = " +
+                  FormatWeights(graph.feature_names, *ws[l]) + " in " +
+                  std::to_string(options.max_sweeps) + " sweeps (residual " +
+                  std::to_string(sum[l].residual) + " nats); raise --base-cost");
+
+  for (int l = 0; l < count; ++l) {
+    SoftValues& out = *outs[l];
+    out.order = order_ptr;
+    out.weights = *ws[l];
+    out.kappa = kappa[l];
+    out.summary = sum[l];
+    out.reference.resize(n);
+    out.scale.resize(n);
+    out.edge_weight.resize(m);
+    for (int p = 0; p < n; ++p) {
+      out.reference[p] = v0[p * L + l];
+      out.scale[p] = u[p * L + l];
+    }
+    for (int e = 0; e < m; ++e) out.edge_weight[e] = g[e * L + l];
+    auto& norm = out.policy_norm;
+    norm.assign(n, 1.0);
+    for (int p = 1; p < n; ++p) {
+      double z = 0.0;
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)
+        z += out.edge_weight[e] * out.scale[o.targets[e]];
+      norm[p] = z;
+    }
+  }
+}
+
+}  // namespace
+
+void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order,
+                            const std::vector<double>& weights, SoftValues* out) const {
+  SolveLanes<1>(graph_, options_, order, {&weights}, &out);
+}
+
+void SoftValueSolver::SolveBatch(const std::shared_ptr<const GoalOrder>& order,
+                                 const std::vector<std::vector<double>>& weights,
+                                 std::vector<SoftValues>* out) const {
+  out->resize(weights.size());
+  for (std::size_t first = 0; first < weights.size(); first += kBatchLanes) {
+    const std::size_t count = std::min<std::size_t>(kBatchLanes, weights.size() - first);
+    std::vector<const std::vector<double>*> ws;
+    std::vector<SoftValues*> outs;
+    for (std::size_t k = 0; k < count; ++k) {
+      ws.push_back(&weights[first + k]);
+      outs.push_back(&(*out)[first + k]);
+    }
+    if (count == 1)
+      SolveLanes<1>(graph_, options_, order, ws, outs.data());
+    else
+      SolveLanes<kBatchLanes>(graph_, options_, order, ws, outs.data());
   }
 }
 

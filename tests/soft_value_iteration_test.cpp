@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <functional>
+#include <set>
 
 #include "rabrl/error.h"
 #include "rabrl/random.h"
@@ -91,8 +92,8 @@ TEST(SoftValueIteration, MatchesDenseLinearSolve) {
     const FeatureMap m = RandomMap(3 + seed % 4, 3 + (seed * 7) % 4, 0.2, seed);
     for (const auto& w : weights)
       for (double b : {2.0, 2.5, 3.5})
-        for (auto sched : {SweepSchedule::kAlternating, SweepSchedule::kForward,
-                           SweepSchedule::kJacobi}) {
+        for (auto sched :
+             {SweepSchedule::kAlternating, SweepSchedule::kForward, SweepSchedule::kJacobi}) {
           SolverOptions o;
           o.base_cost = b;
           o.schedule = sched;
@@ -203,7 +204,8 @@ TEST(SoftValueIteration, HugeEarlyCorrectionsDoNotFakeConvergence) {
   const std::vector<double> w = {-1, -2, 0.5};
   const SoftValues va = ma.Solve(w, goal), vf = mf.Solve(w, goal), vj = mj.Solve(w, goal);
   EXPECT_GT(va.summary.sweeps, 10);
-  for (int cell : {m.index(0, 0), m.index(n - 1, 0), m.index(0, n - 1), m.index(n / 2 + 9, n / 2 + 1)}) {
+  for (int cell :
+       {m.index(0, 0), m.index(n - 1, 0), m.index(0, n - 1), m.index(n / 2 + 9, n / 2 + 1)}) {
     const int node = ma.graph().node_of_cell[cell];
     EXPECT_NEAR(va.ValueAtNode(node), vj.ValueAtNode(node), 1e-4);
     EXPECT_NEAR(vf.ValueAtNode(node), vj.ValueAtNode(node), 1e-4);
@@ -222,6 +224,78 @@ TEST(SoftValueIteration, DivergenceIsReportedWithTheWeights) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("diverged"), std::string::npos) << msg;
     EXPECT_NE(msg.find("asphalt=0"), std::string::npos) << msg;
+  }
+}
+
+TEST(SoftValueIteration, BatchedSolvesEqualSingleSolvesBitForBit) {
+  // 11 vectors: one full batch of lanes and a partial one. The vectors converge after different
+  // numbers of sweeps, so lanes freeze at different times; each lane must still be exactly its
+  // own single solve.
+  const FeatureMap m = RandomMap(60, 50, 0.15, 7);
+  std::vector<std::vector<double>> ws = {{-5, -10, 0}, {0, 0, 0}, {1, -1, 0.5}};
+  Rng rng(3);
+  while (ws.size() < 11)
+    ws.push_back({-2 + 3 * rng.uniform(), -2 + 3 * rng.uniform(), -2 + 3 * rng.uniform()});
+  for (auto schedule :
+       {SweepSchedule::kForward, SweepSchedule::kAlternating, SweepSchedule::kJacobi}) {
+    SolverOptions o;
+    o.schedule = schedule;
+    const RobotModel model(m, o);
+    const auto order = model.Order(m.index(30, 20));
+    std::vector<SoftValues> batch;
+    model.solver().SolveBatch(order, ws, &batch);
+    ASSERT_EQ(batch.size(), ws.size());
+    std::set<int> sweep_counts;
+    for (std::size_t i = 0; i < ws.size(); ++i) {
+      SoftValues single;
+      model.solver().Solve(order, ws[i], &single);
+      EXPECT_EQ(batch[i].weights, ws[i]);
+      EXPECT_EQ(batch[i].kappa, single.kappa);
+      EXPECT_EQ(batch[i].summary.sweeps, single.summary.sweeps);
+      EXPECT_EQ(batch[i].reference, single.reference) << i;
+      EXPECT_EQ(batch[i].scale, single.scale) << i;
+      EXPECT_EQ(batch[i].edge_weight, single.edge_weight) << i;
+      EXPECT_EQ(batch[i].policy_norm, single.policy_norm) << i;
+      sweep_counts.insert(single.summary.sweeps);
+    }
+    EXPECT_GT(sweep_counts.size(), 2u) << SweepScheduleToString(schedule);
+  }
+}
+
+TEST(SoftValueIteration, ABatchLaneThatRebasesEqualsItsSingleSolve) {
+  // A low re-base threshold that one lane's u passes (several times) and the other's never does:
+  // the lanes re-base at different sweeps and must still match their single solves.
+  const FeatureMap m = RandomMap(40, 40, 0.1, 5);
+  SolverOptions o;
+  o.rebase_threshold = 1e6;
+  const RobotModel model(m, o);
+  const auto order = model.Order(0);
+  const std::vector<std::vector<double>> ws = {{0, 0, 0}, {-6, -12, 0}};
+  std::vector<SoftValues> batch;
+  model.solver().SolveBatch(order, ws, &batch);
+  int rebased = 0;
+  for (std::size_t i = 0; i < ws.size(); ++i) {
+    SoftValues single;
+    model.solver().Solve(order, ws[i], &single);
+    EXPECT_EQ(batch[i].summary.rebases, single.summary.rebases);
+    EXPECT_EQ(batch[i].scale, single.scale) << i;
+    EXPECT_EQ(batch[i].reference, single.reference) << i;
+    rebased += single.summary.rebases > 0;
+  }
+  EXPECT_EQ(rebased, 1);
+}
+
+TEST(SoftValueIteration, DivergentLaneOfABatchIsReportedWithItsWeights) {
+  const FeatureMap m = test::CharMap(std::vector<std::string>(64, std::string(64, '.')));
+  SolverOptions o;
+  o.base_cost = 0.05;
+  const RobotModel model(m, o);
+  try {
+    std::vector<SoftValues> out;
+    model.solver().SolveBatch(model.Order(0), {{0, 0, 0}, {0, 0, 1}}, &out);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("diverged"), std::string::npos) << e.what();
   }
 }
 

@@ -36,12 +36,15 @@ const char* SweepScheduleToString(SweepSchedule s);
 bool StringToSweepSchedule(const std::string& text, SweepSchedule* s);
 
 struct SolverOptions {
-  double base_cost = 2.0;    // b: the most preferred terrain costs b per cell length
-  double tolerance = 1e-6;   // error bound on V at every cell, in nats
+  double base_cost = 2.0;   // b: the most preferred terrain costs b per cell length
+  double tolerance = 1e-6;  // error bound on V at every cell, in nats
   int max_sweeps = 20000;
   // kForward: measured 1.3-1.5x fewer sweeps than kAlternating on random terrain
   // (docs/benchmarks.md).
   SweepSchedule schedule = SweepSchedule::kForward;
+  // When the correction u passes this, the reference is re-based (V0 <- V0 - log u, u <- 1).
+  // Any value in [1e3, 1e300] gives the same V to the tolerance; exposed so tests can force it.
+  double rebase_threshold = 1e150;
   // Returns false and says why when an option is out of range.
   bool Validate(std::string* error) const;
 };
@@ -62,12 +65,12 @@ struct SolveSummary {
 // relabelled by position so that sweeps stream through memory.
 struct GoalOrder {
   int goal_node = -1;
-  std::vector<int> node_of_pos;   // position 0 is the goal
-  std::vector<int> pos_of_node;   // -1 when the goal cannot be reached from the node
-  std::vector<int> offsets;       // CSR over positions
-  std::vector<int> targets;       // edge -> target position
+  std::vector<int> node_of_pos;  // position 0 is the goal
+  std::vector<int> pos_of_node;  // -1 when the goal cannot be reached from the node
+  std::vector<int> offsets;      // CSR over positions
+  std::vector<int> targets;      // edge -> target position
   std::vector<std::uint8_t> diagonal;
-  std::vector<int> reverse;       // edge -> the reverse edge
+  std::vector<int> reverse;  // edge -> the reverse edge
   int size() const { return static_cast<int>(node_of_pos.size()); }
 };
 std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goal_node);
@@ -82,8 +85,8 @@ struct SoftValues {
   std::vector<double> policy_norm;  // sum_e g_e u(t_e) per position (normalises pi exactly)
   SolveSummary summary;
 
-  double value(int pos) const;           // V at a position
-  double ValueAtNode(int node) const;    // +inf when the goal is unreachable from node
+  double value(int pos) const;         // V at a position
+  double ValueAtNode(int node) const;  // +inf when the goal is unreachable from node
   // pi(a|s) = exp(-c - V(s') + V(s)) for edge e leaving position p, normalised over the moves
   // of p so that it is a distribution exactly, not only to the solver's tolerance.
   double policy(int p, int e) const {
@@ -100,6 +103,13 @@ class SoftValueSolver {
   // Solves toward order->goal_node. Throws Error naming w on divergence or non-convergence.
   void Solve(const std::shared_ptr<const GoalOrder>& order, const std::vector<double>& weights,
              SoftValues* out) const;
+  // The same for many vectors toward one goal, kBatchLanes at a time in SIMD lanes (measured
+  // ~3.5x the throughput of one-by-one solves, docs/benchmarks.md). (*out)[i] is bit for bit
+  // what Solve gives for weights[i].
+  static constexpr int kBatchLanes = 8;
+  void SolveBatch(const std::shared_ptr<const GoalOrder>& order,
+                  const std::vector<std::vector<double>>& weights,
+                  std::vector<SoftValues>* out) const;
 
  private:
   const MotionGraph& graph_;
