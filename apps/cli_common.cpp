@@ -33,8 +33,9 @@ void Progress::operator()(std::size_t done, std::size_t total) {
   if (pct == last_) return;
   last_ = pct;
   const int width = 30, fill = pct * width / 100;
-  std::fprintf(stderr, "\r%s [%s%s] %3d%% (%zu/%zu)", label_.c_str(), std::string(fill, '#').c_str(),
-               std::string(width - fill, '.').c_str(), pct, done, total);
+  std::fprintf(stderr, "\r%s [%s%s] %3d%% (%zu/%zu)", label_.c_str(),
+               std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(), pct, done,
+               total);
   if (done >= total) {
     std::fprintf(stderr, "\n");  // end the bar before the results are printed
     finished_ = true;

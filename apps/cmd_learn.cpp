@@ -28,118 +28,144 @@ std::string PosteriorCsv(const Posterior& p) {
 }  // namespace
 
 void AddLearn(CLI::App& root) {
-  auto* app = root.add_subcommand("learn", "Learn weights from demonstrations (RABRL or MaxEnt IRL)");
-  static std::string map_path, demos_path, method = "rabrl", prior = "uniform", alpha, values = "-2,-1,0,1",
-                     likelihood = "maxent", features, out, init;
+  auto* app =
+      root.add_subcommand("learn", "Learn weights from demonstrations (RABRL or MaxEnt IRL)");
+  static std::string map_path, demos_path, method = "rabrl", prior = "uniform", alpha,
+                                           values = "-2,-1,0,1", likelihood = "maxent", features,
+                                           out, init;
   static double beta = 0.3, epsilon = 0.01, base = 2.0, max_vectors = 1e6, l2 = 0.0;
   static int iterations = 200;
   app->add_option("--map", map_path, "Training map")->required();
   app->add_option("--demos", demos_path, "Demonstrations CSV")->required();
-  app->add_option("--method", method, "rabrl or maxent")->capture_default_str()->check(CLI::IsMember({"rabrl", "maxent"}));
-  app->add_option("--prior", prior, "uniform, dirichlet or flat")->capture_default_str()
+  app->add_option("--method", method, "rabrl or maxent")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"rabrl", "maxent"}));
+  app->add_option("--prior", prior, "uniform, dirichlet or flat")
+      ->capture_default_str()
       ->check(CLI::IsMember({"uniform", "dirichlet", "flat"}));
   app->add_option("--alpha", alpha, "Dirichlet alpha per feature, e.g. grass=2,mud=1.2,asphalt=4");
   app->add_option("--weights", values, "The value set W")->capture_default_str();
   app->add_option("--features", features, "Features to learn, in order (default: the map's)");
-  app->add_option("--likelihood", likelihood, "maxent or paper (Eq. 10 as printed)")->capture_default_str()
+  app->add_option("--likelihood", likelihood, "maxent or paper (Eq. 10 as printed)")
+      ->capture_default_str()
       ->check(CLI::IsMember({"maxent", "paper"}));
-  app->add_option("--beta", beta, "Confidence in the demonstrator")->capture_default_str()->check(CLI::Range(0.0, 1.0));
-  app->add_option("--epsilon", epsilon, "Risk threshold: lowest weight when H >= 1 - epsilon")->capture_default_str()
+  app->add_option("--beta", beta, "Confidence in the demonstrator")
+      ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  app->add_option("--base-cost", base, "Base cost b")->capture_default_str()->check(CLI::PositiveNumber);
-  app->add_option("--max-vectors", max_vectors, "Largest reward space accepted")->capture_default_str();
+  app->add_option("--epsilon", epsilon, "Risk threshold: lowest weight when H >= 1 - epsilon")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  app->add_option("--base-cost", base, "Base cost b")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app->add_option("--max-vectors", max_vectors, "Largest reward space accepted")
+      ->capture_default_str();
   app->add_option("--init", init, "MaxEnt initial weights name=value,... (default 0)");
   app->add_option("--l2", l2, "MaxEnt ridge toward the initial weights")->capture_default_str();
   app->add_option("--iterations", iterations, "MaxEnt iteration limit")->capture_default_str();
   app->add_option("--out", out, "Output directory (model.json, posterior.csv)")->required();
-  commands().push_back({app, [] {
-    const auto t0 = std::chrono::steady_clock::now();
-    FeatureMap full = io::ReadMap(map_path);
-    FeatureMap map = full;
-    if (!features.empty()) {
-      // Select and order features: rebuild the layers in the requested order.
-      std::vector<std::string> names;
-      std::stringstream ss(features);
-      for (std::string f; std::getline(ss, f, ',');) {
-        if (full.feature_index(f) < 0)
-          throw Error("--features: the map has no feature '" + f + "'");
-        names.push_back(f);
-      }
-      map = FeatureMap(full.width(), full.height(), full.resolution(), full.origin(), names);
-      for (int i = 0; i < full.num_cells(); ++i) {
-        map.set_obstacle(i, full.is_obstacle(i));
-        for (std::size_t k = 0; k < names.size(); ++k)
-          map.set_feature(static_cast<int>(k), i, full.feature(full.feature_index(names[k]), i));
-      }
-    }
-    const auto demos = io::ReadDemonstrations(demos_path, map);
-    SolverOptions so;
-    so.base_cost = base;
-    const RobotModel model(map, so);
-    nlohmann::json j;
-    j["method"] = method;
-    j["features"] = map.feature_names();
-    j["settings"] = {{"map", map_path}, {"demos", demos_path}, {"base_cost", base},
-                     {"demonstrations", demos.size()}, {"threads", globals().threads}};
-    io::MakeDirs(out);
-    if (method == "maxent") {
-      MaxEntIrlOptions mo;
-      mo.max_iterations = iterations;
-      mo.l2 = l2;
-      mo.threads = globals().threads;
-      if (!init.empty()) mo.initial_weights = io::ParseNamedValues(init, map.feature_names(), "--init");
-      const auto r = FitMaxEntIrl(model, demos, mo);
-      j["weights"] = r.weights;
-      j["selected"] = r.weights;
-      j["settings"]["l2"] = l2;
-      j["settings"]["initial_weights"] = mo.initial_weights.empty() ? std::vector<double>(map.num_features(), 0.0) : mo.initial_weights;
-      j["optimizer"] = {{"iterations", r.summary.iterations},
-                        {"evaluations", r.summary.evaluations},
-                        {"log_likelihood", r.summary.log_likelihood},
-                        {"gradient_norm", r.summary.gradient_norm},
-                        {"converged", r.summary.converged},
-                        {"termination", r.summary.termination}};
-      Note(r.summary.BriefReport());
-      std::printf("weights: %s\n", FormatWeights(map.feature_names(), r.weights).c_str());
-    } else {
-      PosteriorOptions po;
-      po.values = io::ParseNumberList(values, "--weights");
-      StringToPriorKind(prior, &po.prior);
-      StringToLikelihoodKind(likelihood, &po.likelihood);
-      if (po.prior == PriorKind::kDirichlet) {
-        if (alpha.empty()) throw Error("--prior dirichlet needs --alpha");
-        po.alpha = io::ParseNamedValues(alpha, map.feature_names(), "--alpha");
-      }
-      po.beta = beta;
-      po.epsilon = epsilon;
-      po.max_vectors = max_vectors;
-      po.threads = globals().threads;
-      Progress bar("posterior");
-      const Posterior p = ComputePosterior(model, demos, po, std::ref(bar));
-      j["settings"].update({{"prior", prior}, {"alpha", po.alpha}, {"likelihood", likelihood},
-                            {"beta", beta}, {"epsilon", epsilon}});
-      j["W"] = p.values;
-      for (const auto& u : p.uncertainty)
-        j["per_feature"][u.name] = {{"marginal", u.marginal}, {"entropy", u.entropy},
-                                    {"mean", u.mean}, {"selected", u.selected}, {"rule", u.rule}};
-      j["weights"] = p.selected;
-      j["selected"] = p.selected;
-      j["map_vector"] = p.map_vector;
-      j["mean_vector"] = p.mean_vector;
-      j["solves"] = p.solves;
-      j["distinct_vectors"] = p.distinct_vectors;
-      j["sweeps"] = p.sweeps;
-      j["timings"]["likelihood_s"] = p.seconds_likelihood;
-      j["timings"]["posterior_s"] = p.seconds_total;
-      io::WriteTextAtomic(out + "/posterior.csv", PosteriorCsv(p));
-      std::printf("%s", p.FullReport().c_str());
-    }
-    j["timings"]["total_s"] =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    io::WriteTextAtomic(out + "/model.json", j.dump(2) + "\n");
-    Note("wrote " + out + "/model.json");
-    return 0;
-  }});
+  commands().push_back(
+      {app, [] {
+         const auto t0 = std::chrono::steady_clock::now();
+         FeatureMap full = io::ReadMap(map_path);
+         FeatureMap map = full;
+         if (!features.empty()) {
+           // Select and order features: rebuild the layers in the requested order.
+           std::vector<std::string> names;
+           std::stringstream ss(features);
+           for (std::string f; std::getline(ss, f, ',');) {
+             if (full.feature_index(f) < 0)
+               throw Error("--features: the map has no feature '" + f + "'");
+             names.push_back(f);
+           }
+           map = FeatureMap(full.width(), full.height(), full.resolution(), full.origin(), names);
+           for (int i = 0; i < full.num_cells(); ++i) {
+             map.set_obstacle(i, full.is_obstacle(i));
+             for (std::size_t k = 0; k < names.size(); ++k)
+               map.set_feature(static_cast<int>(k), i,
+                               full.feature(full.feature_index(names[k]), i));
+           }
+         }
+         const auto demos = io::ReadDemonstrations(demos_path, map);
+         SolverOptions so;
+         so.base_cost = base;
+         const RobotModel model(map, so);
+         nlohmann::json j;
+         j["method"] = method;
+         j["features"] = map.feature_names();
+         j["settings"] = {{"map", map_path},
+                          {"demos", demos_path},
+                          {"base_cost", base},
+                          {"demonstrations", demos.size()},
+                          {"threads", globals().threads}};
+         io::MakeDirs(out);
+         if (method == "maxent") {
+           MaxEntIrlOptions mo;
+           mo.max_iterations = iterations;
+           mo.l2 = l2;
+           mo.threads = globals().threads;
+           if (!init.empty())
+             mo.initial_weights = io::ParseNamedValues(init, map.feature_names(), "--init");
+           const auto r = FitMaxEntIrl(model, demos, mo);
+           j["weights"] = r.weights;
+           j["selected"] = r.weights;
+           j["settings"]["l2"] = l2;
+           j["settings"]["initial_weights"] = mo.initial_weights.empty()
+                                                  ? std::vector<double>(map.num_features(), 0.0)
+                                                  : mo.initial_weights;
+           j["optimizer"] = {{"iterations", r.summary.iterations},
+                             {"evaluations", r.summary.evaluations},
+                             {"log_likelihood", r.summary.log_likelihood},
+                             {"gradient_norm", r.summary.gradient_norm},
+                             {"converged", r.summary.converged},
+                             {"termination", r.summary.termination}};
+           Note(r.summary.BriefReport());
+           std::printf("weights: %s\n", FormatWeights(map.feature_names(), r.weights).c_str());
+         } else {
+           PosteriorOptions po;
+           po.values = io::ParseNumberList(values, "--weights");
+           StringToPriorKind(prior, &po.prior);
+           StringToLikelihoodKind(likelihood, &po.likelihood);
+           if (po.prior == PriorKind::kDirichlet) {
+             if (alpha.empty()) throw Error("--prior dirichlet needs --alpha");
+             po.alpha = io::ParseNamedValues(alpha, map.feature_names(), "--alpha");
+           }
+           po.beta = beta;
+           po.epsilon = epsilon;
+           po.max_vectors = max_vectors;
+           po.threads = globals().threads;
+           Progress bar("posterior");
+           const Posterior p = ComputePosterior(model, demos, po, std::ref(bar));
+           j["settings"].update({{"prior", prior},
+                                 {"alpha", po.alpha},
+                                 {"likelihood", likelihood},
+                                 {"beta", beta},
+                                 {"epsilon", epsilon}});
+           j["W"] = p.values;
+           for (const auto& u : p.uncertainty)
+             j["per_feature"][u.name] = {{"marginal", u.marginal},
+                                         {"entropy", u.entropy},
+                                         {"mean", u.mean},
+                                         {"selected", u.selected},
+                                         {"rule", u.rule}};
+           j["weights"] = p.selected;
+           j["selected"] = p.selected;
+           j["map_vector"] = p.map_vector;
+           j["mean_vector"] = p.mean_vector;
+           j["solves"] = p.solves;
+           j["distinct_vectors"] = p.distinct_vectors;
+           j["sweeps"] = p.sweeps;
+           j["timings"]["likelihood_s"] = p.seconds_likelihood;
+           j["timings"]["posterior_s"] = p.seconds_total;
+           io::WriteTextAtomic(out + "/posterior.csv", PosteriorCsv(p));
+           std::printf("%s", p.FullReport().c_str());
+         }
+         j["timings"]["total_s"] =
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+         io::WriteTextAtomic(out + "/model.json", j.dump(2) + "\n");
+         Note("wrote " + out + "/model.json");
+         return 0;
+       }});
 }
 
 }  // namespace rabrl::cli

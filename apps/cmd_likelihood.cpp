@@ -7,45 +7,50 @@
 namespace rabrl::cli {
 
 void AddLikelihood(CLI::App& root) {
-  auto* app = root.add_subcommand("likelihood", "Log-likelihood of demonstrations under weights (JSON on stdout)");
+  auto* app = root.add_subcommand(
+      "likelihood", "Log-likelihood of demonstrations under weights (JSON on stdout)");
   static std::string map_path, demos_path, weights;
   static double beta = 1.0, base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   app->add_option("--demos", demos_path, "Demonstrations CSV")->required();
   app->add_option("--weights", weights, "Weights name=value,...")->required();
-  app->add_option("--beta", beta, "Confidence in the demonstrator, total = beta * sum")->capture_default_str()
+  app->add_option("--beta", beta, "Confidence in the demonstrator, total = beta * sum")
+      ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  app->add_option("--base-cost", base, "Base cost b")->capture_default_str()->check(CLI::PositiveNumber);
-  commands().push_back({app, [] {
-    const FeatureMap map = io::ReadMap(map_path);
-    const auto demos = io::ReadDemonstrations(demos_path, map);
-    const auto w = io::ParseNamedValues(weights, map.feature_names(), "--weights");
-    SolverOptions so;
-    so.base_cost = base;
-    const RobotModel model(map, so);
-    nlohmann::json out;
-    out["features"] = map.feature_names();
-    out["weights"] = w;
-    out["beta"] = beta;
-    out["base_cost"] = base;
-    double total = 0.0;
-    for (const auto& d : demos) {
-      const auto ev = model.Evaluate(w, d);
-      total += ev.log_likelihood;
-      out["demonstrations"].push_back({{"demo", d.name},
-                                       {"cells", d.cells.size()},
-                                       {"log_likelihood", ev.log_likelihood},
-                                       {"log_partition", ev.log_partition},
-                                       {"path_cost", ev.cost},
-                                       {"feature_counts", ev.feature_counts},
-                                       {"expected_feature_counts", ev.expected_feature_counts},
-                                       {"gradient", ev.gradient}});
-    }
-    out["sum_log_likelihood"] = total;
-    out["total"] = beta * total;
-    std::cout << out.dump(2) << "\n";
-    return 0;
-  }});
+  app->add_option("--base-cost", base, "Base cost b")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  commands().push_back(
+      {app, [] {
+         const FeatureMap map = io::ReadMap(map_path);
+         const auto demos = io::ReadDemonstrations(demos_path, map);
+         const auto w = io::ParseNamedValues(weights, map.feature_names(), "--weights");
+         SolverOptions so;
+         so.base_cost = base;
+         const RobotModel model(map, so);
+         nlohmann::json out;
+         out["features"] = map.feature_names();
+         out["weights"] = w;
+         out["beta"] = beta;
+         out["base_cost"] = base;
+         double total = 0.0;
+         for (const auto& d : demos) {
+           const auto ev = model.Evaluate(w, d);
+           total += ev.log_likelihood;
+           out["demonstrations"].push_back({{"demo", d.name},
+                                            {"cells", d.cells.size()},
+                                            {"log_likelihood", ev.log_likelihood},
+                                            {"log_partition", ev.log_partition},
+                                            {"path_cost", ev.cost},
+                                            {"feature_counts", ev.feature_counts},
+                                            {"expected_feature_counts", ev.expected_feature_counts},
+                                            {"gradient", ev.gradient}});
+         }
+         out["sum_log_likelihood"] = total;
+         out["total"] = beta * total;
+         std::cout << out.dump(2) << "\n";
+         return 0;
+       }});
 }
 
 }  // namespace rabrl::cli

@@ -14,39 +14,42 @@ void AddPlan(CLI::App& root) {
   static double base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights name=value,...");
-  auto* c = app->add_option("--costmap", costmap, "Costmap .npy or .yaml written by `rabrl costmap`")->excludes(w);
+  auto* c =
+      app->add_option("--costmap", costmap, "Costmap .npy or .yaml written by `rabrl costmap`")
+          ->excludes(w);
   app->add_option("--model", model, "model.json from `rabrl learn`")->excludes(w)->excludes(c);
   static CLI::Option* base_opt;
   base_opt = app->add_option("--base-cost", base, "Base cost")->check(CLI::PositiveNumber);
   app->add_option("--start", start, "Start x,y in world metres")->required();
   app->add_option("--goal", goal, "Goal x,y in world metres")->required();
   app->add_option("--out", out, "Path CSV to write");
-  commands().push_back({app, [] {
-    const FeatureMap map = io::ReadMap(map_path);
-    Costmap cm;
-    if (!costmap.empty()) {
-      cm = io::ReadCostmap(costmap);
-      if (cm.width != map.width() || cm.height != map.height())
-        throw Error(costmap + ": costmap size differs from the map's");
-      cm.resolution = map.resolution();
-      cm.origin = map.origin();
-    } else if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm)) {
-      cm = UniformCostmap(map);
-    }
-    const Cell s = ParseCell(map, start, "--start"), g = ParseCell(map, goal, "--goal");
-    const PlanResult plan = PlanPath(cm, s, g);
-    if (!out.empty()) {
-      io::MakeDirs(io::DirName(out));
-      io::WritePaths(out, map, {Demonstration{"plan", plan.cells}});
-    }
-    std::printf("length_m: %.6f\ncost: %.6f\ncells: %zu\nexpansions: %ld\n", plan.length,
-                plan.cost, plan.cells.size(), plan.expansions);
-    std::printf("fraction:");
-    for (const auto& name : TerrainNames(map))
-      std::printf(" %s=%.4f", name.c_str(), ClassFraction(map, plan.cells, name));
-    std::printf("\n");
-    return 0;
-  }});
+  commands().push_back(
+      {app, [] {
+         const FeatureMap map = io::ReadMap(map_path);
+         Costmap cm;
+         if (!costmap.empty()) {
+           cm = io::ReadCostmap(costmap);
+           if (cm.width != map.width() || cm.height != map.height())
+             throw Error(costmap + ": costmap size differs from the map's");
+           cm.resolution = map.resolution();
+           cm.origin = map.origin();
+         } else if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm)) {
+           cm = UniformCostmap(map);
+         }
+         const Cell s = ParseCell(map, start, "--start"), g = ParseCell(map, goal, "--goal");
+         const PlanResult plan = PlanPath(cm, s, g);
+         if (!out.empty()) {
+           io::MakeDirs(io::DirName(out));
+           io::WritePaths(out, map, {Demonstration{"plan", plan.cells}});
+         }
+         std::printf("length_m: %.6f\ncost: %.6f\ncells: %zu\nexpansions: %ld\n", plan.length,
+                     plan.cost, plan.cells.size(), plan.expansions);
+         std::printf("fraction:");
+         for (const auto& name : TerrainNames(map))
+           std::printf(" %s=%.4f", name.c_str(), ClassFraction(map, plan.cells, name));
+         std::printf("\n");
+         return 0;
+       }});
 }
 
 }  // namespace rabrl::cli

@@ -76,21 +76,25 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
       md << Row(m.name, v, risk ? "%.4f" : "%.1f");
     }
   }
-  md << "\n## Two-tailed Welch t-tests against MaxEnt IRL\n\n| Scenario | Model | Metric | mean | MaxEnt mean | t | df | p | note |\n|---|---|---|---|---|---|---|---|---|\n";
+  md << "\n## Two-tailed Welch t-tests against MaxEnt IRL\n\n| Scenario | Model | Metric | mean | "
+        "MaxEnt mean | t | df | p | note |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& c : r.comparisons)
-    md << "| " << c.scenario << " | " << c.model << " | " << c.metric << " | "
-       << Fmt(c.test.mean_a) << " | " << Fmt(c.test.mean_b) << " | " << Fmt(c.test.t, "%.3f")
-       << " | " << Fmt(c.test.df, "%.2f") << " | " << Fmt(c.test.p, "%.6g") << " | " << c.test.note
+    md << "| " << c.scenario << " | " << c.model << " | " << c.metric << " | " << Fmt(c.test.mean_a)
+       << " | " << Fmt(c.test.mean_b) << " | " << Fmt(c.test.t, "%.3f") << " | "
+       << Fmt(c.test.df, "%.2f") << " | " << Fmt(c.test.p, "%.6g") << " | " << c.test.note
        << " |\n";
   const Findings f = r.FindPattern();
   auto yes = [](bool b) { return b ? "yes" : "**no**"; };
   md << "\n## The paper's pattern (findings, not targets)\n\n"
-     << "- " << danger << " has the highest marginal entropy in both RABRL models: "
-     << yes(f.danger_highest_entropy) << "\n"
-     << "- RABRL with the uniform prior gives " << danger << " the lowest weight: "
-     << yes(f.uniform_danger_lowest) << "\n"
-     << "- MaxEnt IRL leaves " << danger << " at its initial 0: " << yes(f.maxent_danger_at_initial) << "\n"
-     << "- RABRL's mean risk is at most MaxEnt's in every scenario: " << yes(f.risk_at_most_maxent) << "\n"
+     << "- " << danger
+     << " has the highest marginal entropy in both RABRL models: " << yes(f.danger_highest_entropy)
+     << "\n"
+     << "- RABRL with the uniform prior gives " << danger
+     << " the lowest weight: " << yes(f.uniform_danger_lowest) << "\n"
+     << "- MaxEnt IRL leaves " << danger << " at its initial 0: " << yes(f.maxent_danger_at_initial)
+     << "\n"
+     << "- RABRL's mean risk is at most MaxEnt's in every scenario: " << yes(f.risk_at_most_maxent)
+     << "\n"
      << "- scenarios where RABRL's mean risk is exactly 0: " << f.zero_risk_scenarios << " of "
      << r.world.scenarios.size() << "\n";
   md << "\n## MaxEnt IRL optimiser\n\n" << r.models[2].maxent.BriefReport() << "\n";
@@ -104,7 +108,8 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
   md << "| planning (" << r.runs.size() << " plans) | " << Fmt(r.seconds_planning, "%.2f") << " |\n"
      << "| figures | " << Fmt(figures_s, "%.2f") << " |\n"
      << "| total | " << Fmt(total_s, "%.2f") << " |\n";
-  md << "\nFigures: fig_world.png, fig_trajectories_<scenario>.png, fig_scatter.png, fig_marginals.png.\n";
+  md << "\nFigures: fig_world.png, fig_trajectories_<scenario>.png, fig_scatter.png, "
+        "fig_marginals.png.\n";
   return md.str();
 }
 
@@ -112,58 +117,93 @@ nlohmann::json Results(const ExperimentResult& r) {
   const ExperimentOptions& o = r.options;
   nlohmann::json j;
   const auto& map = r.world.map;
-  j["settings"] = {{"world", r.world.name}, {"size_m", o.village.size_m}, {"resolution", o.village.resolution},
-                   {"seed", o.seed}, {"runs", o.runs}, {"W", o.values}, {"beta", o.beta},
-                   {"epsilon", o.epsilon}, {"alpha", o.alpha}, {"base_cost", o.base_cost},
-                   {"demonstrator_weights", o.demonstrator_weights}, {"label_noise", o.label_noise},
-                   {"boundary_flip", o.boundary_flip}, {"blobs", o.blobs}, {"danger", r.world.danger}};
+  j["settings"] = {{"world", r.world.name},
+                   {"size_m", o.village.size_m},
+                   {"resolution", o.village.resolution},
+                   {"seed", o.seed},
+                   {"runs", o.runs},
+                   {"W", o.values},
+                   {"beta", o.beta},
+                   {"epsilon", o.epsilon},
+                   {"alpha", o.alpha},
+                   {"base_cost", o.base_cost},
+                   {"demonstrator_weights", o.demonstrator_weights},
+                   {"label_noise", o.label_noise},
+                   {"boundary_flip", o.boundary_flip},
+                   {"blobs", o.blobs},
+                   {"danger", r.world.danger}};
   j["features"] = r.observed_training.feature_names();
-  j["map"] = {{"width", map.width()}, {"height", map.height()}, {"resolution", map.resolution()},
-              {"image", "world/" + r.world.name + ".png"}, {"training_image", "world/training.png"}, {"train_cols", r.world.train_cols},
+  j["map"] = {{"width", map.width()},
+              {"height", map.height()},
+              {"resolution", map.resolution()},
+              {"image", "world/" + r.world.name + ".png"},
+              {"training_image", "world/training.png"},
+              {"train_cols", r.world.train_cols},
               {"train_rows", r.world.train_rows}};
   for (const auto& s : r.world.scenarios)
-    j["scenarios"].push_back({{"name", s.name}, {"start", {s.start.col, s.start.row}},
-                              {"goal", {s.goal.col, s.goal.row}}, {"danger_avoidable", s.danger_avoidable}});
+    j["scenarios"].push_back({{"name", s.name},
+                              {"start", {s.start.col, s.start.row}},
+                              {"goal", {s.goal.col, s.goal.row}},
+                              {"danger_avoidable", s.danger_avoidable}});
   for (const auto& d : r.demos) {
     nlohmann::json cells = nlohmann::json::array();
-    for (int c : d.cells) cells.push_back({c % r.world.training.width(), c / r.world.training.width()});
+    for (int c : d.cells)
+      cells.push_back({c % r.world.training.width(), c / r.world.training.width()});
     j["demonstrations"].push_back({{"name", d.name}, {"cells", cells}});
   }
   for (const auto& m : r.models) {
-    nlohmann::json mj = {{"key", m.key}, {"name", m.name}, {"weights", m.weights}, {"seconds", m.seconds}};
+    nlohmann::json mj = {
+        {"key", m.key}, {"name", m.name}, {"weights", m.weights}, {"seconds", m.seconds}};
     if (m.bayesian) {
       mj["W"] = m.posterior.values;
       for (const auto& u : m.posterior.uncertainty)
-        mj["per_feature"][u.name] = {{"marginal", u.marginal}, {"entropy", u.entropy},
-                                     {"mean", u.mean}, {"selected", u.selected}, {"rule", u.rule}};
+        mj["per_feature"][u.name] = {{"marginal", u.marginal},
+                                     {"entropy", u.entropy},
+                                     {"mean", u.mean},
+                                     {"selected", u.selected},
+                                     {"rule", u.rule}};
       mj["map_vector"] = m.posterior.map_vector;
       mj["mean_vector"] = m.posterior.mean_vector;
     } else {
-      mj["optimizer"] = {{"iterations", m.maxent.iterations}, {"log_likelihood", m.maxent.log_likelihood},
-                         {"gradient_norm", m.maxent.gradient_norm}, {"termination", m.maxent.termination}};
+      mj["optimizer"] = {{"iterations", m.maxent.iterations},
+                         {"log_likelihood", m.maxent.log_likelihood},
+                         {"gradient_norm", m.maxent.gradient_norm},
+                         {"termination", m.maxent.termination}};
     }
     j["models"].push_back(mj);
   }
   for (const auto& run : r.runs) {
     nlohmann::json path = nlohmann::json::array();
     for (int c : run.path) path.push_back({c % map.width(), c / map.width()});
-    j["runs"].push_back({{"scenario", run.scenario}, {"model", run.model}, {"run", run.run},
-                         {"risk", run.risk}, {"length_m", run.length}, {"path", path}});
+    j["runs"].push_back({{"scenario", run.scenario},
+                         {"model", run.model},
+                         {"run", run.run},
+                         {"risk", run.risk},
+                         {"length_m", run.length},
+                         {"path", path}});
   }
   for (const auto& c : r.comparisons)
-    j["comparisons"].push_back({{"scenario", c.scenario}, {"model", c.model}, {"metric", c.metric},
-                                {"t", c.test.defined ? nlohmann::json(c.test.t) : nlohmann::json(nullptr)},
-                                {"df", c.test.df}, {"p", c.test.p}, {"defined", c.test.defined},
-                                {"note", c.test.note}});
-  j["timings"] = {{"world", r.seconds_world}, {"demonstrations", r.seconds_demos},
-                  {"likelihood", r.seconds_likelihood}, {"planning", r.seconds_planning}};
+    j["comparisons"].push_back(
+        {{"scenario", c.scenario},
+         {"model", c.model},
+         {"metric", c.metric},
+         {"t", c.test.defined ? nlohmann::json(c.test.t) : nlohmann::json(nullptr)},
+         {"df", c.test.df},
+         {"p", c.test.p},
+         {"defined", c.test.defined},
+         {"note", c.test.note}});
+  j["timings"] = {{"world", r.seconds_world},
+                  {"demonstrations", r.seconds_demos},
+                  {"likelihood", r.seconds_likelihood},
+                  {"planning", r.seconds_planning}};
   return j;
 }
 
 }  // namespace
 
 void AddReproduce(CLI::App& root) {
-  auto* app = root.add_subcommand("reproduce", "Run the paper's experiment on a generated village (report, results, figures)");
+  auto* app = root.add_subcommand(
+      "reproduce", "Run the paper's experiment on a generated village (report, results, figures)");
   static std::string out = "out/reproduce";
   static ExperimentOptions o;
   app->add_option("--world", o.world, "village (the paper's Sec. IV) or gridworld (its Fig. 1)")
@@ -177,34 +217,37 @@ void AddReproduce(CLI::App& root) {
   app->add_option("--beta", o.beta, "Confidence in the demonstrator")->capture_default_str();
   app->add_option("--epsilon", o.epsilon, "Risk threshold")->capture_default_str();
   app->add_flag("--no-figures", no_figures, "Skip the matplotlib figures");
-  commands().push_back({app, [] {
-    const auto t0 = std::chrono::steady_clock::now();
-    o.seed = globals().seed;
-    o.threads = globals().threads;
-    const ExperimentResult r = RunExperiment(o, [](const std::string& s) { Note("reproduce: " + s); });
-    namespace fs = std::filesystem;
-    io::MakeDirs(out + "/world");
-    io::WriteMap(r.world.map, out + "/world/" + r.world.name);
-    io::WriteMap(r.world.training, out + "/world/training");
-    io::WriteMap(r.observed_training, out + "/world/training_observed");
-    io::WritePaths(out + "/world/demos.csv", r.world.training, r.demos);
-    io::WriteTextAtomic(out + "/results.json", Results(r).dump(1) + "\n");
-    double figures_s = 0.0;
-    if (!no_figures) {
-      Note("reproduce: figures");
-      const auto tf = std::chrono::steady_clock::now();
-      const std::string cmd = std::string(RABRL_PYTHON) + " " + RABRL_SOURCE_DIR +
-                              "/scripts/figures.py '" + out + "'";
-      if (std::system(cmd.c_str()) != 0) throw Error("figures: '" + cmd + "' failed");
-      figures_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
-    }
-    const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const std::string report = Report(r, figures_s, total);
-    io::WriteTextAtomic(out + "/report.md", report);
-    std::printf("%s", report.c_str());
-    Note("wrote " + out + "/report.md, results.json and figures");
-    return 0;
-  }});
+  commands().push_back(
+      {app, [] {
+         const auto t0 = std::chrono::steady_clock::now();
+         o.seed = globals().seed;
+         o.threads = globals().threads;
+         const ExperimentResult r =
+             RunExperiment(o, [](const std::string& s) { Note("reproduce: " + s); });
+         namespace fs = std::filesystem;
+         io::MakeDirs(out + "/world");
+         io::WriteMap(r.world.map, out + "/world/" + r.world.name);
+         io::WriteMap(r.world.training, out + "/world/training");
+         io::WriteMap(r.observed_training, out + "/world/training_observed");
+         io::WritePaths(out + "/world/demos.csv", r.world.training, r.demos);
+         io::WriteTextAtomic(out + "/results.json", Results(r).dump(1) + "\n");
+         double figures_s = 0.0;
+         if (!no_figures) {
+           Note("reproduce: figures");
+           const auto tf = std::chrono::steady_clock::now();
+           const std::string cmd = std::string(RABRL_PYTHON) + " " + RABRL_SOURCE_DIR +
+                                   "/scripts/figures.py '" + out + "'";
+           if (std::system(cmd.c_str()) != 0) throw Error("figures: '" + cmd + "' failed");
+           figures_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
+         }
+         const double total =
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+         const std::string report = Report(r, figures_s, total);
+         io::WriteTextAtomic(out + "/report.md", report);
+         std::printf("%s", report.c_str());
+         Note("wrote " + out + "/report.md, results.json and figures");
+         return 0;
+       }});
 }
 
 }  // namespace rabrl::cli

@@ -11,7 +11,8 @@ int main(int argc, char** argv) {
   app.fallthrough();
   auto& g = globals();
   app.add_flag("-q,--quiet", g.quiet, "No progress bar or notes on stderr");
-  app.add_option("--threads", g.threads, "Worker threads (0 = all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--threads", g.threads, "Worker threads (0 = all cores)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--seed", g.seed, "Seed of every random choice");
   AddInfo(app);
   AddCostmap(app);

@@ -44,17 +44,39 @@ void BM_MovingAi(benchmark::State& state, const std::string& name) {
     }
   }
   state.counters["queries"] = static_cast<double>(qs.size());
-  state.counters["queries_per_s"] = benchmark::Counter(static_cast<double>(queries), benchmark::Counter::kIsRate);
+  state.counters["queries_per_s"] =
+      benchmark::Counter(static_cast<double>(queries), benchmark::Counter::kIsRate);
   state.counters["mean_expansions"] = static_cast<double>(expansions) / queries;
   state.counters["threads"] = threads;
 }
-BENCHMARK_CAPTURE(BM_MovingAi, London_0_512, std::string("London_0_512.map"))->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_MovingAi, random512_10_1, std::string("random512-10-1.map"))->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_MovingAi, maze512_8_6, std::string("maze512-8-6.map"))->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
-BENCHMARK_CAPTURE(BM_MovingAi, room_004, std::string("8room_004.map"))->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK_CAPTURE(BM_MovingAi, London_0_512, std::string("London_0_512.map"))
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_MovingAi, random512_10_1, std::string("random512-10-1.map"))
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_MovingAi, maze512_8_6, std::string("maze512-8-6.map"))
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_MovingAi, room_004, std::string("8room_004.map"))
+    ->Arg(1)
+    ->Arg(2)
+    ->UseRealTime()
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
 
 void BM_DijkstraLondon(benchmark::State& state) {
-  const rabrl::FeatureMap map = rabrl::io::ReadMap(std::string(RABRL_DATA_DIR) + "/movingai/London_0_512.map");
+  const rabrl::FeatureMap map =
+      rabrl::io::ReadMap(std::string(RABRL_DATA_DIR) + "/movingai/London_0_512.map");
   const rabrl::Costmap cm = rabrl::UniformCostmap(map);
   for (auto _ : state) benchmark::DoNotOptimize(rabrl::CostToGo(cm, {130, 334}));
 }

@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
   try {
     const rabrl::FeatureMap map = rabrl::io::ReadMap(argv[1]);
     rabrl::SolverOptions o;
-    if (argc > 5 && !rabrl::StringToSweepSchedule(argv[5], &o.schedule)) throw rabrl::Error("bad schedule");
+    if (argc > 5 && !rabrl::StringToSweepSchedule(argv[5], &o.schedule))
+      throw rabrl::Error("bad schedule");
     const rabrl::RobotModel model(map, o);
     const int goal = map.index(std::atoi(argv[2]), std::atoi(argv[3]));
     const auto w = rabrl::io::ParseNumberList(argv[4], "weights");
@@ -29,7 +30,8 @@ int main(int argc, char** argv) {
     std::printf("seconds %.6f\nsweeps %d\n", s, sv.summary.sweeps);
     int c, r;
     while (std::cin >> c >> r)
-      std::printf("V %d %d %.10f\n", c, r, sv.ValueAtNode(model.graph().node_of_cell[map.index(c, r)]));
+      std::printf("V %d %d %.10f\n", c, r,
+                  sv.ValueAtNode(model.graph().node_of_cell[map.index(c, r)]));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "solve_map: %s\n", e.what());
     return 1;

@@ -52,7 +52,8 @@ Costmap MakeCostmap(const FeatureMap& map, const std::vector<double>& weights, d
 Costmap UniformCostmap(const FeatureMap& map) {
   Costmap cm{map.width(), map.height(), map.resolution(), map.origin(), {}, 1.0, 0.0};
   cm.cost.resize(map.num_cells());
-  for (int i = 0; i < map.num_cells(); ++i) cm.cost[i] = map.is_obstacle(i) ? Costmap::kLethal : 1.0;
+  for (int i = 0; i < map.num_cells(); ++i)
+    cm.cost[i] = map.is_obstacle(i) ? Costmap::kLethal : 1.0;
   return cm;
 }
 

@@ -59,9 +59,10 @@ Demonstration MakeDemonstration(const FeatureMap& map, const std::vector<Pose>& 
                    a.row + static_cast<int>(std::lround(static_cast<double>(dr) * k / n))};
       if (q == prev) continue;
       if (!AppendStep(map, demo.cells, q))
-        throw Error(p.source + ": the gap from the previous pose cannot be filled without "
-                    "crossing an obstacle (at cell col " + std::to_string(q.col) + ", row " +
-                    std::to_string(q.row) + ")");
+        throw Error(p.source +
+                    ": the gap from the previous pose cannot be filled without "
+                    "crossing an obstacle (at cell col " +
+                    std::to_string(q.col) + ", row " + std::to_string(q.row) + ")");
       prev = q;
     }
   }
@@ -80,8 +81,7 @@ bool IsValidPath(const FeatureMap& map, const std::vector<int>& cells) {
     const Cell a = map.cell(cells[k - 1]), b = map.cell(cells[k]);
     const int dc = b.col - a.col, dr = b.row - a.row;
     if (std::abs(dc) > 1 || std::abs(dr) > 1 || (dc == 0 && dr == 0)) return false;
-    if (dc != 0 && dr != 0 &&
-        (!map.is_free(a.col + dc, a.row) || !map.is_free(a.col, a.row + dr)))
+    if (dc != 0 && dr != 0 && (!map.is_free(a.col + dc, a.row) || !map.is_free(a.col, a.row + dr)))
       return false;
   }
   return true;
@@ -89,7 +89,8 @@ bool IsValidPath(const FeatureMap& map, const std::vector<int>& cells) {
 
 double PathLength(const FeatureMap& map, const std::vector<int>& cells) {
   double len = 0.0;
-  for (std::size_t k = 1; k < cells.size(); ++k) len += StepLength(map.cell(cells[k - 1]), map.cell(cells[k]));
+  for (std::size_t k = 1; k < cells.size(); ++k)
+    len += StepLength(map.cell(cells[k - 1]), map.cell(cells[k]));
   return len * map.resolution();
 }
 

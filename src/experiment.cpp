@@ -57,12 +57,14 @@ bool ExperimentOptions::Validate(std::string* error) const {
   if (world != "village" && world != "gridworld") return fail("world must be village or gridworld");
   if (world == "village" && !village.Validate(error)) return false;
   if (runs < 2) return fail("runs must be >= 2 (the t-tests need two per sample)");
-  if (!(beta >= 0 && beta <= 1) || !(epsilon >= 0 && epsilon <= 1)) return fail("beta, epsilon in [0, 1]");
+  if (!(beta >= 0 && beta <= 1) || !(epsilon >= 0 && epsilon <= 1))
+    return fail("beta, epsilon in [0, 1]");
   if (!(label_noise >= 0 && label_noise < 0.5)) return fail("label_noise in [0, 0.5)");
   return true;
 }
 
-double ExperimentResult::Mean(const std::string& scenario, const std::string& model, bool risk) const {
+double ExperimentResult::Mean(const std::string& scenario, const std::string& model,
+                              bool risk) const {
   double s = 0;
   int n = 0;
   for (const auto& r : runs)
@@ -119,8 +121,10 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
   ExperimentOptions& opt = res.options;
   const int D = res.world.training.num_features();
   if (opt.alpha.empty()) opt.alpha = res.world.default_alpha;
-  if (opt.demonstrator_weights.empty()) opt.demonstrator_weights = res.world.default_demonstrator_weights;
-  if (static_cast<int>(opt.alpha.size()) != D || static_cast<int>(opt.demonstrator_weights.size()) != D)
+  if (opt.demonstrator_weights.empty())
+    opt.demonstrator_weights = res.world.default_demonstrator_weights;
+  if (static_cast<int>(opt.alpha.size()) != D ||
+      static_cast<int>(opt.demonstrator_weights.size()) != D)
     throw Error("experiment: alpha and demonstrator weights need one value per feature of the " +
                 res.world.name + " (" + std::to_string(D) + ")");
   if (opt.blobs < 0) opt.blobs = res.world.map.num_cells() / 4000;
@@ -152,7 +156,8 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     std::vector<int> others;
     for (int c : present)
       if (c != l) others.push_back(c);
-    res.observed_training.set_label(i, others.size() == 1 ? others[0] : others[rng.below(others.size())]);
+    res.observed_training.set_label(
+        i, others.size() == 1 ? others[0] : others[rng.below(others.size())]);
   }
   res.seconds_demos = Since(t0);
 
@@ -174,7 +179,8 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     m.bayesian = true;
     m.name = which == 0 ? "(i) RABRL w/ Uniform" : "(ii) RABRL w/ Dirichlet";
     m.key = which == 0 ? "rabrl_uniform" : "rabrl_dirichlet";
-    const auto lp = LogPrior(space, which == 0 ? PriorKind::kUniform : PriorKind::kDirichlet, opt.alpha);
+    const auto lp =
+        LogPrior(space, which == 0 ? PriorKind::kUniform : PriorKind::kDirichlet, opt.alpha);
     m.posterior = PosteriorFromLogTerms(space, lp, log_lik, o.epsilon);
     m.posterior.solves = batch.solves;
     m.posterior.sweeps = batch.sweeps;
@@ -203,7 +209,8 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
   t0 = std::chrono::steady_clock::now();
   say("planning");
   for (int run = 0; run < o.runs; ++run) {
-    const FeatureMap observed = PerturbMap(res.world.map, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
+    const FeatureMap observed =
+        PerturbMap(res.world.map, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
     for (const auto& m : res.models) {
       const Costmap cm = MakeCostmap(observed, m.weights, o.base_cost);
       AStarPlanner planner(cm);

@@ -16,7 +16,8 @@ FeatureMap::FeatureMap(int width, int height, double resolution, Origin origin,
   if (width <= 0 || height <= 0) throw Error("map size must be positive");
   if (!(resolution > 0.0) || !std::isfinite(resolution))
     throw Error("map resolution must be a positive finite number");
-  if (!std::isfinite(origin.x) || !std::isfinite(origin.y)) throw Error("map origin must be finite");
+  if (!std::isfinite(origin.x) || !std::isfinite(origin.y))
+    throw Error("map origin must be finite");
   if (origin.yaw != 0.0) throw Error("map origin yaw must be 0 (rotated maps are not supported)");
   layers_.assign(feature_names_.size(), std::vector<float>(num_cells(), 0.0f));
   obstacle_.assign(num_cells(), 0);

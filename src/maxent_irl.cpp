@@ -1,9 +1,10 @@
 #include "rabrl/maxent_irl.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
-#include <omp.h>
 #include <sstream>
 
 #include "rabrl/error.h"
@@ -118,7 +119,8 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
     }
     double gamma = 1.0;
     if (!hist.empty())
-      gamma = Dot(hist.back().first, hist.back().second) / Dot(hist.back().second, hist.back().second);
+      gamma =
+          Dot(hist.back().first, hist.back().second) / Dot(hist.back().second, hist.back().second);
     else
       gamma = 1.0 / std::max(1.0, std::sqrt(Dot(g, g)));
     for (auto& v : q) v *= gamma;

@@ -11,7 +11,7 @@
 namespace rabrl {
 
 const double kSqrt2 = std::sqrt(2.0);
-const Move kMoves[8] = {{1, 0, 1.0},     {-1, 0, 1.0},     {0, 1, 1.0},     {0, -1, 1.0},
+const Move kMoves[8] = {{1, 0, 1.0},    {-1, 0, 1.0},    {0, 1, 1.0},     {0, -1, 1.0},
                         {1, 1, kSqrt2}, {-1, 1, kSqrt2}, {1, -1, kSqrt2}, {-1, -1, kSqrt2}};
 
 namespace {

@@ -15,9 +15,12 @@ const char* LikelihoodKindToString(LikelihoodKind k) {
 }
 
 bool StringToLikelihoodKind(const std::string& text, LikelihoodKind* k) {
-  if (text == "maxent") *k = LikelihoodKind::kMaxEnt;
-  else if (text == "paper") *k = LikelihoodKind::kPaper;
-  else return false;
+  if (text == "maxent")
+    *k = LikelihoodKind::kMaxEnt;
+  else if (text == "paper")
+    *k = LikelihoodKind::kPaper;
+  else
+    return false;
   return true;
 }
 
@@ -59,7 +62,8 @@ Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> lo
       throw Error("posterior: log likelihood of w = " +
                   FormatWeights(post.features, post.vectors[i]) + " is not a number");
     // Zero prior means zero posterior whatever the likelihood says.
-    joint[i] = post.log_prior[i] == -INFINITY ? -INFINITY : post.log_prior[i] + post.log_likelihood[i];
+    joint[i] =
+        post.log_prior[i] == -INFINITY ? -INFINITY : post.log_prior[i] + post.log_likelihood[i];
   }
   const double z = LogSumExp(joint);
   if (!std::isfinite(z)) throw Error("posterior: every reward vector has probability zero");
@@ -85,7 +89,8 @@ Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> lo
     for (int j = 0; j < K; ++j) lm[j] = LogSumExp(members[j]);
     const double lz = LogSumExp(lm);
     u.marginal.resize(K);
-    const bool uniform = std::adjacent_find(lm.begin(), lm.end(), std::not_equal_to<>()) == lm.end();
+    const bool uniform =
+        std::adjacent_find(lm.begin(), lm.end(), std::not_equal_to<>()) == lm.end();
     for (int j = 0; j < K; ++j) u.marginal[j] = uniform ? 1.0 / K : std::exp(lm[j] - lz);
     u.entropy = NormalizedEntropy(u.marginal);
     for (int j = 0; j < K; ++j) u.mean += u.marginal[j] * space.values()[j];
@@ -137,14 +142,13 @@ Posterior ComputePosterior(const RobotModel& model, const std::vector<Demonstrat
     log_lik[index[t]] = options.beta * s;
   }
   const auto t1 = std::chrono::steady_clock::now();
-  Posterior post = PosteriorFromLogTerms(space, std::move(log_prior), std::move(log_lik),
-                                         options.epsilon);
+  Posterior post =
+      PosteriorFromLogTerms(space, std::move(log_prior), std::move(log_lik), options.epsilon);
   post.solves = batch.solves;
   post.distinct_vectors = batch.distinct_vectors;
   post.sweeps = batch.sweeps;
   post.seconds_likelihood = std::chrono::duration<double>(t1 - t0).count();
-  post.seconds_total =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  post.seconds_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return post;
 }
 
@@ -175,8 +179,8 @@ std::string Posterior::FullReport() const {
   }
   o << "  MAP vector  " << FormatWeights(features, map_vector) << "\n";
   o << "  mean vector " << FormatWeights(features, mean_vector) << "\n";
-  o << "  " << distinct_vectors << " distinct cost fields, " << solves << " solves, " << sweeps << " sweeps, likelihood " << seconds_likelihood
-    << " s\n";
+  o << "  " << distinct_vectors << " distinct cost fields, " << solves << " solves, " << sweeps
+    << " sweeps, likelihood " << seconds_likelihood << " s\n";
   return o.str();
 }
 

@@ -10,9 +10,12 @@ namespace rabrl {
 
 const char* PriorKindToString(PriorKind k) {
   switch (k) {
-    case PriorKind::kUniform: return "uniform";
-    case PriorKind::kDirichlet: return "dirichlet";
-    case PriorKind::kFlat: return "flat";
+    case PriorKind::kUniform:
+      return "uniform";
+    case PriorKind::kDirichlet:
+      return "dirichlet";
+    case PriorKind::kFlat:
+      return "flat";
   }
   return "?";
 }
@@ -48,8 +51,9 @@ std::vector<double> LogPrior(const RewardSpace& space, PriorKind kind,
     case PriorKind::kUniform: {
       const long nonequal = n - space.num_values();
       if (nonequal <= 0)
-        throw Error("the uniform prior needs at least two features (every vector of a "
-                    "one-feature space has all weights equal)");
+        throw Error(
+            "the uniform prior needs at least two features (every vector of a "
+            "one-feature space has all weights equal)");
       for (long i = 0; i < n; ++i) {
         bool equal = true;
         for (int k = 1; k < space.dimension(); ++k) equal &= space.digit(i, k) == space.digit(i, 0);

@@ -4,7 +4,8 @@
 
 namespace rabrl {
 
-double ClassFraction(const FeatureMap& map, const std::vector<int>& cells, const std::string& name) {
+double ClassFraction(const FeatureMap& map, const std::vector<int>& cells,
+                     const std::string& name) {
   if (cells.empty()) throw Error("class fraction of an empty path");
   long hits = 0;
   if (map.has_labels()) {

@@ -8,7 +8,8 @@
 namespace rabrl {
 
 WelchResult WelchTTest(const std::vector<double>& a, const std::vector<double>& b) {
-  if (a.size() < 2 || b.size() < 2) throw Error("Welch t-test needs at least two values per sample");
+  if (a.size() < 2 || b.size() < 2)
+    throw Error("Welch t-test needs at least two values per sample");
   WelchResult r;
   auto moments = [](const std::vector<double>& x, double* m, double* v) {
     double s = 0;
@@ -30,8 +31,7 @@ WelchResult WelchTTest(const std::vector<double>& a, const std::vector<double>& 
     return r;
   }
   r.t = (r.mean_a - r.mean_b) / std::sqrt(sa + sb);
-  r.df = (sa + sb) * (sa + sb) /
-         (sa * sa / (a.size() - 1) + sb * sb / (b.size() - 1));
+  r.df = (sa + sb) * (sa + sb) / (sa * sa / (a.size() - 1) + sb * sb / (b.size() - 1));
   boost::math::students_t dist(r.df);
   r.p = 2.0 * boost::math::cdf(boost::math::complement(dist, std::abs(r.t)));
   return r;

@@ -77,8 +77,6 @@ void ExpArray(const double* in, double* out, std::size_t n) {
 void LogSumExpRows(const double* x, std::size_t rows, std::size_t cols, double* out) {
   HWY_DYNAMIC_DISPATCH(LogSumExpRowsImpl)(x, rows, cols, out);
 }
-const char* SimdTargetName() {
-  return HWY_DYNAMIC_DISPATCH(TargetNameImpl)();
-}
+const char* SimdTargetName() { return HWY_DYNAMIC_DISPATCH(TargetNameImpl)(); }
 }  // namespace rabrl
 #endif

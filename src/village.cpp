@@ -28,7 +28,8 @@ bool VillageOptions::Validate(std::string* error) const {
   if (!(resolution > 0)) return fail("resolution must be > 0");
   if (!(size_m / resolution >= 120)) return fail("the world must be at least 120 cells wide");
   if (!(size_m / resolution <= 4000)) return fail("the world must be at most 4000 cells wide");
-  if (!(train_fraction >= 0.25 && train_fraction <= 0.45)) return fail("train_fraction must be in [0.25, 0.45]");
+  if (!(train_fraction >= 0.25 && train_fraction <= 0.45))
+    return fail("train_fraction must be in [0.25, 0.45]");
   return true;
 }
 
@@ -44,7 +45,8 @@ World MakeVillage(const VillageOptions& o) {
   auto disc = [&](double cc, double cr, double rad, int cls, bool keep_roads) {
     for (int r = static_cast<int>(cr - rad) - 1; r <= cr + rad + 1; ++r)
       for (int c = static_cast<int>(cc - rad) - 1; c <= cc + rad + 1; ++c)
-        if (inside(c, r) && std::hypot(c - cc, r - cr) <= rad && !(keep_roads && at(c, r) == kAsphalt))
+        if (inside(c, r) && std::hypot(c - cc, r - cr) <= rad &&
+            !(keep_roads && at(c, r) == kAsphalt))
           at(c, r) = cls;
   };
   // Road grid: three roads each way, about 5 m wide, positions jittered by the seed.
@@ -61,7 +63,8 @@ World MakeVillage(const VillageOptions& o) {
     for (int c = c0 - half; c <= c0 + half; ++c)
       for (int r = 0; r < n; ++r) at(c, r) = kAsphalt;
   // Buildings: a few rectangles per block, kept off the roads with a grass margin.
-  std::vector<int> edges_r = {0, rows[0], rows[1], rows[2], n}, edges_c = {0, cols[0], cols[1], cols[2], n};
+  std::vector<int> edges_r = {0, rows[0], rows[1], rows[2], n},
+                   edges_c = {0, cols[0], cols[1], cols[2], n};
   const int margin = half + S(0.03);
   for (int bi = 0; bi + 1 < 5; ++bi)
     for (int bj = 0; bj + 1 < 5; ++bj) {
@@ -95,7 +98,8 @@ World MakeVillage(const VillageOptions& o) {
   // T3: a grass field with a mud pond on the diagonal between two road corners; the roads
   // around the block are mud-free.
   {
-    const int r0 = rows[1] + half + 1, r1 = rows[2] - half - 1, c0 = cols[1] + half + 1, c1 = cols[2] - half - 1;
+    const int r0 = rows[1] + half + 1, r1 = rows[2] - half - 1, c0 = cols[1] + half + 1,
+              c1 = cols[2] - half - 1;
     for (int r = r0; r <= r1; ++r)
       for (int c = c0; c <= c1; ++c)
         if (at(c, r) != kAsphalt) at(c, r) = kGrass;  // clear the block
@@ -114,11 +118,14 @@ World MakeVillage(const VillageOptions& o) {
   }
   v.name = "village";
   v.danger = "mud";
-  v.default_alpha = {2.0, 1.2, 4.0};                  // grass, mud, asphalt
+  v.default_alpha = {2.0, 1.2, 4.0};  // grass, mud, asphalt
   v.default_demonstrator_weights = {-1.0, -2.0, 1.0};
-  std::sort(v.scenarios.begin(), v.scenarios.end(), [](const Scenario& a, const Scenario& b) { return a.name < b.name; });
+  std::sort(v.scenarios.begin(), v.scenarios.end(),
+            [](const Scenario& a, const Scenario& b) { return a.name < b.name; });
   for (auto& s : v.scenarios)
-    for (Cell c : {s.start, s.goal}) at(c.col, c.row) = at(c.col, c.row) == kMud ? kMud : (at(c.col, c.row) == kAsphalt ? kAsphalt : kGrass);
+    for (Cell c : {s.start, s.goal})
+      at(c.col, c.row) =
+          at(c.col, c.row) == kMud ? kMud : (at(c.col, c.row) == kAsphalt ? kAsphalt : kGrass);
   v.map = FeatureMap::FromLabels(n, n, o.resolution, {0.0, 0.0, 0.0}, VillageClasses(), lab);
   // The training area: the top-left corner, which no mud reaches.
   std::vector<int> tl(static_cast<std::size_t>(tn) * tn);
@@ -133,8 +140,8 @@ World MakeVillage(const VillageOptions& o) {
   // Demonstration endpoints on the training roads: along and across the crossing at
   // (cols[0], rows[0]).
   const int e = tn - 3, a = cols[0], b = rows[0];
-  v.demo_endpoints = {{{2, b}, {e, b}},   {{a, 2}, {a, e}},     {{2, b}, {a, e}},
-                      {{e, b}, {a, 2}},   {{a, e}, {e, b}}};
+  v.demo_endpoints = {
+      {{2, b}, {e, b}}, {{a, 2}, {a, e}}, {{2, b}, {a, e}}, {{e, b}, {a, 2}}, {{a, e}, {e, b}}};
   return v;
 }
 
@@ -186,8 +193,11 @@ World MakeGridworld(std::uint64_t seed) {
   w.training = FeatureMap::FromLabels(n, n, 1.0, {}, classes, t);
   w.map = FeatureMap::FromLabels(n, n, 1.0, {}, classes, s);
   w.scenarios = {{"G1", {1, 12}, {22, 12}, true}};
-  w.demo_endpoints = {{{0, 11}, {23, 12}}, {{11, 0}, {12, 23}}, {{0, 12}, {12, 23}},
-                      {{23, 11}, {11, 0}}, {{12, 23}, {23, 11}}};
+  w.demo_endpoints = {{{0, 11}, {23, 12}},
+                      {{11, 0}, {12, 23}},
+                      {{0, 12}, {12, 23}},
+                      {{23, 11}, {11, 0}},
+                      {{12, 23}, {23, 11}}};
   w.default_alpha = {2.0, 2.0, 4.0, 1.2};  // grass, dirt, road, water
   w.default_demonstrator_weights = {-0.4, -1.0, 1.0, -3.0};
   return w;
@@ -218,7 +228,8 @@ FeatureMap PerturbMap(const FeatureMap& map, std::uint64_t seed, double boundary
     const double cc = rng.uniform(0, w), cr = rng.uniform(0, h), rad = rng.uniform(1, 3);
     for (int r = static_cast<int>(cr - rad); r <= cr + rad; ++r)
       for (int c = static_cast<int>(cc - rad); c <= cc + rad; ++c)
-        if (map.contains(c, r) && !map.is_obstacle(map.index(c, r)) && std::hypot(c - cc, r - cr) <= rad)
+        if (map.contains(c, r) && !map.is_obstacle(map.index(c, r)) &&
+            std::hypot(c - cc, r - cr) <= rad)
           out.set_label(map.index(c, r), cls);
   }
   return out;

@@ -3,7 +3,6 @@
 
 #include <filesystem>
 #include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "test_util.h"
@@ -25,7 +24,8 @@ void ExpectOneLineError(const std::string& args, const std::string& needle) {
 }  // namespace
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"info", "costmap", "plan", "evaluate", "likelihood", "learn", "reproduce"}) {
+  for (const char* c :
+       {"info", "costmap", "plan", "evaluate", "likelihood", "learn", "reproduce"}) {
     std::string out;
     EXPECT_EQ(Rabrl(std::string(c) + " --help", &out), 0) << c;
     EXPECT_NE(out.find("--"), std::string::npos) << c;
@@ -35,7 +35,9 @@ TEST(Cli, HelpForEveryCommand) {
 TEST(Cli, LearnPlanEvaluate) {
   const std::string dir = test::TempDir("cli_learn");
   std::string out;
-  ASSERT_EQ(Rabrl("learn --quiet --map " + kMap + " --demos " + kDemos + " --out " + dir + "/m", &out), 0) << out;
+  ASSERT_EQ(
+      Rabrl("learn --quiet --map " + kMap + " --demos " + kDemos + " --out " + dir + "/m", &out), 0)
+      << out;
   const auto j = nlohmann::json::parse(std::ifstream(dir + "/m/model.json"));
   EXPECT_EQ(j["features"].size(), 3u);
   EXPECT_EQ(j["weights"].size(), 3u);
@@ -44,11 +46,20 @@ TEST(Cli, LearnPlanEvaluate) {
   int lines = 0;
   for (std::string l; std::getline(csv, l);) ++lines;
   EXPECT_EQ(lines, 65);
-  ASSERT_EQ(Rabrl("costmap --map " + kMap + " --model " + dir + "/m/model.json --out " + dir + "/c", &out), 0) << out;
-  for (const char* ext : {".yaml", ".pgm", ".npy", ".png"}) EXPECT_TRUE(std::filesystem::exists(dir + "/c" + ext));
-  ASSERT_EQ(Rabrl("plan --map " + kMap + " --costmap " + dir + "/c.yaml --start 1,1 --goal 19,14 --out " + dir + "/p.csv", &out), 0) << out;
+  ASSERT_EQ(Rabrl("costmap --map " + kMap + " --model " + dir + "/m/model.json --out " + dir + "/c",
+                  &out),
+            0)
+      << out;
+  for (const char* ext : {".yaml", ".pgm", ".npy", ".png"})
+    EXPECT_TRUE(std::filesystem::exists(dir + "/c" + ext));
+  ASSERT_EQ(Rabrl("plan --map " + kMap + " --costmap " + dir +
+                      "/c.yaml --start 1,1 --goal 19,14 --out " + dir + "/p.csv",
+                  &out),
+            0)
+      << out;
   EXPECT_NE(out.find("length_m:"), std::string::npos);
-  ASSERT_EQ(Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv --danger mud", &out), 0) << out;
+  ASSERT_EQ(Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv --danger mud", &out), 0)
+      << out;
   EXPECT_NE(out.find("risk:"), std::string::npos);
 }
 
@@ -56,13 +67,20 @@ TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {
   // The posterior of `learn` (flat prior) equals one computed from `rabrl likelihood` per vector.
   const std::string dir = test::TempDir("cli_post");
   std::string out;
-  ASSERT_EQ(Rabrl("learn --quiet --prior flat --beta 0.5 --weights -1,1 --map " + kMap + " --demos " + kDemos + " --out " + dir, &out), 0) << out;
+  ASSERT_EQ(Rabrl("learn --quiet --prior flat --beta 0.5 --weights -1,1 --map " + kMap +
+                      " --demos " + kDemos + " --out " + dir,
+                  &out),
+            0)
+      << out;
   std::vector<double> ll;
   for (double g : {-1, 1})
     for (double m : {-1, 1})
       for (double a : {-1, 1}) {
-        ASSERT_EQ(Rabrl("likelihood --beta 0.5 --map " + kMap + " --demos " + kDemos + " --weights grass=" +
-                        std::to_string(g) + ",mud=" + std::to_string(m) + ",asphalt=" + std::to_string(a), &out), 0);
+        ASSERT_EQ(Rabrl("likelihood --beta 0.5 --map " + kMap + " --demos " + kDemos +
+                            " --weights grass=" + std::to_string(g) + ",mud=" + std::to_string(m) +
+                            ",asphalt=" + std::to_string(a),
+                        &out),
+                  0);
         ll.push_back(nlohmann::json::parse(out)["total"].get<double>());
       }
   double mx = *std::max_element(ll.begin(), ll.end()), z = 0;
@@ -103,21 +121,35 @@ TEST(Cli, ReproduceWritesEveryOutput) {
   ASSERT_EQ(Rabrl("info " + dir + "/world/village.yaml", &info), 0) << info;
   EXPECT_NE(info.find("mud"), std::string::npos);
   ASSERT_EQ(Rabrl("likelihood --map " + dir + "/world/training.yaml --demos " + dir +
-                  "/world/demos.csv --weights grass=-1,mud=-2,asphalt=0", &info), 0) << info;
+                      "/world/demos.csv --weights grass=-1,mud=-2,asphalt=0",
+                  &info),
+            0)
+      << info;
 }
 
 TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {
   const std::string dir = test::TempDir("cli_err");
   ExpectOneLineError("info " + dir + "/nope.yaml", "cannot open");
-  ExpectOneLineError("costmap --map " + kMap + " --weights grass=1,mud=0 --out " + dir + "/c", "asphalt");
-  ExpectOneLineError("costmap --map " + kMap + " --weights grass=1,mud=0,asphalt=1,water=2 --out " + dir + "/c", "water");
+  ExpectOneLineError("costmap --map " + kMap + " --weights grass=1,mud=0 --out " + dir + "/c",
+                     "asphalt");
+  ExpectOneLineError(
+      "costmap --map " + kMap + " --weights grass=1,mud=0,asphalt=1,water=2 --out " + dir + "/c",
+      "water");
   EXPECT_FALSE(std::filesystem::exists(dir + "/c.yaml"));
   std::ofstream(dir + "/bad.csv") << "x,y\n0.75,7.75\n99,99\n";
-  ExpectOneLineError("learn --map " + kMap + " --demos " + dir + "/bad.csv --out " + dir + "/m", "bad.csv:3");
+  ExpectOneLineError("learn --map " + kMap + " --demos " + dir + "/bad.csv --out " + dir + "/m",
+                     "bad.csv:3");
   EXPECT_FALSE(std::filesystem::exists(dir + "/m/model.json"));
-  ExpectOneLineError("learn --map " + kMap + " --demos " + kDemos + " --prior dirichlet --alpha grass=2,mud=1,asphalt=3 --out " + dir + "/m", "alpha");
-  ExpectOneLineError("learn --map " + kMap + " --demos " + kDemos + " --weights -2,-1,0,1,2,3,4,5,6,7,8 --max-vectors 1000 --out " + dir + "/m", "too large");
-  ExpectOneLineError("likelihood --map " + kMap + " --demos " + kDemos + " --weights grass=0,mud=0,asphalt=0 --base-cost 0.05", "diverged");
+  ExpectOneLineError("learn --map " + kMap + " --demos " + kDemos +
+                         " --prior dirichlet --alpha grass=2,mud=1,asphalt=3 --out " + dir + "/m",
+                     "alpha");
+  ExpectOneLineError("learn --map " + kMap + " --demos " + kDemos +
+                         " --weights -2,-1,0,1,2,3,4,5,6,7,8 --max-vectors 1000 --out " + dir +
+                         "/m",
+                     "too large");
+  ExpectOneLineError("likelihood --map " + kMap + " --demos " + kDemos +
+                         " --weights grass=0,mud=0,asphalt=0 --base-cost 0.05",
+                     "diverged");
   ExpectOneLineError("plan --map " + kMap + " --start 1,1 --goal 3,12", "obstacle");
   ExpectOneLineError("plan --map " + kMap + " --start 1,1 --goal 99,1", "outside");
   ExpectOneLineError("evaluate --map " + kMap + " --path " + dir + "/none.csv", "cannot open");

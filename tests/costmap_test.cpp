@@ -68,7 +68,8 @@ TEST(Costmap, NpyHoldsExactFloat32Costs) {
   std::ifstream in(files.npy, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), {});
   ASSERT_EQ(bytes.substr(0, 6), "\x93NUMPY");
-  const std::size_t hlen = static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
+  const std::size_t hlen =
+      static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
   EXPECT_EQ((10 + hlen) % 64, 0u);
   EXPECT_NE(bytes.find("'shape': (2, 3)"), std::string::npos);
   ASSERT_EQ(bytes.size(), 10 + hlen + 6 * 4);

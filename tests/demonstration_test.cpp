@@ -3,9 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
-
 #include <fstream>
+#include <functional>
 
 #include "rabrl/error.h"
 #include "rabrl/io.h"

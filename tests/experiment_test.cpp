@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "rabrl/error.h"
@@ -58,7 +57,8 @@ TEST(Experiment, GridworldIsThePapersFigureOne) {
   const ExperimentResult r = RunExperiment(o);
   EXPECT_EQ(r.world.danger, "water");
   const int water = r.world.training.class_index("water");
-  for (int i = 0; i < r.world.training.num_cells(); ++i) ASSERT_NE(r.world.training.label(i), water);
+  for (int i = 0; i < r.world.training.num_cells(); ++i)
+    ASSERT_NE(r.world.training.label(i), water);
   const int k = r.world.training.feature_index("water");
   EXPECT_EQ(r.models[2].weights[k], 0.0);  // MaxEnt keeps w0
   for (double w : r.models[0].weights) EXPECT_LE(r.models[0].weights[k], w);

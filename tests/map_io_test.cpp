@@ -1,10 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
-
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "rabrl/error.h"
 #include "rabrl/io.h"
@@ -13,9 +12,7 @@
 namespace rabrl {
 namespace {
 
-void WriteFile(const std::string& path, const std::string& text) {
-  std::ofstream(path) << text;
-}
+void WriteFile(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
 using test::ErrorOf;
 
@@ -87,7 +84,8 @@ TEST(MapIo, MalformedYamlNamesLine) {
   const std::string e = ErrorOf([&] { io::ReadMap(dir + "/bad.yaml"); });
   EXPECT_NE(e.find("bad.yaml:"), std::string::npos) << e;
   WriteFile(dir + "/noorigin.yaml", "image: m.png\nresolution: 1\nclasses: []\n");
-  EXPECT_NE(ErrorOf([&] { io::ReadMap(dir + "/noorigin.yaml"); }).find("origin"), std::string::npos);
+  EXPECT_NE(ErrorOf([&] { io::ReadMap(dir + "/noorigin.yaml"); }).find("origin"),
+            std::string::npos);
   WriteFile(dir + "/yaw.yaml", "image: m.png\nresolution: 1\norigin: [0, 0, 1.5]\n");
   EXPECT_NE(ErrorOf([&] { io::ReadMap(dir + "/yaw.yaml"); }).find("yaw"), std::string::npos);
   EXPECT_NE(ErrorOf([&] { io::ReadMap(dir + "/missing.yaml"); }).find("cannot open"),

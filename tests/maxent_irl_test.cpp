@@ -49,10 +49,11 @@ TEST(MaxEntIrl, UnseenFeatureKeepsItsInitialWeightExactly) {
   // No mud anywhere: mud's gradient is exactly 0, so it keeps w0 (the paper's observation).
   const FeatureMap m = test::CharMap({"...gggg", ".#.g..g", "...g..g", "......."});
   const RobotModel model(m, SolverOptions{});
-  std::vector<Demonstration> demos = {{"a", {m.index(0, 0), m.index(0, 1), m.index(0, 2),
-                                             m.index(1, 3), m.index(2, 3), m.index(3, 3)}},
-                                      {"b", {m.index(6, 3), m.index(5, 3), m.index(4, 3),
-                                             m.index(3, 3), m.index(2, 2), m.index(2, 1)}}};
+  std::vector<Demonstration> demos = {
+      {"a",
+       {m.index(0, 0), m.index(0, 1), m.index(0, 2), m.index(1, 3), m.index(2, 3), m.index(3, 3)}},
+      {"b",
+       {m.index(6, 3), m.index(5, 3), m.index(4, 3), m.index(3, 3), m.index(2, 2), m.index(2, 1)}}};
   MaxEntIrlOptions o;
   o.initial_weights = {0.0, 0.0, 0.0};
   MaxEntIrlResult r = FitMaxEntIrl(model, demos, o);

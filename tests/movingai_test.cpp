@@ -2,11 +2,11 @@
 // computed by the benchmark's authors, 8-connected, sqrt 2 diagonals, no corner cutting).
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <algorithm>
+#include <fstream>
 #include <map>
-#include <vector>
 #include <sstream>
+#include <vector>
 
 #include "rabrl/io.h"
 #include "rabrl/planner.h"

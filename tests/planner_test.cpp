@@ -87,8 +87,8 @@ TEST(Planner, NoCornerCutting) {
 TEST(Planner, ErrorsOnBadEndpoints) {
   const FeatureMap m = test::CharMap({"..#", "..#", "##."});
   const Costmap cm = UniformCostmap(m);
-  EXPECT_THROW(PlanPath(cm, {0, 0}, {2, 2}), Error);  // unreachable
-  EXPECT_THROW(PlanPath(cm, {0, 0}, {2, 0}), Error);  // goal in obstacle
+  EXPECT_THROW(PlanPath(cm, {0, 0}, {2, 2}), Error);   // unreachable
+  EXPECT_THROW(PlanPath(cm, {0, 0}, {2, 0}), Error);   // goal in obstacle
   EXPECT_THROW(PlanPath(cm, {-1, 0}, {1, 1}), Error);  // off the map
   try {
     PlanPath(cm, {0, 0}, {2, 2});

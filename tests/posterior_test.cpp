@@ -133,7 +133,7 @@ TEST(Posterior, SelectionAtTheThresholdBoundary) {
   const Posterior above = PosteriorFromLogTerms(s, lp, ll, 1.0 - h - 1e-9);
   EXPECT_EQ(above.uncertainty[0].rule, "mean");
   EXPECT_NEAR(above.uncertainty[0].selected, -0.5 + 0.25, 1e-12);  // E[w_a]
-  const Posterior e1 = PosteriorFromLogTerms(s, lp, ll, 1.0);  // every feature gets the lowest
+  const Posterior e1 = PosteriorFromLogTerms(s, lp, ll, 1.0);      // every feature gets the lowest
   EXPECT_EQ(e1.selected, (std::vector<double>{-1, -1}));
   const Posterior e0 = PosteriorFromLogTerms(s, lp, ll, 0.0);  // only an exactly uniform one
   EXPECT_EQ(e0.uncertainty[0].rule, "mean");

@@ -62,8 +62,8 @@ TEST(RobotModel, LogLikelihoodGradientMatchesFiniteDifferences) {
   const RobotModel model(m, Tight());
   const Demonstration d = Demo(m, {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {3, 1}, {4, 0}, {5, 0}});
   ASSERT_TRUE(IsValidPath(m, d.cells));
-  for (const std::vector<double>& w : {std::vector<double>{-0.6, -1.1, 0.4},
-                                       std::vector<double>{0.8, -0.2, 0.1}}) {
+  for (const std::vector<double>& w :
+       {std::vector<double>{-0.6, -1.1, 0.4}, std::vector<double>{0.8, -0.2, 0.1}}) {
     const DemoEvaluation ev = model.Evaluate(w, d);
     for (int k = 0; k < 3; ++k) {
       const double fd = CentralDifference(
@@ -158,7 +158,8 @@ TEST(RobotModel, BatchedAndSingleSolvesAgree) {
   const RobotModel model(m, SolverOptions{});
   const std::vector<Demonstration> demos = {
       Demo(m, {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {3, 1}, {4, 0}, {5, 0}}),
-      Demo(m, {{5, 4}, {4, 4}, {3, 4}, {2, 4}}), Demo(m, {{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 0}})};
+      Demo(m, {{5, 4}, {4, 4}, {3, 4}, {2, 4}}),
+      Demo(m, {{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 0}})};
   std::vector<std::vector<double>> ws;
   for (double g : {-1.0, 0.0})
     for (double a : {-0.5, 1.0}) ws.push_back({g, -1.0, a});
@@ -177,9 +178,10 @@ TEST(RobotModel, EquivalentVectorsShareOneSolve) {
   const FeatureMap m = test::CharMap({"..g...", ".##g..", "g..g..", "...#.."});
   const RobotModel model(m, SolverOptions{});
   const std::vector<Demonstration> demos = {
-      Demo(m, {{0, 3}, {1, 2}, {2, 2}, {3, 2}, {4, 1}, {5, 0}}), Demo(m, {{5, 3}, {4, 3}, {4, 2}, {3, 2}})};
-  const std::vector<std::vector<double>> ws = {
-      {-2, -1, 0}, {-1, 0, 1}, {-2, 1, 0}, {0, 0, 0}, {1, 1, 1}, {1, -2, -1}};
+      Demo(m, {{0, 3}, {1, 2}, {2, 2}, {3, 2}, {4, 1}, {5, 0}}),
+      Demo(m, {{5, 3}, {4, 3}, {4, 2}, {3, 2}})};
+  const std::vector<std::vector<double>> ws = {{-2, -1, 0}, {-1, 0, 1}, {-2, 1, 0},
+                                               {0, 0, 0},   {1, 1, 1},  {1, -2, -1}};
   const BatchEvaluation batch = EvaluateBatch(model, ws, demos, true, 2);
   EXPECT_EQ(batch.distinct_vectors, 3);
   EXPECT_EQ(batch.solves, 3 * 2);

@@ -23,7 +23,9 @@ struct Costmap {
   static constexpr double kLethal = std::numeric_limits<double>::infinity();
   bool is_lethal(int cell) const { return cost[cell] == kLethal; }
   int index(Cell c) const { return c.row * width + c.col; }
-  bool contains(Cell c) const { return c.col >= 0 && c.row >= 0 && c.col < width && c.row < height; }
+  bool contains(Cell c) const {
+    return c.col >= 0 && c.row >= 0 && c.col < width && c.row < height;
+  }
   // Smallest and largest finite cost; {inf, -inf} when every cell is lethal.
   std::pair<double, double> finite_range() const;
 };

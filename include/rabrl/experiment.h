@@ -26,9 +26,9 @@ struct ExperimentOptions {
   // world's defaults (village: alpha (grass 2, mud 1.2, asphalt 4), weights (-1, -2, 1)).
   std::vector<double> alpha;
   std::vector<double> demonstrator_weights;
-  double wobble_m = 0.35;        // lateral wobble of the driven path (std. dev., metres)
-  double label_noise = 0.02;     // fraction of training cells given another terrain class
-  double boundary_flip = 0.15;   // imperfect mapping of the test world
+  double wobble_m = 0.35;       // lateral wobble of the driven path (std. dev., metres)
+  double label_noise = 0.02;    // fraction of training cells given another terrain class
+  double boundary_flip = 0.15;  // imperfect mapping of the test world
   int blobs = -1;  // random blobs per perturbed map; -1 = one per 4000 cells (40 on the village)
   double base_cost = 2.0;
   int maxent_iterations = 60;
@@ -42,8 +42,8 @@ struct LearnedModel {
   std::string key;   // "rabrl_uniform", "rabrl_dirichlet", "maxent"
   std::vector<double> weights;
   bool bayesian = false;
-  Posterior posterior;        // bayesian models
-  MaxEntIrlSummary maxent;    // the baseline
+  Posterior posterior;      // bayesian models
+  MaxEntIrlSummary maxent;  // the baseline
   double seconds = 0.0;
 };
 
@@ -61,16 +61,16 @@ struct Comparison {
 
 // The paper's pattern, as findings (never targets).
 struct Findings {
-  bool danger_highest_entropy = false;   // in both RABRL models
-  bool uniform_danger_lowest = false;    // RABRL uniform gives the danger the lowest weight
+  bool danger_highest_entropy = false;    // in both RABRL models
+  bool uniform_danger_lowest = false;     // RABRL uniform gives the danger the lowest weight
   bool maxent_danger_at_initial = false;  // MaxEnt leaves it at exactly w0 = 0
-  bool risk_at_most_maxent = false;      // both RABRL models, every scenario
-  int zero_risk_scenarios = 0;           // scenarios where both RABRL models have mean risk 0
+  bool risk_at_most_maxent = false;       // both RABRL models, every scenario
+  int zero_risk_scenarios = 0;            // scenarios where both RABRL models have mean risk 0
 };
 
 struct ExperimentResult {
   World world;
-  ExperimentOptions options;  // as run, world defaults filled in
+  ExperimentOptions options;     // as run, world defaults filled in
   FeatureMap observed_training;  // what the learner saw (label noise)
   std::vector<Demonstration> demos;
   std::vector<LearnedModel> models;

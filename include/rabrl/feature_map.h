@@ -74,7 +74,9 @@ class FeatureMap {
   void set_feature(int f, int cell, float value) { layers_[f][cell] = value; }
   const std::vector<float>& layer(int f) const { return layers_[f]; }
   bool is_obstacle(int cell) const { return obstacle_[cell] != 0; }
-  bool is_free(int col, int row) const { return contains(col, row) && !is_obstacle(index(col, row)); }
+  bool is_free(int col, int row) const {
+    return contains(col, row) && !is_obstacle(index(col, row));
+  }
   void set_obstacle(int cell, bool obstacle) { obstacle_[cell] = obstacle ? 1 : 0; }
   int num_free_cells() const;
 

@@ -15,9 +15,9 @@ namespace rabrl {
 struct MaxEntIrlOptions {
   std::vector<double> initial_weights;  // w0; empty = all zero
   int max_iterations = 200;
-  double gradient_tolerance = 1e-5;     // stop when |grad| / number of demos is below
-  double l2 = 0.0;                      // optional ridge toward w0
-  int memory = 8;                       // L-BFGS history
+  double gradient_tolerance = 1e-5;  // stop when |grad| / number of demos is below
+  double l2 = 0.0;                   // optional ridge toward w0
+  int memory = 8;                    // L-BFGS history
   int threads = 0;
   bool Validate(std::string* error) const;
 };

@@ -13,13 +13,13 @@ namespace rabrl {
 struct MotionGraph {
   int width = 0, height = 0, num_features = 0;
   std::vector<std::string> feature_names;
-  std::vector<int> cell_of_node;     // node -> map cell index
-  std::vector<int> node_of_cell;     // map cell -> node, or -1 for obstacles
-  std::vector<int> offsets;          // node -> first edge; size num_nodes() + 1
-  std::vector<int> targets;          // edge -> target node
+  std::vector<int> cell_of_node;       // node -> map cell index
+  std::vector<int> node_of_cell;       // map cell -> node, or -1 for obstacles
+  std::vector<int> offsets;            // node -> first edge; size num_nodes() + 1
+  std::vector<int> targets;            // edge -> target node
   std::vector<std::uint8_t> diagonal;  // edge -> 1 for a diagonal (length sqrt 2)
-  std::vector<double> features;      // node-major phi: features[node * D + k]
-  std::vector<double> distinct_rows;  // the distinct phi(s) of the nodes, row-major (D each)
+  std::vector<double> features;        // node-major phi: features[node * D + k]
+  std::vector<double> distinct_rows;   // the distinct phi(s) of the nodes, row-major (D each)
 
   int num_nodes() const { return static_cast<int>(cell_of_node.size()); }
   int num_edges() const { return static_cast<int>(targets.size()); }

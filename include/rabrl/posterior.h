@@ -32,7 +32,7 @@ struct PosteriorOptions {
   PriorKind prior = PriorKind::kUniform;
   std::vector<double> alpha;  // dirichlet only, one per feature
   LikelihoodKind likelihood = LikelihoodKind::kMaxEnt;
-  double beta = 0.3;     // confidence in the demonstrator, [0, 1]
+  double beta = 0.3;      // confidence in the demonstrator, [0, 1]
   double epsilon = 0.01;  // risk threshold, [0, 1]
   double max_vectors = 1e6;
   int threads = 0;  // 0 = all cores

@@ -14,7 +14,8 @@ namespace rabrl {
 double ClassFraction(const FeatureMap& map, const std::vector<int>& cells, const std::string& name);
 
 // The paper's risk: ClassFraction of the dangerous class.
-inline double Risk(const FeatureMap& map, const std::vector<int>& cells, const std::string& danger) {
+inline double Risk(const FeatureMap& map, const std::vector<int>& cells,
+                   const std::string& danger) {
   return ClassFraction(map, cells, danger);
 }
 

@@ -11,8 +11,8 @@
 namespace rabrl {
 
 struct VillageOptions {
-  double size_m = 200.0;      // side of the square world
-  double resolution = 0.5;    // metres per cell
+  double size_m = 200.0;        // side of the square world
+  double resolution = 0.5;      // metres per cell
   double train_fraction = 0.4;  // the training area is the top-left train_fraction^2 of it
   std::uint64_t seed = 1;
   bool Validate(std::string* error) const;

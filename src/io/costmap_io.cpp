@@ -109,8 +109,8 @@ Costmap ReadCostmap(const std::string& path) {
   const std::string bytes = ReadText(npy_path);
   if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0)
     throw Error(npy_path + ": not a .npy file");
-  const std::size_t hlen = static_cast<unsigned char>(bytes[8]) |
-                           (static_cast<unsigned char>(bytes[9]) << 8);
+  const std::size_t hlen =
+      static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
   const std::string header = bytes.substr(10, hlen);
   if (header.find("'<f4'") == std::string::npos || header.find("False") == std::string::npos)
     throw Error(npy_path + ": expected a C-order float32 array");

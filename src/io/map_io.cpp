@@ -80,8 +80,8 @@ FeatureMap ReadLabelMap(const std::string& path, const YAML::Node& root, double 
       const auto it = by_color.find(key);
       if (it == by_color.end())
         throw Error(image_path + ": pixel (x " + std::to_string(col) + ", y " +
-                    std::to_string(row) + ") has color " + ColorText(p) +
-                    " which no class in " + path + " declares");
+                    std::to_string(row) + ") has color " + ColorText(p) + " which no class in " +
+                    path + " declares");
       labels[static_cast<std::size_t>(row) * img.width + col] = it->second;
     }
   return FeatureMap::FromLabels(img.width, img.height, res, origin, std::move(classes),
@@ -219,9 +219,12 @@ FeatureMap ReadMovingAiMap(const std::string& path) {
     if (key == "type") continue;
     int v = -1;
     ls >> v;
-    if (key == "height") height = v;
-    else if (key == "width") width = v;
-    else throw Error(path + ":" + std::to_string(lineno) + ": unexpected header line '" + line + "'");
+    if (key == "height")
+      height = v;
+    else if (key == "width")
+      width = v;
+    else
+      throw Error(path + ":" + std::to_string(lineno) + ": unexpected header line '" + line + "'");
   }
   if (width <= 0 || height <= 0) throw Error(path + ": missing or invalid width/height header");
   std::vector<TerrainClass> classes = {{"ground", {200, 200, 200}, false, -1},
@@ -237,16 +240,28 @@ FeatureMap ReadMovingAiMap(const std::string& path) {
                   " map rows, file ends after " + std::to_string(row));
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (static_cast<int>(line.size()) != width)
-      throw Error(path + ":" + std::to_string(lineno) + ": row has " +
-                  std::to_string(line.size()) + " characters, expected " + std::to_string(width));
+      throw Error(path + ":" + std::to_string(lineno) + ": row has " + std::to_string(line.size()) +
+                  " characters, expected " + std::to_string(width));
     for (int col = 0; col < width; ++col) {
       int c;
       switch (line[col]) {
-        case '.': case 'G': c = 0; break;
-        case 'S': c = 1; break;
-        case 'W': c = 2; break;
-        case 'T': c = 3; break;
-        case '@': case 'O': c = 4; break;
+        case '.':
+        case 'G':
+          c = 0;
+          break;
+        case 'S':
+          c = 1;
+          break;
+        case 'W':
+          c = 2;
+          break;
+        case 'T':
+          c = 3;
+          break;
+        case '@':
+        case 'O':
+          c = 4;
+          break;
         default:
           throw Error(path + ":" + std::to_string(lineno) + ": column " + std::to_string(col + 1) +
                       ": unknown terrain character '" + std::string(1, line[col]) + "'");
@@ -254,7 +269,8 @@ FeatureMap ReadMovingAiMap(const std::string& path) {
       labels[static_cast<std::size_t>(row) * width + col] = c;
     }
   }
-  return FeatureMap::FromLabels(width, height, 1.0, Origin{}, std::move(classes), std::move(labels));
+  return FeatureMap::FromLabels(width, height, 1.0, Origin{}, std::move(classes),
+                                std::move(labels));
 }
 
 void WriteMap(const FeatureMap& map, const std::string& prefix) {
