@@ -104,7 +104,7 @@ class SoftValueSolver {
   void Solve(const std::shared_ptr<const GoalOrder>& order, const std::vector<double>& weights,
              SoftValues* out) const;
   // The same for many vectors toward one goal, kBatchLanes at a time in SIMD lanes (measured
-  // ~3.5x the throughput of one-by-one solves, docs/benchmarks.md). (*out)[i] is bit for bit
+  // 2.0-2.6x the throughput of one-by-one solves, docs/benchmarks.md). (*out)[i] is bit for bit
   // what Solve gives for weights[i].
   static constexpr int kBatchLanes = 8;
   void SolveBatch(const std::shared_ptr<const GoalOrder>& order,
