@@ -1,5 +1,6 @@
 #include "rabrl/statistics.h"
 
+#include <algorithm>
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
 
@@ -12,6 +13,13 @@ WelchResult WelchTTest(const std::vector<double>& a, const std::vector<double>& 
     throw Error("Welch t-test needs at least two values per sample");
   WelchResult r;
   auto moments = [](const std::vector<double>& x, double* m, double* v) {
+    // Identical values have variance exactly 0 (the rounded mean could otherwise leave ~1e-32
+    // and a meaningless t of 1e16).
+    if (std::all_of(x.begin(), x.end(), [&](double y) { return y == x[0]; })) {
+      *m = x[0];
+      *v = 0.0;
+      return;
+    }
     double s = 0;
     for (double y : x) s += y;
     *m = s / x.size();

@@ -23,6 +23,12 @@ TEST(Statistics, WelchMatchesAHandComputation) {
   EXPECT_FALSE(z.defined);
   EXPECT_EQ(z.p, 1.0);
   EXPECT_FALSE(z.note.empty());
+  // Identical non-round values: the mean 0.4393 * 9 / 9 rounds away from 0.4393, which must not
+  // leave a tiny variance and a t of 1e16 (seen in the reproduce report's T3 row).
+  const WelchResult c = WelchTTest(std::vector<double>(9, 0.4393), {0.0, 0.0, 0.0, 0.0});
+  EXPECT_FALSE(c.defined);
+  EXPECT_EQ(c.var_a, 0.0);
+  EXPECT_EQ(c.p, 0.0);
 }
 
 TEST(Experiment, ReducedRunShowsThePapersPattern) {
