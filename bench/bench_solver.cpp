@@ -163,6 +163,15 @@ std::vector<Demonstration> FiveDemos(const Fixture& f, int n) {
   return demos;
 }
 
+std::vector<double>& BatchedLogLikelihoods() {
+  static std::vector<double> v;
+  return v;
+}
+double& BatchedBeta() {
+  static double b = 0.0;
+  return b;
+}
+
 void BM_PosteriorWorkload(benchmark::State& state) {
   const int n = 512;
   Fixture& f = Get(n, SweepSchedule::kForward);
@@ -172,6 +181,8 @@ void BM_PosteriorWorkload(benchmark::State& state) {
   o.threads = static_cast<int>(state.range(0));
   Posterior p;
   for (auto _ : state) p = ComputePosterior(*f.model, demos, o);
+  BatchedLogLikelihoods() = p.log_likelihood;  // beta-weighted sums, for the accuracy check
+  BatchedBeta() = o.beta;
   state.counters["solves"] = static_cast<double>(p.solves);
   state.counters["vectors"] = static_cast<double>(p.vectors.size());
   state.counters["sweeps_per_solve"] = static_cast<double>(p.sweeps) / p.solves;
@@ -185,12 +196,20 @@ void BM_PosteriorVectorByVector(benchmark::State& state) {
   Fixture& f = Get(n, SweepSchedule::kForward);
   static const auto demos = FiveDemos(f, n);
   const RewardSpace space(f.map.feature_names(), {-2, -1, 0, 1});
+  std::vector<double> full(space.size(), 0.0);
   for (auto _ : state) {
-    double s = 0.0;
     for (long i = 0; i < space.size(); ++i)
       for (const auto& d : demos)
-        s += f.model->LogLikelihood(f.model->Solve(space.vector(i), d.goal()), d);
-    benchmark::DoNotOptimize(s);
+        full[i] += f.model->LogLikelihood(f.model->Solve(space.vector(i), d.goal()), d);
+  }
+  // Accuracy of the batched workload (stopped at the demonstrations' starts) against these
+  // full solves, when the workload ran first in this process.
+  const auto& batched = BatchedLogLikelihoods();
+  if (batched.size() == full.size()) {
+    double worst = 0.0;
+    for (long i = 0; i < space.size(); ++i)
+      worst = std::max(worst, std::abs(batched[i] / BatchedBeta() - full[i]));
+    state.counters["max_abs_diff_vs_batched"] = worst;
   }
   state.SetLabel("vector by vector, 1 thread");
 }

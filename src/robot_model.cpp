@@ -263,6 +263,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   {
     std::vector<SoftValues> svs;
     std::vector<std::vector<double>> chunk_ws;
+    std::vector<int> targets;
 #pragma omp for schedule(dynamic, 1)
     for (long t = 0; t < tasks; ++t) {
       const std::size_t c = t / goals.size(), gi = t % goals.size();
@@ -270,7 +271,15 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
       try {
         chunk_ws.clear();
         for (std::size_t k = first; k < last; ++k) chunk_ws.push_back(ws[reps[k]]);
-        model.solver().SolveBatch(orders[gi], chunk_ws, &svs);
+        // The maxent likelihood needs V at the demonstrations' starts only; expected counts need
+        // the policy everywhere, hence a full solve.
+        targets.clear();
+        if (!expected_counts)
+          for (int j : by_goal[gi]) {
+            const int p = orders[gi]->pos_of_node[model.node(demos[j].start())];
+            if (p >= 0) targets.push_back(p);
+          }
+        model.solver().SolveBatch(orders[gi], chunk_ws, &svs, targets.empty() ? nullptr : &targets);
         for (std::size_t k = first; k < last; ++k) {
           const std::size_t i = reps[k];
           const SoftValues& sv = svs[k - first];

@@ -52,8 +52,14 @@ bool SolverOptions::Validate(std::string* error) const {
 
 std::string SolveSummary::BriefReport() const {
   char buf[200];
-  std::snprintf(buf, sizeof buf, "soft VI: %s after %d sweeps, error bound %.2e nats",
-                converged ? "converged" : "NOT converged", sweeps, error_bound);
+  if (targets_only)
+    std::snprintf(buf, sizeof buf,
+                  "soft VI: converged at the target cells after %d sweeps, error bound %.2e nats "
+                  "there (%.2e elsewhere)",
+                  sweeps, target_error_bound, error_bound);
+  else
+    std::snprintf(buf, sizeof buf, "soft VI: %s after %d sweeps, error bound %.2e nats",
+                  converged ? "converged" : "NOT converged", sweeps, error_bound);
   return buf;
 }
 
@@ -169,7 +175,8 @@ namespace {
 template <int L>
 void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
                 const std::shared_ptr<const GoalOrder>& order_ptr,
-                const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs) {
+                const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs,
+                const std::vector<int>* targets) {
   const GoalOrder& o = *order_ptr;
   const int n = o.size();
   const int m = static_cast<int>(o.targets.size());
@@ -252,7 +259,11 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     active[l] = l < count ? 1.0 : 0.0;
   }
   int remaining = count;
+  const int nt = targets ? static_cast<int>(targets->size()) : 0;
+  std::vector<double> target_old(static_cast<std::size_t>(nt) * L);
   for (int sweep = 1; sweep <= options.max_sweeps && remaining > 0; ++sweep) {
+    for (int k = 0; k < nt; ++k)
+      for (int l = 0; l < L; ++l) target_old[k * L + l] = u[(*targets)[k] * L + l];
     // Per lane: max relative change (a bound on |Delta V|), max u, min u and a running sum
     // that turns NaN or inf anywhere into a non-finite total. Written branch-free so that the
     // lane loops vectorize.
@@ -286,6 +297,14 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     } else {
       for (int p = n - 1; p >= 1; --p) update(p, u.data(), u.data());
     }
+    double target_change[L];
+    for (int l = 0; l < L; ++l) {
+      target_change[l] = 0.0;
+      for (int k = 0; k < nt; ++k) {
+        const double a = target_old[k * L + l], z = u[(*targets)[k] * L + l];
+        target_change[l] = std::max(target_change[l], std::abs(z - a) / std::min(z, a));
+      }
+    }
     for (int l = 0; l < count; ++l) {
       if (active[l] == 0.0) continue;
       SolveSummary& sl = sum[l];
@@ -304,6 +323,17 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
           sl.error_bound = res[l] * q / (1.0 - q);
           done = sl.error_bound <= options.tolerance;
         }
+        // Target cells only: their own last change, with the map-wide q (which carries the
+        // slowest mode), once the map-wide residual is below 1 nat. The 10x margin: without
+        // it the bound was seen exceeded up to 2.5x (docs/benchmarks.md).
+        if (!done && nt > 0 && q < 1.0 && res[l] < 1.0) {
+          sl.target_error_bound = target_change[l] * q / (1.0 - q);
+          if (sl.target_error_bound <= 0.1 * options.tolerance) {
+            done = true;
+            sl.targets_only = true;
+            sl.error_bound = res[l] * q / (1.0 - q);
+          }
+        }
         stalled[l] = (q >= 0.9999) ? stalled[l] + 1 : 0;
         if (!done && stalled[l] >= 30 && res[l] > 1e-3)
           ThrowDiverged(graph, *ws[l], b,
@@ -312,6 +342,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
       }
       if (done) {
         sl.converged = true;
+        if (!sl.targets_only) sl.target_error_bound = sl.error_bound;
         active[l] = 0.0;
         --remaining;
         continue;
@@ -361,13 +392,15 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
 }  // namespace
 
 void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order,
-                            const std::vector<double>& weights, SoftValues* out) const {
-  SolveLanes<1>(graph_, options_, order, {&weights}, &out);
+                            const std::vector<double>& weights, SoftValues* out,
+                            const std::vector<int>* target_positions) const {
+  SolveLanes<1>(graph_, options_, order, {&weights}, &out, target_positions);
 }
 
 void SoftValueSolver::SolveBatch(const std::shared_ptr<const GoalOrder>& order,
                                  const std::vector<std::vector<double>>& weights,
-                                 std::vector<SoftValues>* out) const {
+                                 std::vector<SoftValues>* out,
+                                 const std::vector<int>* target_positions) const {
   out->resize(weights.size());
   for (std::size_t first = 0; first < weights.size(); first += kBatchLanes) {
     const std::size_t count = std::min<std::size_t>(kBatchLanes, weights.size() - first);
@@ -378,9 +411,9 @@ void SoftValueSolver::SolveBatch(const std::shared_ptr<const GoalOrder>& order,
       outs.push_back(&(*out)[first + k]);
     }
     if (count == 1)
-      SolveLanes<1>(graph_, options_, order, ws, outs.data());
+      SolveLanes<1>(graph_, options_, order, ws, outs.data(), target_positions);
     else
-      SolveLanes<kBatchLanes>(graph_, options_, order, ws, outs.data());
+      SolveLanes<kBatchLanes>(graph_, options_, order, ws, outs.data(), target_positions);
   }
 }
 

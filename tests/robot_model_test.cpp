@@ -173,6 +173,45 @@ TEST(RobotModel, BatchedAndSingleSolvesAgree) {
     }
 }
 
+TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
+  // Without expected counts a batch stops once V is accurate at the demonstrations' starts.
+  // Its log-likelihoods must agree with full single solves to the solver tolerance.
+  const int n = 96;
+  Rng rng(8);
+  std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
+  for (auto& b : block) b = "gm."[rng.below(3)];
+  std::vector<std::string> rows(n, std::string(n, '.'));
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+      rows[r][c] = rng.uniform() < 0.15 ? '#' : block[(r / 8) * (n / 8 + 1) + c / 8];
+  const FeatureMap m = test::CharMap(rows);
+  const RobotModel model(m, SolverOptions{});
+  std::vector<Demonstration> demos;
+  while (demos.size() < 4) {
+    const int goal = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
+    const int start = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
+    if (m.is_obstacle(goal) || m.is_obstacle(start) || goal == start) continue;
+    const SoftValues sv = model.Solve({-1, -2, 0.5}, goal);
+    if (!std::isfinite(sv.ValueAtNode(model.graph().node_of_cell[start]))) continue;
+    demos.push_back(
+        {std::string("d") += std::to_string(demos.size()), model.SamplePath(sv, start, rng)});
+  }
+  std::vector<std::vector<double>> ws;
+  for (double g : {-2.0, -1.0, 0.0})
+    for (double a : {-1.0, 1.0}) ws.push_back({g, -1.0, a});
+  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, false, 2);
+  long full_sweeps = 0;
+  for (std::size_t i = 0; i < ws.size(); ++i)
+    for (std::size_t j = 0; j < demos.size(); ++j) {
+      const SoftValues sv = model.Solve(ws[i], demos[j].goal());
+      full_sweeps += sv.summary.sweeps;
+      EXPECT_NEAR(batch.log_likelihood[i][j], model.LogLikelihood(sv, demos[j]),
+                  model.options().tolerance)
+          << i << " " << j;
+    }
+  EXPECT_LT(batch.sweeps, full_sweeps);  // it did stop early
+}
+
 TEST(RobotModel, EquivalentVectorsShareOneSolve) {
   // No mud on the map: vectors equal up to a shift, or differing only in mud, are one model.
   const FeatureMap m = test::CharMap({"..g...", ".##g..", "g..g..", "...#.."});

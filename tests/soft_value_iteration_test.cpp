@@ -285,6 +285,49 @@ TEST(SoftValueIteration, ABatchLaneThatRebasesEqualsItsSingleSolve) {
   EXPECT_EQ(rebased, 1);
 }
 
+TEST(SoftValueIteration, TargetCellSolvesStopEarlyAndMeetTheTolerance) {
+  // 8 x 8 blocks of grass, mud and asphalt with 15% obstacles: cheap pockets converge slowly,
+  // so a solve asked for a few cells stops well before the map-wide rule. At those cells V must
+  // still be within the tolerance (1e-6 nats) of a solve converged to 1e-12.
+  const int n = 128;
+  Rng rng(21);
+  std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
+  for (auto& b : block) b = "gm."[rng.below(3)];
+  std::vector<std::string> rows(n, std::string(n, '.'));
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+      rows[r][c] = rng.uniform() < 0.15 ? '#' : block[(r / 8) * (n / 8 + 1) + c / 8];
+  rows[100][20] = '.';
+  const FeatureMap m = test::CharMap(rows);
+  SolverOptions tight;
+  tight.tolerance = 1e-12;
+  const RobotModel model(m, SolverOptions{}), reference(m, tight);
+  const auto order = model.Order(m.index(20, 100));
+  std::vector<int> targets;
+  while (targets.size() < 6) {
+    const int cell = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
+    if (m.is_obstacle(cell)) continue;
+    const int p = order->pos_of_node[model.graph().node_of_cell[cell]];
+    if (p > 0) targets.push_back(p);
+  }
+  const std::vector<std::vector<double>> ws = {{-1, -2, 0.5}, {0, -2, -1}, {1, -1, 0}};
+  std::vector<SoftValues> batch;
+  model.solver().SolveBatch(order, ws, &batch, &targets);
+  for (std::size_t i = 0; i < ws.size(); ++i) {
+    SoftValues full, at_targets, exact;
+    model.solver().Solve(order, ws[i], &full);
+    model.solver().Solve(order, ws[i], &at_targets, &targets);
+    reference.solver().Solve(order, ws[i], &exact);
+    EXPECT_FALSE(full.summary.targets_only);
+    EXPECT_TRUE(at_targets.summary.targets_only) << i;
+    EXPECT_LT(at_targets.summary.sweeps, full.summary.sweeps) << i;
+    EXPECT_LE(at_targets.summary.target_error_bound, 0.1 * model.options().tolerance);
+    EXPECT_EQ(batch[i].scale, at_targets.scale) << i;  // lanes: bit for bit
+    for (int p : targets)
+      EXPECT_NEAR(at_targets.value(p), exact.value(p), model.options().tolerance) << i << " " << p;
+  }
+}
+
 TEST(SoftValueIteration, DivergentLaneOfABatchIsReportedWithItsWeights) {
   const FeatureMap m = test::CharMap(std::vector<std::string>(64, std::string(64, '.')));
   SolverOptions o;

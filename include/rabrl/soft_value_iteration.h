@@ -23,6 +23,12 @@
 // `tolerance` (default 1e-6 nats, far inside the 1e-4 absolute guarantee that docs/model.md
 // states). Divergence (an infinite partition function, spectral radius of M >= 1) shows as
 // q >= 1; it and a solve that does not converge in `max_sweeps` throw Error naming w.
+//
+// Target cells. Most cells converge long before the slowest (cheap pockets enclosed by costly
+// terrain, where MaxEnt paths loop). When only V at some cells is needed, a solve given those
+// cells stops when, at each of them, the last change d satisfies d q / (1 - q) <= tolerance / 10,
+// q being the map-wide estimate above (which carries the slowest mode), trusted once the
+// map-wide residual is below 1 nat: the same geometric-tail argument applied per cell.
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,6 +63,10 @@ struct SolveSummary {
   double contraction = 0.0;    // estimated q
   double row_sum_bound = 0.0;  // 4 e^-b + 4 e^-(sqrt2 b): < 1 guarantees convergence
   bool converged = false;
+  // Set when the solve was asked for target cells and stopped once they were accurate: V is
+  // then within target_error_bound at the targets only (docs/model.md, "Target cells").
+  bool targets_only = false;
+  double target_error_bound = 0.0;
   std::string BriefReport() const;
   std::string FullReport() const;
 };
@@ -101,15 +111,19 @@ class SoftValueSolver {
   // kappa_w = max over the map's free cells of r_w + b.
   double Kappa(const std::vector<double>& node_rewards) const;
   // Solves toward order->goal_node. Throws Error naming w on divergence or non-convergence.
+  // With target_positions (positions of `order`), the solve may stop as soon as V is accurate
+  // at those cells (summary.targets_only); the values elsewhere are then upper bounds that
+  // have not converged, so use it only when V at the targets is all that is needed (the
+  // likelihood of demonstrations starting there), never for policies or visitation.
   void Solve(const std::shared_ptr<const GoalOrder>& order, const std::vector<double>& weights,
-             SoftValues* out) const;
+             SoftValues* out, const std::vector<int>* target_positions = nullptr) const;
   // The same for many vectors toward one goal, kBatchLanes at a time in SIMD lanes (measured
   // 2.0-2.6x the throughput of one-by-one solves, docs/benchmarks.md). (*out)[i] is bit for bit
   // what Solve gives for weights[i].
   static constexpr int kBatchLanes = 8;
   void SolveBatch(const std::shared_ptr<const GoalOrder>& order,
-                  const std::vector<std::vector<double>>& weights,
-                  std::vector<SoftValues>* out) const;
+                  const std::vector<std::vector<double>>& weights, std::vector<SoftValues>* out,
+                  const std::vector<int>* target_positions = nullptr) const;
 
  private:
   const MotionGraph& graph_;
