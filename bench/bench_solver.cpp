@@ -77,6 +77,21 @@ BENCHMARK(BM_Solve)
     ->Args({512, static_cast<int>(SweepSchedule::kAlternating)})
     ->Unit(benchmark::kMillisecond);
 
+void BM_SolveThreads(benchmark::State& state) {
+  // One solve split over SolverOptions::threads ranges of positions (1: the plain sweep).
+  const int n = static_cast<int>(state.range(0));
+  Fixture& f = Get(n, SweepSchedule::kForward);
+  SolverOptions o;
+  o.threads = static_cast<int>(state.range(1));
+  const RobotModel model(f.map, o);
+  auto order = model.Order(f.map.index(n / 2, n / 2));
+  SoftValues sv;
+  for (auto _ : state) model.solver().Solve(order, {-1.0, -2.0, 0.5}, &sv);
+  state.counters["sweeps"] = sv.summary.sweeps;
+  state.SetLabel("threads=" + std::to_string(o.threads));
+}
+BENCHMARK(BM_SolveThreads)->ArgsProduct({{256, 512, 1024}, {1, 2}})->Unit(benchmark::kMillisecond);
+
 void BM_SolveBatch(benchmark::State& state) {
   // kBatchLanes reward vectors toward one goal in SIMD lanes; time per vector.
   const int n = static_cast<int>(state.range(0));

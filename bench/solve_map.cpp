@@ -1,5 +1,5 @@
 // One soft value iteration solve on a map file, for bench/reference/compare.py:
-//   solve_map MAP GOAL_COL GOAL_ROW w1,w2,... [schedule]
+//   solve_map MAP GOAL_COL GOAL_ROW w1,w2,... [schedule [threads]]
 // prints seconds, sweeps and V at every cell listed on stdin ("col row" lines).
 #include <chrono>
 #include <cstdio>
@@ -11,7 +11,7 @@
 
 int main(int argc, char** argv) {
   if (argc < 5) {
-    std::fprintf(stderr, "usage: solve_map MAP GOAL_COL GOAL_ROW w1,w2,... [schedule]\n");
+    std::fprintf(stderr, "usage: solve_map MAP GOAL_COL GOAL_ROW w1,w2,... [schedule [threads]]\n");
     return 2;
   }
   try {
@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
     rabrl::SolverOptions o;
     if (argc > 5 && !rabrl::StringToSweepSchedule(argv[5], &o.schedule))
       throw rabrl::Error("bad schedule");
+    if (argc > 6) o.threads = std::atoi(argv[6]);
     const rabrl::RobotModel model(map, o);
     const int goal = map.index(std::atoi(argv[2]), std::atoi(argv[3]));
     const auto w = rabrl::io::ParseNumberList(argv[4], "weights");

@@ -1,11 +1,17 @@
 #include "rabrl/soft_value_iteration.h"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <queue>
 #include <sstream>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #include "rabrl/error.h"
 #include "rabrl/vector_math.h"
@@ -45,6 +51,7 @@ bool SolverOptions::Validate(std::string* error) const {
   if (!(base_cost > 0.0) || !std::isfinite(base_cost)) return fail("base_cost must be > 0");
   if (!(tolerance > 0.0) || !std::isfinite(tolerance)) return fail("tolerance must be > 0");
   if (max_sweeps < 1) return fail("max_sweeps must be >= 1");
+  if (threads < 1) return fail("threads must be >= 1");
   if (!(rebase_threshold >= 1e3 && rebase_threshold <= 1e300))
     return fail("rebase_threshold must be in [1e3, 1e300]");
   return true;
@@ -172,6 +179,64 @@ namespace {
 // latency of the in-place Gauss-Seidel update. Every lane does exactly the arithmetic of a
 // solve on its own (L = 1), in the same order, and stops being updated when it converges, so
 // batched and single results are bit for bit equal.
+// Gives v room for n doubles before anything is written to it. Large buffers are backed by
+// transparent huge pages where the kernel offers them (madvise mode): the solver touches tens of
+// MB once per solve, and 4 KB page faults cost a one-shot 512^2 solve ~15 ms on the project's VM.
+void Reserve(std::vector<double>& v, std::size_t n) {
+  if (v.capacity() >= n) return;
+  std::vector<double> fresh;
+  fresh.reserve(n);
+#ifdef __linux__
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(fresh.data());
+  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1),
+                       hi = (begin + n * sizeof(double)) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // a hint only
+#endif
+  v.swap(fresh);
+}
+
+// One sweep over positions [lo, hi) of L lanes: u(p) = sum_e g(p, e) u(t_e), read from `own`
+// for targets in the range and from `other` outside it (the same array unless Split), written
+// to dst; lanes with active = 0 are not changed. res and umax accumulate per lane the largest
+// relative change (|log(s / u)| <= |s - u| / min(s, u); a NaN or inf makes them inf) and u.
+template <int L, bool Split>
+void SweepRange(const GoalOrder& o, const double* g, const double* active, int lo, int hi,
+                bool backward, const double* own, const double* other, double* dst, double* res_out,
+                double* umax_out) {
+  // Local accumulators: the caller's may share a cache line with another thread's.
+  double res[L], umax[L];
+  for (int l = 0; l < L; ++l) {
+    res[l] = res_out[l];
+    umax[l] = umax_out[l];
+  }
+  auto update = [&](int p) {
+    double s[L];
+    for (int l = 0; l < L; ++l) s[l] = 0.0;
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+      const int t = o.targets[e];
+      const double* src = !Split || (t >= lo && t < hi) ? own : other;
+      const double* ge = &g[static_cast<std::size_t>(e) * L];
+      const double* ut = &src[static_cast<std::size_t>(t) * L];
+      for (int l = 0; l < L; ++l) s[l] += ge[l] * ut[l];
+    }
+    double* up = &dst[static_cast<std::size_t>(p) * L];
+    for (int l = 0; l < L; ++l) {
+      res[l] = std::max(res[l], std::abs(s[l] - up[l]) / std::min(s[l], up[l]));
+      umax[l] = std::max(umax[l], s[l]);
+      up[l] = active[l] != 0.0 ? s[l] : up[l];
+    }
+  };
+  if (backward)
+    for (int p = hi - 1; p >= lo; --p) update(p);
+  else
+    for (int p = lo; p < hi; ++p) update(p);
+  for (int l = 0; l < L; ++l) {
+    res_out[l] = res[l];
+    umax_out[l] = umax[l];
+  }
+}
+
 template <int L>
 void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
                 const std::shared_ptr<const GoalOrder>& order_ptr,
@@ -198,7 +263,9 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   thread_local Workspace ws_buf;
   std::vector<double>&uc = ws_buf.uc, &v0 = ws_buf.v0, &g = ws_buf.g, &tmp = ws_buf.tmp,
   &u = ws_buf.u, &u_next = ws_buf.u_next;
+  Reserve(uc, nl);
   uc.resize(nl);
+  Reserve(v0, nl);
   v0.assign(nl, 0.0);
   double kappa[L];
   for (int l = 0; l < L; ++l) {
@@ -225,16 +292,28 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   }
 
   // g(p, e) = exp(V0(p) - c(p, e) - V0(t)) for lane l; the goal's own row is absorbing.
+  Reserve(g, ml);
   g.resize(ml);
   auto exponent = [&](int p, int e, int l) {
     const int t = o.targets[e];
     return v0[p * L + l] - (o.diagonal[e] ? kSqrt2 : 1.0) * uc[t * L + l] - v0[t * L + l];
   };
+  // Threads (options.threads) split the positions into contiguous ranges of equal size, each of
+  // at least 16384 (below that the per-sweep synchronisation costs more than it saves: 128^2
+  // took 0.011 s on 2 threads against 0.006 s on 1).
+  const int threads = std::max(1, std::min(options.threads, (n - 1) / 16384));
   for (int e = o.offsets[0] * L; e < o.offsets[1] * L; ++e) g[e] = -1e300;
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
   for (int p = 1; p < n; ++p)
     for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)
       for (int l = 0; l < L; ++l) g[e * L + l] = exponent(p, e, l);
-  ExpArray(g.data(), g.data(), g.size());  // elementwise: each lane's bits as if alone
+        // Elementwise, so each lane's bits are as if alone whatever the chunks.
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const std::size_t k = omp_get_thread_num(), parts = omp_get_num_threads();
+    const std::size_t lo = g.size() * k / parts, hi = g.size() * (k + 1) / parts;
+    ExpArray(g.data() + lo, g.data() + lo, hi - lo);
+  }
   auto rebase_lane = [&](int l, std::vector<double>& u) {
     for (int p = 1; p < n; ++p) v0[p * L + l] -= std::log(u[p * L + l]);
     for (int p = 0; p < n; ++p) u[p * L + l] = 1.0;
@@ -246,6 +325,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     for (int e = 0; e < m; ++e) g[e * L + l] = tmp[e];
   };
 
+  Reserve(u, nl);
   u.assign(nl, 1.0);
   const bool jacobi = options.schedule == SweepSchedule::kJacobi;
   if (jacobi) u_next.assign(nl, 1.0);
@@ -259,6 +339,13 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     active[l] = l < count ? 1.0 : 0.0;
   }
   int remaining = count;
+  std::vector<int> bounds(threads + 1);
+  for (int k = 0; k <= threads; ++k)
+    bounds[k] = 1 + static_cast<int>((static_cast<long>(n - 1) * k) / threads);
+  // The goal (position 0) is in no range: its u = 1 is read from the snapshot.
+  std::vector<double> snapshot, thread_res(2 * L * threads);
+  Reserve(snapshot, threads > 1 && !jacobi ? nl : 0);
+  snapshot.assign(threads > 1 && !jacobi ? nl : 0, 1.0);
   const int nt = targets ? static_cast<int>(targets->size()) : 0;
   std::vector<double> target_old(static_cast<std::size_t>(nt) * L);
   for (int sweep = 1; sweep <= options.max_sweeps && remaining > 0; ++sweep) {
@@ -269,34 +356,45 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     // lane loops vectorize.
     double res[L], umax[L];
     for (int l = 0; l < L; ++l) res[l] = umax[l] = 0.0;
-    auto update = [&](int p, const double* src, double* dst) {
-      double s[L];
-      for (int l = 0; l < L; ++l) s[l] = 0.0;
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-        const double* ge = &g[static_cast<std::size_t>(e) * L];
-        const double* ut = &src[static_cast<std::size_t>(o.targets[e]) * L];
-        for (int l = 0; l < L; ++l) s[l] += ge[l] * ut[l];
-      }
-      double* up = &dst[static_cast<std::size_t>(p) * L];
-      for (int l = 0; l < L; ++l) {
-        // |log(s / u)| <= |s - u| / min(s, u). A NaN or inf anywhere makes res or umax inf.
-        res[l] = std::max(res[l], std::abs(s[l] - up[l]) / std::min(s[l], up[l]));
-        umax[l] = std::max(umax[l], s[l]);
-        up[l] = active[l] != 0.0 ? s[l] : up[l];
-      }
-    };
+    const bool backward =
+        !jacobi && options.schedule == SweepSchedule::kAlternating && sweep % 2 == 0;
     if (jacobi) {
       for (int l = 0; l < L; ++l) u_next[l] = 1.0;
-      for (int p = 1; p < n; ++p) {
-        for (int l = 0; l < L; ++l) u_next[p * L + l] = u[p * L + l];
-        update(p, u.data(), u_next.data());
-      }
-      u.swap(u_next);
-    } else if (options.schedule == SweepSchedule::kForward || sweep % 2 == 1) {
-      for (int p = 1; p < n; ++p) update(p, u.data(), u.data());
-    } else {
-      for (int p = n - 1; p >= 1; --p) update(p, u.data(), u.data());
+      for (std::size_t i = L; i < nl; ++i) u_next[i] = u[i];
     }
+    const double* src = u.data();
+    double* dst = jacobi ? u_next.data() : u.data();
+    if (threads == 1) {
+      SweepRange<L, false>(o, g.data(), active, 1, n, backward, src, src, dst, res, umax);
+    } else {
+      // Each thread sweeps its own range of positions in place and reads the other ranges
+      // from a copy taken at the start of the sweep: race-free, and the same bits whatever
+      // the timing (but not whatever the number of threads).
+      // Ranges are dealt to however many threads OpenMP gives (one inside an outer parallel
+      // region): the result depends on the number of ranges only.
+#pragma omp parallel num_threads(threads)
+      {
+        const int team = omp_get_num_threads(), me = omp_get_thread_num();
+        if (!jacobi)
+          for (int k = me; k < threads; k += team)
+            std::copy(u.begin() + static_cast<std::ptrdiff_t>(bounds[k]) * L,
+                      u.begin() + static_cast<std::ptrdiff_t>(bounds[k + 1]) * L,
+                      snapshot.begin() + static_cast<std::ptrdiff_t>(bounds[k]) * L);
+#pragma omp barrier
+        for (int k = me; k < threads; k += team) {
+          double* r = &thread_res[static_cast<std::size_t>(k) * 2 * L];
+          for (int l = 0; l < 2 * L; ++l) r[l] = 0.0;
+          SweepRange<L, true>(o, g.data(), active, bounds[k], bounds[k + 1], backward, src,
+                              jacobi ? src : snapshot.data(), dst, r, r + L);
+        }
+      }
+      for (int k = 0; k < threads; ++k)
+        for (int l = 0; l < L; ++l) {
+          res[l] = std::max(res[l], thread_res[(k * 2) * L + l]);
+          umax[l] = std::max(umax[l], thread_res[(k * 2 + 1) * L + l]);
+        }
+    }
+    if (jacobi) u.swap(u_next);
     double target_change[L];
     for (int l = 0; l < L; ++l) {
       target_change[l] = 0.0;
@@ -370,16 +468,25 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     out.weights = *ws[l];
     out.kappa = kappa[l];
     out.summary = sum[l];
-    out.reference.resize(n);
-    out.scale.resize(n);
-    out.edge_weight.resize(m);
-    for (int p = 0; p < n; ++p) {
-      out.reference[p] = v0[p * L + l];
-      out.scale[p] = u[p * L + l];
+    if (L == 1) {
+      // Same layout: hand the buffers over (the workspace takes the output's old ones).
+      out.reference.swap(v0);
+      out.scale.swap(u);
+      out.edge_weight.swap(g);
+    } else {
+      out.reference.resize(n);
+      out.scale.resize(n);
+      out.edge_weight.resize(m);
+      for (int p = 0; p < n; ++p) {
+        out.reference[p] = v0[p * L + l];
+        out.scale[p] = u[p * L + l];
+      }
+      for (int e = 0; e < m; ++e) out.edge_weight[e] = g[e * L + l];
     }
-    for (int e = 0; e < m; ++e) out.edge_weight[e] = g[e * L + l];
     auto& norm = out.policy_norm;
+    Reserve(norm, n);
     norm.assign(n, 1.0);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
     for (int p = 1; p < n; ++p) {
       double z = 0.0;
       for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)

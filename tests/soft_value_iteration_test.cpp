@@ -328,6 +328,55 @@ TEST(SoftValueIteration, TargetCellSolvesStopEarlyAndMeetTheTolerance) {
   }
 }
 
+TEST(SoftValueIteration, ThreadedSolvesMeetTheToleranceAndAreDeterministic) {
+  // 220 x 220 with 15% obstacles (~41,000 free cells: two ranges of positions). Each thread
+  // sweeps its range in place and reads the other from the start of the sweep: every schedule
+  // must still agree with a tight single-thread solve, and repeat bit for bit.
+  const FeatureMap m = RandomMap(220, 220, 0.15, 4);
+  SolverOptions tight;
+  tight.tolerance = 1e-12;
+  const RobotModel reference(m, tight);
+  const std::vector<double> w = {-1, -2, 0.5};
+  const int goal = m.index(0, 0);  // free in RandomMap
+  const SoftValues exact = reference.Solve(w, goal);
+  for (auto schedule :
+       {SweepSchedule::kForward, SweepSchedule::kAlternating, SweepSchedule::kJacobi}) {
+    SolverOptions o;
+    o.schedule = schedule;
+    o.threads = 2;
+    const RobotModel model(m, o);
+    const SoftValues a = model.Solve(w, goal), b = model.Solve(w, goal);
+    EXPECT_EQ(a.scale, b.scale) << SweepScheduleToString(schedule);
+    double worst = 0.0;
+    for (int p = 0; p < a.order->size(); ++p)
+      worst = std::max(worst, std::abs(a.value(p) - exact.value(p)));
+    EXPECT_LT(worst, 1e-5) << SweepScheduleToString(schedule);
+    std::vector<SoftValues> batch;
+    model.solver().SolveBatch(a.order, {w, {0, -2, -1}}, &batch);
+    EXPECT_EQ(batch[0].scale, a.scale) << SweepScheduleToString(schedule);
+    // Inside an outer parallel region OpenMP gives the solve one thread: same ranges, same bits.
+    SoftValues nested;
+#pragma omp parallel num_threads(2)
+    {
+#pragma omp single
+      nested = model.Solve(w, goal);
+    }
+    EXPECT_EQ(nested.scale, a.scale) << SweepScheduleToString(schedule);
+    // The split really ran: Gauss-Seidel reads other ranges one sweep late, so its bits differ
+    // from one thread's; Jacobi reads only the previous sweep anyway, so its bits do not.
+    o.threads = 1;
+    const SoftValues one = RobotModel(m, o).Solve(w, goal);
+    if (schedule == SweepSchedule::kJacobi)
+      EXPECT_EQ(one.scale, a.scale);
+    else
+      EXPECT_NE(one.scale, a.scale);
+  }
+  SolverOptions bad;
+  bad.threads = 0;
+  std::string err;
+  EXPECT_FALSE(bad.Validate(&err));
+}
+
 TEST(SoftValueIteration, DivergentLaneOfABatchIsReportedWithItsWeights) {
   const FeatureMap m = test::CharMap(std::vector<std::string>(64, std::string(64, '.')));
   SolverOptions o;

@@ -4,7 +4,8 @@
 
 usage: /usr/bin/python3 bench/reference/compare.py [BUILD_DIR] [SIZES...]
 Writes the maps to a temporary directory, checks that both give the same V (to 1e-4 nats) at
-sampled cells, and prints seconds per solve and the ratio."""
+sampled cells, and prints seconds per solve and the ratio, for the C++ solver on 1 thread and on
+2 (SolverOptions::threads; numpy's elementwise operations run on one thread)."""
 import os, struct, subprocess, sys, tempfile, time, zlib
 import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -37,7 +38,7 @@ def write_png(path, lab):
 
 
 tmp = tempfile.mkdtemp(prefix="rabrl_compare_")
-print(f"{'map':>8} {'numpy s':>9} {'iters':>6} {'C++ s':>8} {'sweeps':>6} {'ratio':>7} {'max |dV|':>9}")
+print(f"{'map':>8} {'numpy s':>9} {'iters':>6} {'threads':>7} {'C++ s':>8} {'sweeps':>6} {'ratio':>7} {'max |dV|':>9}")
 for n in sizes:
     lab = terrain(n, n)
     write_png(os.path.join(tmp, f"t{n}.png"), lab)
@@ -54,11 +55,12 @@ for n in sizes:
     rng = np.random.default_rng(1)
     cells = [(c, r) for c, r in zip(rng.integers(0, n, 400), rng.integers(0, n, 400))
              if free[r, c] and np.isfinite(V[r, c])][:100]
-    out = subprocess.run([os.path.join(build, "bench", "solve_map"), os.path.join(tmp, f"t{n}.yaml"),
-                          str(goal[0]), str(goal[1]), ",".join(str(x) for x in W)],
-                         input="".join(f"{c} {r}\n" for c, r in cells), capture_output=True, text=True,
-                         check=True).stdout.split("\n")
-    t_cpp = float(out[0].split()[1])
-    sweeps = int(out[1].split()[1])
-    dv = max(abs(float(l.split()[3]) - V[int(l.split()[2]), int(l.split()[1])]) for l in out[2:] if l)
-    print(f"{n:>6}^2 {t_np:>9.2f} {iters:>6} {t_cpp:>8.3f} {sweeps:>6} {t_np / t_cpp:>6.0f}x {dv:>9.2e}")
+    for threads in (1, 2):
+        out = subprocess.run([os.path.join(build, "bench", "solve_map"), os.path.join(tmp, f"t{n}.yaml"),
+                              str(goal[0]), str(goal[1]), ",".join(str(x) for x in W), "forward", str(threads)],
+                             input="".join(f"{c} {r}\n" for c, r in cells), capture_output=True, text=True,
+                             check=True).stdout.split("\n")
+        t_cpp = float(out[0].split()[1])
+        sweeps = int(out[1].split()[1])
+        dv = max(abs(float(l.split()[3]) - V[int(l.split()[2]), int(l.split()[1])]) for l in out[2:] if l)
+        print(f"{n:>6}^2 {t_np:>9.2f} {iters:>6} {threads:>7} {t_cpp:>8.3f} {sweeps:>6} {t_np / t_cpp:>6.0f}x {dv:>9.2e}")

@@ -51,6 +51,12 @@ struct SolverOptions {
   // When the correction u passes this, the reference is re-based (V0 <- V0 - log u, u <- 1).
   // Any value in [1e3, 1e300] gives the same V to the tolerance; exposed so tests can force it.
   double rebase_threshold = 1e150;
+  // Threads for one solve: each sweeps a contiguous range of positions in place and reads the
+  // other ranges as they were at the start of the sweep (measured: 1.9x on 2 threads, 1% more
+  // sweeps; docs/benchmarks.md). Results are deterministic for a given count, and differ from
+  // the 1-thread result within the tolerance. Batches already run in parallel, one solve per
+  // thread (EvaluateBatch), so this is for single large solves.
+  int threads = 1;
   // Returns false and says why when an option is out of range.
   bool Validate(std::string* error) const;
 };
