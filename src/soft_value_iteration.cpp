@@ -50,6 +50,8 @@ bool SolverOptions::Validate(std::string* error) const {
   };
   if (!(base_cost > 0.0) || !std::isfinite(base_cost)) return fail("base_cost must be > 0");
   if (!(tolerance > 0.0) || !std::isfinite(tolerance)) return fail("tolerance must be > 0");
+  if (!(relative_tolerance >= 0.0) || !std::isfinite(relative_tolerance))
+    return fail("relative_tolerance must be >= 0");
   if (max_sweeps < 1) return fail("max_sweeps must be >= 1");
   if (threads < 1) return fail("threads must be >= 1");
   if (!(rebase_threshold >= 1e3 && rebase_threshold <= 1e300))
@@ -395,12 +397,17 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         }
     }
     if (jacobi) u.swap(u_next);
-    double target_change[L];
+    // Per lane: the largest change at a target and the smallest |V| there, for the tolerance
+    // max(tolerance, relative_tolerance |V|) that target cells are held to.
+    double target_change[L], target_v[L];
     for (int l = 0; l < L; ++l) {
       target_change[l] = 0.0;
+      target_v[l] = kInf;
       for (int k = 0; k < nt; ++k) {
-        const double a = target_old[k * L + l], z = u[(*targets)[k] * L + l];
+        const int t = (*targets)[k];
+        const double a = target_old[k * L + l], z = u[t * L + l];
         target_change[l] = std::max(target_change[l], std::abs(z - a) / std::min(z, a));
+        target_v[l] = std::min(target_v[l], std::abs(v0[t * L + l] - std::log(z)));
       }
     }
     for (int l = 0; l < count; ++l) {
@@ -426,7 +433,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         // it the bound was seen exceeded up to 2.5x (docs/benchmarks.md).
         if (!done && nt > 0 && q < 1.0 && res[l] < 1.0) {
           sl.target_error_bound = target_change[l] * q / (1.0 - q);
-          if (sl.target_error_bound <= 0.1 * options.tolerance) {
+          if (sl.target_error_bound <=
+              0.1 * std::max(options.tolerance, options.relative_tolerance * target_v[l])) {
             done = true;
             sl.targets_only = true;
             sl.error_bound = res[l] * q / (1.0 - q);

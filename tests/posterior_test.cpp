@@ -84,19 +84,31 @@ TEST(Posterior, MatchesAnIndependentComputation) {
   const Posterior p = ComputePosterior(model, demos, o);
   const RewardSpace space(m.feature_names(), o.values);
   std::vector<double> joint(space.size());
+  // The posterior's solves stop once V at each start is within max(1e-6, 1e-6 |V|) (the
+  // solver's guarantee), the full solves here within 1e-6: the log posterior may differ by
+  // twice beta times the sum of those, for the vector and for the normaliser.
+  double max_error = 0.0;
   for (long i = 0; i < space.size(); ++i) {
     const auto w = space.vector(i);
     const bool equal = w[0] == w[1] && w[1] == w[2];
-    double ll = 0.0;
-    for (const auto& d : demos) ll += model.Evaluate(w, d).log_likelihood;
+    double ll = 0.0, e = 0.0;
+    for (const auto& d : demos) {
+      const DemoEvaluation ev = model.Evaluate(w, d);
+      ll += ev.log_likelihood;
+      e += 2.0 * std::max(1e-6, 1e-6 * std::abs(ev.log_partition));
+    }
+    max_error = std::max(max_error, 0.3 * e);
     joint[i] = equal ? -INFINITY : std::log(1.0 / 60.0) + 0.3 * ll;
   }
   double mx = -INFINITY;
   for (double v : joint) mx = std::max(mx, v);
   double z = 0.0;
   for (double v : joint) z += std::exp(v - mx);
-  for (long i = 0; i < space.size(); ++i)
-    EXPECT_NEAR(p.posterior[i], std::exp(joint[i] - mx) / z, 1e-9);
+  for (long i = 0; i < space.size(); ++i) {
+    const double expected = std::exp(joint[i] - mx) / z;
+    EXPECT_NEAR(p.posterior[i], expected, 2.0 * max_error * expected + 1e-15);
+  }
+  EXPECT_LT(max_error, 1e-3);  // a tolerance that still tells a wrong formula apart
 }
 
 TEST(Posterior, UnseenFeatureWithFlatPriorIsExactlyUniform) {

@@ -175,7 +175,7 @@ TEST(RobotModel, BatchedAndSingleSolvesAgree) {
 
 TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
   // Without expected counts a batch stops once V is accurate at the demonstrations' starts.
-  // Its log-likelihoods must agree with full single solves to the solver tolerance.
+  // Its log-likelihoods must agree with full single solves to the solver's guarantee.
   const int n = 96;
   Rng rng(8);
   std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
@@ -205,8 +205,10 @@ TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
     for (std::size_t j = 0; j < demos.size(); ++j) {
       const SoftValues sv = model.Solve(ws[i], demos[j].goal());
       full_sweeps += sv.summary.sweeps;
+      // Within the guarantee at the start, max(1e-6, 1e-6 |V|), plus the full solve's 1e-6.
+      const double v = std::abs(sv.ValueAtNode(model.node(demos[j].start())));
       EXPECT_NEAR(batch.log_likelihood[i][j], model.LogLikelihood(sv, demos[j]),
-                  model.options().tolerance)
+                  std::max(1e-6, 1e-6 * v) + 1e-6)
           << i << " " << j;
     }
   EXPECT_LT(batch.sweeps, full_sweeps);  // it did stop early

@@ -288,7 +288,7 @@ TEST(SoftValueIteration, ABatchLaneThatRebasesEqualsItsSingleSolve) {
 TEST(SoftValueIteration, TargetCellSolvesStopEarlyAndMeetTheTolerance) {
   // 8 x 8 blocks of grass, mud and asphalt with 15% obstacles: cheap pockets converge slowly,
   // so a solve asked for a few cells stops well before the map-wide rule. At those cells V must
-  // still be within the tolerance (1e-6 nats) of a solve converged to 1e-12.
+  // still be within max(1e-6, 1e-6 |V|) nats of a solve converged to 1e-12.
   const int n = 128;
   Rng rng(21);
   std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
@@ -321,10 +321,14 @@ TEST(SoftValueIteration, TargetCellSolvesStopEarlyAndMeetTheTolerance) {
     EXPECT_FALSE(full.summary.targets_only);
     EXPECT_TRUE(at_targets.summary.targets_only) << i;
     EXPECT_LT(at_targets.summary.sweeps, full.summary.sweeps) << i;
-    EXPECT_LE(at_targets.summary.target_error_bound, 0.1 * model.options().tolerance);
     EXPECT_EQ(batch[i].scale, at_targets.scale) << i;  // lanes: bit for bit
-    for (int p : targets)
-      EXPECT_NEAR(at_targets.value(p), exact.value(p), model.options().tolerance) << i << " " << p;
+    for (int p : targets) {
+      // The guarantee: max(tolerance, relative_tolerance |V|); the rule keeps a 10x margin.
+      const double tol = std::max(model.options().tolerance,
+                                  model.options().relative_tolerance * std::abs(exact.value(p)));
+      EXPECT_LE(at_targets.summary.target_error_bound, 0.1 * tol);
+      EXPECT_NEAR(at_targets.value(p), exact.value(p), tol) << i << " " << p;
+    }
   }
 }
 

@@ -26,7 +26,8 @@
 //
 // Target cells. Most cells converge long before the slowest (cheap pockets enclosed by costly
 // terrain, where MaxEnt paths loop). When only V at some cells is needed, a solve given those
-// cells stops when, at each of them, the last change d satisfies d q / (1 - q) <= tolerance / 10,
+// cells stops when, at each of them, the last change d satisfies d q / (1 - q) <= tol / 10,
+// tol = max(tolerance, relative_tolerance |V|) (the accuracy docs/model.md promises),
 // q being the map-wide estimate above (which carries the slowest mode), trusted once the
 // map-wide residual is below 1 nat: the same geometric-tail argument applied per cell.
 #include <memory>
@@ -44,6 +45,9 @@ bool StringToSweepSchedule(const std::string& text, SweepSchedule* s);
 struct SolverOptions {
   double base_cost = 2.0;   // b: the most preferred terrain costs b per cell length
   double tolerance = 1e-6;  // error bound on V at every cell, in nats
+  // Target-cell solves (Solve with target_positions) are held to max(tolerance,
+  // relative_tolerance |V|) at the targets: the guarantee docs/model.md states.
+  double relative_tolerance = 1e-6;
   int max_sweeps = 20000;
   // kForward: measured 1.3-1.5x fewer sweeps than kAlternating on random terrain
   // (docs/benchmarks.md).
