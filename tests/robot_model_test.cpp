@@ -178,12 +178,7 @@ TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
   // Its log-likelihoods must agree with full single solves to the solver's guarantee.
   const int n = 96;
   Rng rng(8);
-  std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
-  for (auto& b : block) b = "gm."[rng.below(3)];
-  std::vector<std::string> rows(n, std::string(n, '.'));
-  for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c)
-      rows[r][c] = rng.uniform() < 0.15 ? '#' : block[(r / 8) * (n / 8 + 1) + c / 8];
+  std::vector<std::string> rows = test::BlockTerrain(n, 0.15, rng);
   const FeatureMap m = test::CharMap(rows);
   const RobotModel model(m, SolverOptions{});
   std::vector<Demonstration> demos;

@@ -189,11 +189,7 @@ TEST(SoftValueIteration, HugeEarlyCorrectionsDoNotFakeConvergence) {
   // plain value iteration.
   const int n = 256;
   Rng rng(42);
-  std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
-  for (auto& b : block) b = "gm."[rng.below(3)];
-  std::vector<std::string> rows(n, std::string(n, '.'));
-  for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c) rows[r][c] = block[(r / 8) * (n / 8 + 1) + c / 8];
+  std::vector<std::string> rows = test::BlockTerrain(n, 0.0, rng);
   rows[n / 2][n / 2] = '.';
   const FeatureMap m = test::CharMap(rows);
   SolverOptions a, f, j;
@@ -291,12 +287,7 @@ TEST(SoftValueIteration, TargetCellSolvesStopEarlyAndMeetTheTolerance) {
   // still be within max(1e-6, 1e-6 |V|) nats of a solve converged to 1e-12.
   const int n = 128;
   Rng rng(21);
-  std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
-  for (auto& b : block) b = "gm."[rng.below(3)];
-  std::vector<std::string> rows(n, std::string(n, '.'));
-  for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c)
-      rows[r][c] = rng.uniform() < 0.15 ? '#' : block[(r / 8) * (n / 8 + 1) + c / 8];
+  std::vector<std::string> rows = test::BlockTerrain(n, 0.15, rng);
   rows[100][20] = '.';
   const FeatureMap m = test::CharMap(rows);
   SolverOptions tight;

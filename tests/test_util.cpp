@@ -8,6 +8,17 @@
 
 namespace rabrl::test {
 
+std::vector<std::string> BlockTerrain(int n, double obstacles, Rng& rng) {
+  std::vector<char> block((n / 8 + 1) * (n / 8 + 1));
+  for (auto& b : block) b = "gm."[rng.below(3)];
+  std::vector<std::string> rows(n, std::string(n, '.'));
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c)
+      rows[r][c] =
+          obstacles > 0.0 && rng.uniform() < obstacles ? '#' : block[(r / 8) * (n / 8 + 1) + c / 8];
+  return rows;
+}
+
 FeatureMap CharMap(const std::vector<std::string>& rows, double resolution) {
   std::vector<TerrainClass> classes = {{"grass", {0, 128, 0}, false, -1},
                                        {"mud", {139, 69, 19}, false, -1},

@@ -4,12 +4,17 @@
 #include <vector>
 
 #include "rabrl/feature_map.h"
+#include "rabrl/random.h"
 
 namespace rabrl::test {
 
 // A label map from rows of characters: '.' asphalt, 'g' grass, 'm' mud, '#' building
 // (obstacle). Features: grass, mud, asphalt (the paper's order). Resolution 1, origin 0.
 FeatureMap CharMap(const std::vector<std::string>& rows, double resolution = 1.0);
+// Rows for CharMap: n x n, 8 x 8 blocks of grass, mud or asphalt drawn from rng, then each
+// cell an obstacle with probability `obstacles` (no draw when it is 0). Cheap asphalt pockets
+// enclosed by costlier terrain are where soft value iteration converges slowest.
+std::vector<std::string> BlockTerrain(int n, double obstacles, Rng& rng);
 // The message of the rabrl::Error that f throws, or "" when it throws none.
 std::string ErrorOf(const std::function<void()>& f);
 // A fresh empty temporary directory.
