@@ -52,6 +52,8 @@ SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const 
 
 Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
                                       double relative_tolerance) const {
+  if (sv.summary.targets_only)
+    throw Error("expected visits need a full solve (this one stopped at its target cells)");
   const GoalOrder& o = *sv.order;
   const int n = o.size();
   const int sp = o.pos_of_node[node(start_cell)];
@@ -178,6 +180,8 @@ DemoEvaluation RobotModel::Evaluate(const SoftValues& sv, const Demonstration& d
 }
 
 std::vector<int> RobotModel::SamplePath(const SoftValues& sv, int start_cell, Rng& rng) const {
+  if (sv.summary.targets_only)
+    throw Error("path sampling needs a full solve (this one stopped at its target cells)");
   const GoalOrder& o = *sv.order;
   int p = o.pos_of_node[node(start_cell)];
   if (p < 0) throw Error("goal unreachable from " + CellText(map_, start_cell));

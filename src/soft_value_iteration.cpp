@@ -476,20 +476,32 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     out.weights = *ws[l];
     out.kappa = kappa[l];
     out.summary = sum[l];
+    // A solve that stopped at its target cells has no valid policy: it returns V only.
+    const bool values_only = sum[l].targets_only;
     if (L == 1) {
       // Same layout: hand the buffers over (the workspace takes the output's old ones).
       out.reference.swap(v0);
       out.scale.swap(u);
-      out.edge_weight.swap(g);
+      if (values_only)
+        out.edge_weight.clear();
+      else
+        out.edge_weight.swap(g);
     } else {
       out.reference.resize(n);
       out.scale.resize(n);
-      out.edge_weight.resize(m);
       for (int p = 0; p < n; ++p) {
         out.reference[p] = v0[p * L + l];
         out.scale[p] = u[p * L + l];
       }
-      for (int e = 0; e < m; ++e) out.edge_weight[e] = g[e * L + l];
+      out.edge_weight.clear();
+      if (!values_only) {
+        out.edge_weight.resize(m);
+        for (int e = 0; e < m; ++e) out.edge_weight[e] = g[e * L + l];
+      }
+    }
+    if (values_only) {
+      out.policy_norm.clear();
+      continue;
     }
     auto& norm = out.policy_norm;
     Reserve(norm, n);

@@ -313,6 +313,11 @@ TEST(SoftValueIteration, TargetCellSolvesStopEarlyAndMeetTheTolerance) {
     EXPECT_TRUE(at_targets.summary.targets_only) << i;
     EXPECT_LT(at_targets.summary.sweeps, full.summary.sweeps) << i;
     EXPECT_EQ(batch[i].scale, at_targets.scale) << i;  // lanes: bit for bit
+    EXPECT_TRUE(at_targets.edge_weight.empty());       // V only: no policy
+    EXPECT_NE(test::ErrorOf([&] {
+                model.ExpectedVisits(at_targets, m.index(20, 100));
+              }).find("full solve"),
+              std::string::npos);
     for (int p : targets) {
       // The guarantee: max(tolerance, relative_tolerance |V|); the rule keeps a 10x margin.
       const double tol = std::max(model.options().tolerance,

@@ -124,7 +124,8 @@ class SoftValueSolver {
   // With target_positions (positions of `order`), the solve may stop as soon as V is accurate
   // at those cells (summary.targets_only); the values elsewhere are then upper bounds that
   // have not converged, so use it only when V at the targets is all that is needed (the
-  // likelihood of demonstrations starting there), never for policies or visitation.
+  // likelihood of demonstrations starting there), never for policies or visitation: such a
+  // result (summary.targets_only) has empty edge_weight and policy_norm.
   void Solve(const std::shared_ptr<const GoalOrder>& order, const std::vector<double>& weights,
              SoftValues* out, const std::vector<int>* target_positions = nullptr) const;
   // The same for many vectors toward one goal, kBatchLanes at a time in SIMD lanes (measured
