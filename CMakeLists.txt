@@ -39,6 +39,7 @@ add_library(rabrl
   src/planner.cpp
   src/motion_graph.cpp
   src/vector_math.cpp
+  src/sweep_kernel.cpp
   src/soft_value_iteration.cpp
   src/robot_model.cpp
   src/maxent_irl.cpp

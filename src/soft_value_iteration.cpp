@@ -15,6 +15,7 @@
 
 #include "rabrl/error.h"
 #include "rabrl/vector_math.h"
+#include "src/sweep_kernel.h"
 
 namespace rabrl {
 namespace {
@@ -206,6 +207,14 @@ template <int L, bool Split>
 void SweepRange(const GoalOrder& o, const double* g, const double* active, int lo, int hi,
                 bool backward, const double* own, const double* other, double* dst, double* res_out,
                 double* umax_out) {
+  static_assert(SoftValueSolver::kBatchLanes == kSweepLanes, "one lane count");
+  if constexpr (L == kSweepLanes) {
+    // Highway, dispatched at run time: GCC does not vectorize the generic code below for 8
+    // lanes (it compiled to scalar instructions, 0.84 ms per lane and 512^2 sweep).
+    SweepLanes8(o.offsets.data(), o.targets.data(), g, active, lo, hi, backward, Split, own, other,
+                dst, res_out, umax_out);
+    return;
+  }
   // Local accumulators: the caller's may share a cache line with another thread's.
   double res[L], umax[L];
   for (int l = 0; l < L; ++l) {
