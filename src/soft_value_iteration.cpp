@@ -285,22 +285,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     for (double v : r_node) r_max = std::max(r_max, v);
     kappa[l] = r_max + b;
     for (int p = 0; p < n; ++p) uc[p * L + l] = kappa[l] - r_node[o.node_of_pos[p]];
-    double x[8];
-    for (int p = 1; p < n; ++p) {
-      double best = kInf;
-      int k = 0;
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-        const int t = o.targets[e];
-        if (t < p) {
-          x[k] = (o.diagonal[e] ? kSqrt2 : 1.0) * uc[t * L + l] + v0[t * L + l];
-          best = std::min(best, x[k++]);
-        }
-      }
-      double z = 0.0;
-      for (int j = 0; j < k; ++j) z += std::exp(best - x[j]);
-      v0[p * L + l] = best - std::log(z);
-    }
   }
+  MonotonePass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(), n);
 
   // g(p, e) = exp(V0(p) - c(p, e) - V0(t)) for lane l; the goal's own row is absorbing.
   Reserve(g, ml);

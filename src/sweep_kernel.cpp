@@ -3,7 +3,10 @@
 #define HWY_TARGET_INCLUDE "src/sweep_kernel.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 // clang-format: the order of these includes matters.
+#include <hwy/contrib/math/math-inl.h>
 #include <hwy/highway.h>
+
+#include <cmath>
 
 #include "src/sweep_kernel.h"
 
@@ -60,6 +63,46 @@ HWY_INLINE void SweepImpl(D d, const int* offsets, const int* targets, const dou
   }
 }
 
+template <class D>
+HWY_INLINE void MonotoneImpl(D d, const int* offsets, const int* targets,
+                             const unsigned char* diagonal, const double* uc, double* v0, int n,
+                             int lanes) {
+  using V = hn::Vec<D>;
+  const std::size_t kN = hn::Lanes(d);
+  const int chunks = static_cast<int>(lanes / kN);
+  const V inf = hn::Set(d, HUGE_VAL), sqrt2 = hn::Set(d, std::sqrt(2.0)), one = hn::Set(d, 1.0);
+  for (int p = 1; p < n; ++p) {
+    for (int c = 0; c < chunks; ++c) {
+      V x[8];
+      int k = 0;
+      V best = inf;
+      for (int e = offsets[p]; e < offsets[p + 1]; ++e) {
+        const int t = targets[e];
+        if (t >= p) continue;
+        const std::size_t at = static_cast<std::size_t>(t) * lanes + c * kN;
+        x[k] = hn::Add(hn::Mul(diagonal[e] ? sqrt2 : one, hn::LoadU(d, uc + at)),
+                       hn::LoadU(d, v0 + at));
+        best = hn::Min(best, x[k++]);
+      }
+      V z = hn::Zero(d);
+      for (int j = 0; j < k; ++j) z = hn::Add(z, hn::Exp(d, hn::Sub(best, x[j])));
+      hn::StoreU(hn::Sub(best, hn::Log(d, z)), d,
+                 v0 + static_cast<std::size_t>(p) * lanes + c * kN);
+    }
+  }
+}
+
+void MonotonePassImpl(int lanes, const int* offsets, const int* targets,
+                      const unsigned char* diagonal, const double* uc, double* v0, int n) {
+  if (lanes == 1) {
+    const hn::CappedTag<double, 1> d1;
+    MonotoneImpl(d1, offsets, targets, diagonal, uc, v0, n, 1);
+  } else {
+    const hn::CappedTag<double, 8> d8;
+    MonotoneImpl(d8, offsets, targets, diagonal, uc, v0, n, lanes);
+  }
+}
+
 void SweepLanes8Impl(const int* offsets, const int* targets, const double* g, const double* active,
                      int lo, int hi, bool backward, bool split, const double* own,
                      const double* other, double* dst, double* res, double* umax) {
@@ -75,6 +118,12 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace rabrl {
 HWY_EXPORT(SweepLanes8Impl);
+HWY_EXPORT(MonotonePassImpl);
+
+void MonotonePass(int lanes, const int* offsets, const int* targets,
+                  const unsigned char* diagonal, const double* uc, double* v0, int n) {
+  HWY_DYNAMIC_DISPATCH(MonotonePassImpl)(lanes, offsets, targets, diagonal, uc, v0, n);
+}
 
 void SweepLanes8(const int* offsets, const int* targets, const double* g, const double* active,
                  int lo, int hi, bool backward, bool split, const double* own, const double* other,

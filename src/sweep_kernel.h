@@ -17,4 +17,12 @@ void SweepLanes8(const int* offsets, const int* targets, const double* g, const 
                  int lo, int hi, bool backward, bool split, const double* own, const double* other,
                  double* dst, double* res, double* umax);
 
+// The reference V0 of L interleaved lanes (L = 1 or 8): position 0 has V0 = 0, and for
+// p = 1 .. n-1, over the edges e of p toward earlier positions t < p (at least one exists),
+//   x_e = len_e uc(t) + V0(t),  V0(p) = m - log sum_e exp(m - x_e),  m = min_e x_e,
+// len_e = sqrt 2 for a diagonal, else 1. Vectorized over lanes with Highway's exp and log, so a
+// lane's bits do not depend on L.
+void MonotonePass(int lanes, const int* offsets, const int* targets,
+                  const unsigned char* diagonal, const double* uc, double* v0, int n);
+
 }  // namespace rabrl
