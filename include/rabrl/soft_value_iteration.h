@@ -6,8 +6,9 @@
 // so log Z_w(start, goal) = -V(start) and log P(xi | w) = -C_w(xi) + V(start).
 //
 // Numerics. V reaches thousands of nats, so it is never exponentiated directly. The solver
-// carries V = V0 - log u: V0 is a per-cell reference in log space (a one-pass hard-min upper
-// bound of V, later re-based) and u = exp(V0 - V) >= 1 a bounded correction, updated by
+// carries V = V0 - log u: V0 is a per-cell reference in log space (one pass of the soft-min
+// over earlier neighbours in the order, an upper bound of V, later re-based) and
+// u = exp(V0 - V) >= 1 a bounded correction, updated by
 //   u(s) = sum_a g(s,a) u(s'),   g(s,a) = exp(V0(s) - c_w(s,a) - V0(s')),
 // which is value iteration z = b + M z in a diagonally rescaled basis: 8 multiply-adds per cell
 // per sweep instead of 8 exp and a log. g is computed once per solve with vectorized exp. When u
@@ -16,6 +17,8 @@
 // Order. Cells are swept in order of geometric (unit-cost) distance from the goal, computed once
 // per goal and shared by every reward vector; kForward (default) sweeps that order outward from
 // the goal (Gauss-Seidel), kAlternating outward then inward, kJacobi is plain value iteration.
+// SolveBatch runs 8 reward vectors in interleaved SIMD lanes (Highway kernels, run-time
+// dispatch); SolverOptions::threads splits one solve's positions over threads.
 //
 // Stopping rule. From u = 1 the iterates increase monotonically to the fixed point. After each
 // sweep the residual r_k = max_s |Delta V(s)| and the contraction estimate q = sqrt(r_k/r_{k-2})
