@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `make bench`: every benchmark behind docs/benchmarks.md (takes about ten minutes on 2 cores).
+# `make bench`: every benchmark behind docs/benchmarks.md (takes about fifteen minutes on 2 cores).
 set -euo pipefail
 BUILD=${1:-build}
 "$BUILD/bench/bench_planner"
