@@ -223,6 +223,15 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   }
   std::vector<std::shared_ptr<const GoalOrder>> orders;
   for (int g : goals) orders.push_back(model.Order(g));
+  // The maxent likelihood needs V at the demonstrations' starts only (positions per goal);
+  // expected counts need the policy everywhere, hence full solves (no targets).
+  std::vector<std::vector<int>> starts(goals.size());
+  if (!expected_counts)
+    for (std::size_t gi = 0; gi < goals.size(); ++gi)
+      for (int j : by_goal[gi]) {
+        const int p = orders[gi]->pos_of_node[model.node(demos[j].start())];
+        if (p >= 0) starts[gi].push_back(p);
+      }
 
   // The cost field of w is fixed by the costs of the distinct feature rows, kappa - w . phi: the
   // same arithmetic the solver does per cell, so equal keys mean bit-identical solves.
@@ -267,7 +276,6 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   {
     std::vector<SoftValues> svs;
     std::vector<std::vector<double>> chunk_ws;
-    std::vector<int> targets;
 #pragma omp for schedule(dynamic, 1)
     for (long t = 0; t < tasks; ++t) {
       const std::size_t c = t / goals.size(), gi = t % goals.size();
@@ -275,14 +283,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
       try {
         chunk_ws.clear();
         for (std::size_t k = first; k < last; ++k) chunk_ws.push_back(ws[reps[k]]);
-        // The maxent likelihood needs V at the demonstrations' starts only; expected counts need
-        // the policy everywhere, hence a full solve.
-        targets.clear();
-        if (!expected_counts)
-          for (int j : by_goal[gi]) {
-            const int p = orders[gi]->pos_of_node[model.node(demos[j].start())];
-            if (p >= 0) targets.push_back(p);
-          }
+        const std::vector<int>& targets = starts[gi];
         model.solver().SolveBatch(orders[gi], chunk_ws, &svs, targets.empty() ? nullptr : &targets);
         for (std::size_t k = first; k < last; ++k) {
           const std::size_t i = reps[k];

@@ -161,10 +161,17 @@ SoftValueSolver::SoftValueSolver(const MotionGraph& graph, SolverOptions options
   if (!options_.Validate(&err)) throw Error("solver options: " + err);
 }
 
-double SoftValueSolver::Kappa(const std::vector<double>& r) const {
+namespace {
+// kappa_w = max over the free cells of r_w + b.
+double KappaOf(const std::vector<double>& node_rewards, double base_cost) {
   double m = -kInf;
-  for (double v : r) m = std::max(m, v);
-  return m + options_.base_cost;
+  for (double v : node_rewards) m = std::max(m, v);
+  return m + base_cost;
+}
+}  // namespace
+
+double SoftValueSolver::Kappa(const std::vector<double>& r) const {
+  return KappaOf(r, options_.base_cost);
 }
 
 namespace {
@@ -281,9 +288,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   double kappa[L];
   for (int l = 0; l < L; ++l) {
     const std::vector<double> r_node = graph.Rewards(*ws[l < count ? l : 0]);
-    double r_max = -kInf;
-    for (double v : r_node) r_max = std::max(r_max, v);
-    kappa[l] = r_max + b;
+    kappa[l] = KappaOf(r_node, b);
     for (int p = 0; p < n; ++p) uc[p * L + l] = kappa[l] - r_node[o.node_of_pos[p]];
   }
   MonotonePass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(), n);
@@ -348,9 +353,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   for (int sweep = 1; sweep <= options.max_sweeps && remaining > 0; ++sweep) {
     for (int k = 0; k < nt; ++k)
       for (int l = 0; l < L; ++l) target_old[k * L + l] = u[(*targets)[k] * L + l];
-    // Per lane: max relative change (a bound on |Delta V|), max u, min u and a running sum
-    // that turns NaN or inf anywhere into a non-finite total. Written branch-free so that the
-    // lane loops vectorize.
+    // Per lane: max relative change (a bound on |Delta V|) and max u; a NaN or inf anywhere
+    // makes one of them inf (SweepRange).
     double res[L], umax[L];
     for (int l = 0; l < L; ++l) res[l] = umax[l] = 0.0;
     const bool backward =
