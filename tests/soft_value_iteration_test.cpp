@@ -318,6 +318,11 @@ TEST(SoftValueIteration, TargetCellSolvesStopEarlyAndMeetTheTolerance) {
                 model.ExpectedVisits(at_targets, m.index(20, 100));
               }).find("full solve"),
               std::string::npos);
+    Rng sampler(1);
+    EXPECT_NE(test::ErrorOf([&] {
+                model.SamplePath(at_targets, m.index(20, 100), sampler);
+              }).find("full solve"),
+              std::string::npos);
     for (int p : targets) {
       // The guarantee: max(tolerance, relative_tolerance |V|); the rule keeps a 10x margin.
       const double tol = std::max(model.options().tolerance,
@@ -398,6 +403,19 @@ TEST(SoftValueIteration, OptionsValidate) {
   o.base_cost = 0;
   EXPECT_FALSE(o.Validate(&err));
   EXPECT_FALSE(err.empty());
+  for (auto bad : std::vector<std::function<void(SolverOptions&)>>{
+           [](SolverOptions& x) { x.tolerance = 0; },
+           [](SolverOptions& x) { x.relative_tolerance = -1e-6; },
+           [](SolverOptions& x) { x.relative_tolerance = NAN; },
+           [](SolverOptions& x) { x.max_sweeps = 0; },
+           [](SolverOptions& x) { x.rebase_threshold = 10; },
+           [](SolverOptions& x) { x.threads = 0; }}) {
+    SolverOptions x;
+    bad(x);
+    err.clear();
+    EXPECT_FALSE(x.Validate(&err));
+    EXPECT_FALSE(err.empty());
+  }
   SweepSchedule s;
   EXPECT_TRUE(StringToSweepSchedule("jacobi", &s));
   EXPECT_EQ(s, SweepSchedule::kJacobi);
