@@ -1,5 +1,5 @@
 // One soft value iteration solve on a map file, for bench/reference/compare.py:
-//   solve_map MAP GOAL_COL GOAL_ROW w1,w2,... [schedule [threads]]
+//   solve_map MAP GOAL_COL GOAL_ROW w1,w2,... [schedule [threads [relax]]]
 // prints seconds, sweeps and V at every cell listed on stdin ("col row" lines).
 #include <chrono>
 #include <cstdio>
@@ -11,7 +11,8 @@
 
 int main(int argc, char** argv) {
   if (argc < 5) {
-    std::fprintf(stderr, "usage: solve_map MAP GOAL_COL GOAL_ROW w1,w2,... [schedule [threads]]\n");
+    std::fprintf(stderr,
+                 "usage: solve_map MAP GOAL_COL GOAL_ROW w1,w2,... [schedule [threads [relax]]]\n");
     return 2;
   }
   try {
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
     if (argc > 5 && !rabrl::StringToSweepSchedule(argv[5], &o.schedule))
       throw rabrl::Error("bad schedule");
     if (argc > 6) o.threads = std::atoi(argv[6]);
+    if (argc > 7) o.adaptive_relaxation = std::atoi(argv[7]) != 0;  // 0: plain Gauss-Seidel
     const rabrl::RobotModel model(map, o);
     const int goal = map.index(std::atoi(argv[2]), std::atoi(argv[3]));
     const auto w = rabrl::io::ParseNumberList(argv[4], "weights");

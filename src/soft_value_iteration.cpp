@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <queue>
 #include <sstream>
@@ -79,6 +80,7 @@ std::string SolveSummary::FullReport() const {
     << "  last residual   " << residual << " nats\n"
     << "  contraction q   " << contraction << "\n"
     << "  rebases         " << rebases << "\n"
+    << "  relaxation      " << relaxation << " (scale of the over-relaxation; 0: plain GS)\n"
     << "  row-sum bound   " << row_sum_bound
     << (row_sum_bound < 1 ? " (< 1: convergence guaranteed)"
                           : " (>= 1: convergence not guaranteed a priori)")
@@ -130,11 +132,19 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   const int n = order->size();
   order->offsets.reserve(n + 1);
   order->offsets.push_back(0);
+  order->first_later.resize(n);
+  std::vector<std::pair<int, std::uint8_t>> edges;
   for (int p = 0; p < n; ++p) {
     const int node = order->node_of_pos[p];
-    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e) {
-      order->targets.push_back(order->pos_of_node[g.targets[e]]);
-      order->diagonal.push_back(g.diagonal[e]);
+    edges.clear();
+    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e)
+      edges.push_back({order->pos_of_node[g.targets[e]], g.diagonal[e]});
+    std::sort(edges.begin(), edges.end());
+    order->first_later[p] = static_cast<int>(order->targets.size());
+    for (const auto& [t, diag] : edges) {
+      if (t < p) ++order->first_later[p];
+      order->targets.push_back(t);
+      order->diagonal.push_back(diag);
     }
     order->offsets.push_back(static_cast<int>(order->targets.size()));
   }
@@ -206,43 +216,80 @@ void Reserve(std::vector<double>& v, std::size_t n) {
   v.swap(fresh);
 }
 
-// One sweep over positions [lo, hi) of L lanes: u(p) = sum_e g(p, e) u(t_e), read from `own`
-// for targets in the range and from `other` outside it (the same array unless Split), written
-// to dst; lanes with active = 0 are not changed. res and umax accumulate per lane the largest
-// relative change (|log(s / u)| <= |s - u| / min(s, u); a NaN or inf makes them inf) and u.
+// One sweep over positions [lo, hi) of L lanes, read from `own` for targets in the range and
+// from `other` outside it (the same array unless Split), written to dst; lanes with active = 0
+// are not changed. The update of u(p) (in a forward sweep; a backward one swaps the roles of
+// earlier and later neighbours):
+//   a = sum over earlier t of g(p, e) u(t)   (already updated in this sweep)
+//   b = sum over later t of g(p, e) u(t)     (from the previous sweep)
+//   s = a + b                                (the Gauss-Seidel value)
+//   relax:  x = b / u(p),  f = max(0, min(x (1 + x (1 + x)), 0.75 (1 - x))),
+//           s <- max(s / 2, s + f (s - u(p)))
+// with relax[l] the lane's scale (1, cut by the solver when the lane stalls). The fixed point
+// is unchanged (s = u(p) there). Why f: f = x / (1 - x) gives u(p) = a / (1 - b / u(p)), the
+// update that expects the later neighbours to move by the same ratio as p itself, which is what
+// a smooth relative error does. Plain Gauss-Seidel carries such an error outward almost
+// undamped and removes it slowly: in a 1-D chain a constant relative error E is still
+// E (1 - (a/u)^k) k cells out after a sweep, and a/u is ~0.98 at b = 2. The linearised gain of
+// the relaxed update on an error that alternates between p and its later neighbours is
+// 2x / (1 - x), above 1 for x > 1/3, so past there f falls to 0 at x = 1 ((1 - x) / (1 + x)
+// keeps that gain <= 1; 0.75 (1 - x) is close and needs no division). x (1 + x (1 + x)) is
+// x / (1 - x) to third order. The s / 2 floor keeps u > 0 where the step would overshoot;
+// kSweepCap keeps u finite until the solver re-bases.
+// stats (4 x L): per lane the largest (s - u) / u, the largest (u - s) / u, the largest s, and
+// 1 if some s was NaN (max does not carry a NaN along).
 template <int L, bool Split>
 void SweepRange(const GoalOrder& o, const double* g, const double* active, int lo, int hi,
-                bool backward, const double* own, const double* other, double* dst, double* res_out,
-                double* umax_out) {
+                bool backward, const double* relax, const double* own, const double* other,
+                double* dst, double* stats_out) {
   static_assert(SoftValueSolver::kBatchLanes == kSweepLanes, "one lane count");
   if constexpr (L == kSweepLanes) {
     // Highway, dispatched at run time: GCC does not vectorize the generic code below for 8
     // lanes (it compiled to scalar instructions, 0.84 ms per lane and 512^2 sweep).
-    SweepLanes8(o.offsets.data(), o.targets.data(), g, active, lo, hi, backward, Split, own, other,
-                dst, res_out, umax_out);
+    SweepLanes8(o.offsets.data(), o.first_later.data(), o.targets.data(), g, active, lo, hi,
+                backward, Split, relax, own, other, dst, stats_out);
     return;
   }
   // Local accumulators: the caller's may share a cache line with another thread's.
-  double res[L], umax[L];
+  double rise[L], fall[L], umax[L], nan[L];
   for (int l = 0; l < L; ++l) {
-    res[l] = res_out[l];
-    umax[l] = umax_out[l];
+    rise[l] = stats_out[l];
+    fall[l] = stats_out[L + l];
+    umax[l] = stats_out[2 * L + l];
+    nan[l] = stats_out[3 * L + l];
   }
   auto update = [&](int p) {
-    double s[L];
-    for (int l = 0; l < L; ++l) s[l] = 0.0;
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+    double a[L], b[L];
+    for (int l = 0; l < L; ++l) a[l] = b[l] = 0.0;
+    auto add = [&](int e, double* acc) {
       const int t = o.targets[e];
       const double* src = !Split || (t >= lo && t < hi) ? own : other;
       const double* ge = &g[static_cast<std::size_t>(e) * L];
       const double* ut = &src[static_cast<std::size_t>(t) * L];
-      for (int l = 0; l < L; ++l) s[l] += ge[l] * ut[l];
-    }
+      for (int l = 0; l < L; ++l) acc[l] += ge[l] * ut[l];
+    };
+    for (int e = o.offsets[p]; e < o.first_later[p]; ++e) add(e, backward ? b : a);
+    for (int e = o.first_later[p]; e < o.offsets[p + 1]; ++e) add(e, backward ? a : b);
     double* up = &dst[static_cast<std::size_t>(p) * L];
     for (int l = 0; l < L; ++l) {
-      res[l] = std::max(res[l], std::abs(s[l] - up[l]) / std::min(s[l], up[l]));
-      umax[l] = std::max(umax[l], s[l]);
-      up[l] = active[l] != 0.0 ? s[l] : up[l];
+      const double old = up[l], inv = 1.0 / old;
+      double s = a[l] + b[l];
+      if (relax) {
+        // s + f (s - u) = a (1 + f) + (b (1 + f) - f u): a last, the only term on the chain
+        // through the previous position's new value.
+        const double x = b[l] * inv;
+        const double f =
+            relax[l] * std::max(0.0, std::min(x * (1.0 + x * (1.0 + x)), 0.75 * (1.0 - x)));
+        const double f1 = 1.0 + f;
+        s = std::max(0.5 * s, a[l] * f1 + (b[l] * f1 - f * old));
+      }
+      s = kSweepCap < s ? kSweepCap : s;  // NaN stays NaN, as in the Highway kernel
+      const double change = (s - old) * inv;
+      rise[l] = std::max(rise[l], change);
+      fall[l] = std::max(fall[l], -change);
+      umax[l] = std::max(umax[l], s);
+      if (std::isnan(s)) nan[l] = 1.0;
+      up[l] = active[l] != 0.0 ? s : old;
     }
   };
   if (backward)
@@ -250,8 +297,10 @@ void SweepRange(const GoalOrder& o, const double* g, const double* active, int l
   else
     for (int p = lo; p < hi; ++p) update(p);
   for (int l = 0; l < L; ++l) {
-    res_out[l] = res[l];
-    umax_out[l] = umax[l];
+    stats_out[l] = rise[l];
+    stats_out[L + l] = fall[l];
+    stats_out[2 * L + l] = umax[l];
+    stats_out[3 * L + l] = nan[l];
   }
 }
 
@@ -292,7 +341,6 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     for (int p = 0; p < n; ++p) uc[p * L + l] = kappa[l] - r_node[o.node_of_pos[p]];
   }
   MonotonePass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(), n);
-
   // g(p, e) = exp(V0(p) - c(p, e) - V0(t)) for lane l; the goal's own row is absorbing.
   Reserve(g, ml);
   g.resize(ml);
@@ -333,10 +381,20 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   if (jacobi) u_next.assign(nl, 1.0);
   SolveSummary sum[L];
   double r1[L], r2[L], active[L];
-  int stalled[L];
+  // Per lane: the scale of the over-relaxation f (SweepRange), the smallest residual so far and
+  // the sweeps since it last halved. The relaxed sweep is not guaranteed to contract: on some
+  // maps a mode that flips sign each sweep holds the residual near 1e-6 (drywatergulch: 210
+  // sweeps against 129 for plain Gauss-Seidel). A lane whose residual has not halved in 10
+  // sweeps has its scale cut to 0.7x, and below 0.2 to 0 (plain Gauss-Seidel, which contracts).
+  double relax_scale[L], best_res[L];
+  int stalled[L], since_best[L];
   for (int l = 0; l < L; ++l) {
     sum[l].row_sum_bound = 4.0 * std::exp(-b) + 4.0 * std::exp(-kSqrt2 * b);
     r1[l] = r2[l] = kInf;
+    relax_scale[l] = !jacobi && options.adaptive_relaxation ? 1.0 : 0.0;
+    sum[l].relaxation = relax_scale[l];
+    best_res[l] = kInf;
+    since_best[l] = 0;
     stalled[l] = 0;
     active[l] = l < count ? 1.0 : 0.0;
   }
@@ -345,7 +403,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   for (int k = 0; k <= threads; ++k)
     bounds[k] = 1 + static_cast<int>((static_cast<long>(n - 1) * k) / threads);
   // The goal (position 0) is in no range: its u = 1 is read from the snapshot.
-  std::vector<double> snapshot, thread_res(2 * L * threads);
+  std::vector<double> snapshot, thread_stats(4 * L * threads);
   Reserve(snapshot, threads > 1 && !jacobi ? nl : 0);
   snapshot.assign(threads > 1 && !jacobi ? nl : 0, 1.0);
   const int nt = targets ? static_cast<int>(targets->size()) : 0;
@@ -353,12 +411,13 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   for (int sweep = 1; sweep <= options.max_sweeps && remaining > 0; ++sweep) {
     for (int k = 0; k < nt; ++k)
       for (int l = 0; l < L; ++l) target_old[k * L + l] = u[(*targets)[k] * L + l];
-    // Per lane: max relative change (a bound on |Delta V|) and max u; a NaN or inf anywhere
-    // makes one of them inf (SweepRange).
-    double res[L], umax[L];
-    for (int l = 0; l < L; ++l) res[l] = umax[l] = 0.0;
+    // Per lane (SweepRange): the largest rise and fall of u relative to its old value, and
+    // the largest u.
+    double stats[4 * L];
+    for (double& v : stats) v = 0.0;
     const bool backward =
         !jacobi && options.schedule == SweepSchedule::kAlternating && sweep % 2 == 0;
+    const double* relax = !jacobi && options.adaptive_relaxation ? relax_scale : nullptr;
     if (jacobi) {
       for (int l = 0; l < L; ++l) u_next[l] = 1.0;
       for (std::size_t i = L; i < nl; ++i) u_next[i] = u[i];
@@ -366,7 +425,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     const double* src = u.data();
     double* dst = jacobi ? u_next.data() : u.data();
     if (threads == 1) {
-      SweepRange<L, false>(o, g.data(), active, 1, n, backward, src, src, dst, res, umax);
+      SweepRange<L, false>(o, g.data(), active, 1, n, backward, relax, src, src, dst, stats);
     } else {
       // Each thread sweeps its own range of positions in place and reads the other ranges
       // from a copy taken at the start of the sweep: race-free, and the same bits whatever
@@ -383,17 +442,23 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
                       snapshot.begin() + static_cast<std::ptrdiff_t>(bounds[k]) * L);
 #pragma omp barrier
         for (int k = me; k < threads; k += team) {
-          double* r = &thread_res[static_cast<std::size_t>(k) * 2 * L];
-          for (int l = 0; l < 2 * L; ++l) r[l] = 0.0;
-          SweepRange<L, true>(o, g.data(), active, bounds[k], bounds[k + 1], backward, src,
-                              jacobi ? src : snapshot.data(), dst, r, r + L);
+          double* r = &thread_stats[static_cast<std::size_t>(k) * 4 * L];
+          for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
+          SweepRange<L, true>(o, g.data(), active, bounds[k], bounds[k + 1], backward, relax, src,
+                              jacobi ? src : snapshot.data(), dst, r);
         }
       }
       for (int k = 0; k < threads; ++k)
-        for (int l = 0; l < L; ++l) {
-          res[l] = std::max(res[l], thread_res[(k * 2) * L + l]);
-          umax[l] = std::max(umax[l], thread_res[(k * 2 + 1) * L + l]);
-        }
+        for (int i = 0; i < 4 * L; ++i) stats[i] = std::max(stats[i], thread_stats[k * 4 * L + i]);
+    }
+    // The largest |Delta V| = |log(s / u)| per lane: a rise r bounds it by r, a fall x < 1 by
+    // x / (1 - x). A NaN or inf anywhere makes res or umax inf or NaN.
+    double res[L], umax[L];
+    for (int l = 0; l < L; ++l) {
+      const double fall = stats[L + l];
+      res[l] = std::max(stats[l], fall < 1.0 ? fall / (1.0 - fall) : kInf);
+      if (stats[3 * L + l] != 0.0) res[l] = std::numeric_limits<double>::quiet_NaN();
+      umax[l] = stats[2 * L + l];
     }
     if (jacobi) u.swap(u_next);
     // Per lane: the largest change at a target and the smallest |V| there, for the tolerance
@@ -454,6 +519,15 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
       }
       r2[l] = r1[l];
       r1[l] = res[l];
+      if (res[l] < 0.5 * best_res[l]) {
+        best_res[l] = res[l];
+        since_best[l] = 0;
+      } else if (++since_best[l] >= 10 && relax_scale[l] > 0.0) {
+        relax_scale[l] = relax_scale[l] * 0.7 < 0.2 ? 0.0 : relax_scale[l] * 0.7;
+        best_res[l] = res[l];
+        since_best[l] = 0;
+      }
+      sl.relaxation = relax_scale[l];
       if (umax[l] > options.rebase_threshold) {  // re-base: V0 <- V0 - log u, u <- 1
         rebase_lane(l, u);
         if (jacobi)

@@ -18,39 +18,62 @@ namespace hn = hwy::HWY_NAMESPACE;
 // Lanes of the vector type <= 8 always (a 16-byte vector holds 2 doubles, AVX-512 8): the 8
 // solver lanes are kChunks vectors.
 template <class D>
-HWY_INLINE void SweepImpl(D d, const int* offsets, const int* targets, const double* g,
-                          const double* active, int lo, int hi, bool backward, bool split,
-                          const double* own, const double* other, double* dst, double* res,
-                          double* umax) {
+HWY_INLINE void SweepImpl(D d, const int* offsets, const int* first_later, const int* targets,
+                          const double* g, const double* active, int lo, int hi, bool backward,
+                          bool split, const double* relax, const double* own, const double* other,
+                          double* dst, double* stats) {
   using V = hn::Vec<D>;
   constexpr std::size_t kN = hn::MaxLanes(d);
   constexpr int kChunks = static_cast<int>(8 / kN);
-  V vres[kChunks], vmax[kChunks];
+  V vrise[kChunks], vfall[kChunks], vmax[kChunks];
+  hn::Mask<D> vnan[kChunks];
   hn::Mask<D> act[kChunks];
-  const V zero = hn::Zero(d);
+  V fsc[kChunks];
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), half = hn::Set(d, 0.5),
+          slope = hn::Set(d, 0.75), cap = hn::Set(d, kSweepCap);
   for (int c = 0; c < kChunks; ++c) {
-    vres[c] = hn::LoadU(d, res + c * kN);
-    vmax[c] = hn::LoadU(d, umax + c * kN);
+    vrise[c] = hn::LoadU(d, stats + c * kN);
+    vfall[c] = hn::LoadU(d, stats + 8 + c * kN);
+    vmax[c] = hn::LoadU(d, stats + 16 + c * kN);
+    vnan[c] = hn::Ne(hn::LoadU(d, stats + 24 + c * kN), zero);
     act[c] = hn::Ne(hn::LoadU(d, active + c * kN), zero);
+    fsc[c] = relax ? hn::LoadU(d, relax + c * kN) : zero;
   }
   auto update = [&](int p) HWY_ATTR {
-    V acc[kChunks];
-    for (int c = 0; c < kChunks; ++c) acc[c] = zero;
-    for (int e = offsets[p]; e < offsets[p + 1]; ++e) {
+    // a: neighbours already updated in this sweep, b: the others.
+    V a[kChunks], b[kChunks];
+    for (int c = 0; c < kChunks; ++c) a[c] = b[c] = zero;
+    auto add = [&](int e, V* acc) HWY_ATTR {
       const int t = targets[e];
       const double* src = !split || (t >= lo && t < hi) ? own : other;
       const double* ge = g + static_cast<std::size_t>(e) * 8;
       const double* ut = src + static_cast<std::size_t>(t) * 8;
       for (int c = 0; c < kChunks; ++c)
         acc[c] = hn::Add(acc[c], hn::Mul(hn::LoadU(d, ge + c * kN), hn::LoadU(d, ut + c * kN)));
-    }
+    };
+    for (int e = offsets[p]; e < first_later[p]; ++e) add(e, backward ? b : a);
+    for (int e = first_later[p]; e < offsets[p + 1]; ++e) add(e, backward ? a : b);
     double* up = dst + static_cast<std::size_t>(p) * 8;
     for (int c = 0; c < kChunks; ++c) {
       const V old = hn::LoadU(d, up + c * kN);
-      const V change = hn::Div(hn::Abs(hn::Sub(acc[c], old)), hn::Min(acc[c], old));
-      vres[c] = hn::Max(vres[c], change);
-      vmax[c] = hn::Max(vmax[c], acc[c]);
-      hn::StoreU(hn::IfThenElse(act[c], acc[c], old), d, up + c * kN);
+      const V inv = hn::Div(one, old);
+      V s = hn::Add(a[c], b[c]);
+      if (relax) {
+        const V x = hn::Mul(b[c], inv);
+        const V f = hn::Mul(
+            fsc[c], hn::Max(zero, hn::Min(hn::Mul(x, hn::Add(one, hn::Mul(x, hn::Add(one, x)))),
+                                          hn::Mul(slope, hn::Sub(one, x)))));
+        const V f1 = hn::Add(one, f);
+        s = hn::Max(hn::Mul(half, s),
+                    hn::Add(hn::Mul(a[c], f1), hn::Sub(hn::Mul(b[c], f1), hn::Mul(f, old))));
+      }
+      s = hn::IfThenElse(hn::Lt(cap, s), cap, s);
+      const V change = hn::Mul(hn::Sub(s, old), inv);
+      vrise[c] = hn::Max(vrise[c], change);
+      vfall[c] = hn::Max(vfall[c], hn::Neg(change));
+      vmax[c] = hn::Max(vmax[c], s);
+      vnan[c] = hn::Or(vnan[c], hn::IsNaN(s));
+      hn::StoreU(hn::IfThenElse(act[c], s, old), d, up + c * kN);
     }
   };
   if (backward)
@@ -58,8 +81,10 @@ HWY_INLINE void SweepImpl(D d, const int* offsets, const int* targets, const dou
   else
     for (int p = lo; p < hi; ++p) update(p);
   for (int c = 0; c < kChunks; ++c) {
-    hn::StoreU(vres[c], d, res + c * kN);
-    hn::StoreU(vmax[c], d, umax + c * kN);
+    hn::StoreU(vrise[c], d, stats + c * kN);
+    hn::StoreU(vfall[c], d, stats + 8 + c * kN);
+    hn::StoreU(vmax[c], d, stats + 16 + c * kN);
+    hn::StoreU(hn::IfThenElseZero(vnan[c], one), d, stats + 24 + c * kN);
   }
 }
 
@@ -103,12 +128,14 @@ void MonotonePassImpl(int lanes, const int* offsets, const int* targets,
   }
 }
 
-void SweepLanes8Impl(const int* offsets, const int* targets, const double* g, const double* active,
-                     int lo, int hi, bool backward, bool split, const double* own,
-                     const double* other, double* dst, double* res, double* umax) {
+void SweepLanes8Impl(const int* offsets, const int* first_later, const int* targets,
+                     const double* g, const double* active, int lo, int hi, bool backward,
+                     bool split, const double* relax, const double* own, const double* other,
+                     double* dst, double* stats) {
   // At most 8 doubles per vector, so that the 8 lanes are a whole number of vectors.
   const hn::CappedTag<double, 8> d;
-  SweepImpl(d, offsets, targets, g, active, lo, hi, backward, split, own, other, dst, res, umax);
+  SweepImpl(d, offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own, other,
+            dst, stats);
 }
 
 }  // namespace HWY_NAMESPACE
@@ -120,16 +147,18 @@ namespace rabrl {
 HWY_EXPORT(SweepLanes8Impl);
 HWY_EXPORT(MonotonePassImpl);
 
-void MonotonePass(int lanes, const int* offsets, const int* targets,
-                  const unsigned char* diagonal, const double* uc, double* v0, int n) {
+void MonotonePass(int lanes, const int* offsets, const int* targets, const unsigned char* diagonal,
+                  const double* uc, double* v0, int n) {
   HWY_DYNAMIC_DISPATCH(MonotonePassImpl)(lanes, offsets, targets, diagonal, uc, v0, n);
 }
 
-void SweepLanes8(const int* offsets, const int* targets, const double* g, const double* active,
-                 int lo, int hi, bool backward, bool split, const double* own, const double* other,
-                 double* dst, double* res, double* umax) {
+void SweepLanes8(const int* offsets, const int* first_later, const int* targets, const double* g,
+                 const double* active, int lo, int hi, bool backward, bool split,
+                 const double* relax, const double* own, const double* other, double* dst,
+                 double* stats) {
   HWY_DYNAMIC_DISPATCH(SweepLanes8Impl)
-  (offsets, targets, g, active, lo, hi, backward, split, own, other, dst, res, umax);
+  (offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own, other, dst,
+   stats);
 }
 }  // namespace rabrl
 #endif

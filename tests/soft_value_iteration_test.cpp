@@ -10,6 +10,7 @@
 #include <set>
 
 #include "rabrl/error.h"
+#include "rabrl/io.h"
 #include "rabrl/random.h"
 #include "rabrl/robot_model.h"
 #include "test_util.h"
@@ -93,29 +94,31 @@ TEST(SoftValueIteration, MatchesDenseLinearSolve) {
     for (const auto& w : weights)
       for (double b : {2.0, 2.5, 3.5})
         for (auto sched :
-             {SweepSchedule::kAlternating, SweepSchedule::kForward, SweepSchedule::kJacobi}) {
-          SolverOptions o;
-          o.base_cost = b;
-          o.schedule = sched;
-          const RobotModel model(m, o);
-          const int goal = m.num_cells() - 1;
-          const auto oracle = DenseLogZ(m, w, b, goal);
-          const SoftValues sv = model.Solve(w, goal);
-          EXPECT_TRUE(sv.summary.converged);
-          for (int s = 0; s < m.num_cells(); ++s) {
-            if (m.is_obstacle(s)) continue;
-            const double v = sv.ValueAtNode(model.graph().node_of_cell[s]);
-            if (!std::isfinite(oracle[s]) || oracle[s] < -1e6) {
-              EXPECT_TRUE(std::isinf(v));  // not connected to the goal
-              continue;
+             {SweepSchedule::kAlternating, SweepSchedule::kForward, SweepSchedule::kJacobi})
+          for (bool relax : {true, false}) {
+            SolverOptions o;
+            o.base_cost = b;
+            o.schedule = sched;
+            o.adaptive_relaxation = relax;
+            const RobotModel model(m, o);
+            const int goal = m.num_cells() - 1;
+            const auto oracle = DenseLogZ(m, w, b, goal);
+            const SoftValues sv = model.Solve(w, goal);
+            EXPECT_TRUE(sv.summary.converged);
+            for (int s = 0; s < m.num_cells(); ++s) {
+              if (m.is_obstacle(s)) continue;
+              const double v = sv.ValueAtNode(model.graph().node_of_cell[s]);
+              if (!std::isfinite(oracle[s]) || oracle[s] < -1e6) {
+                EXPECT_TRUE(std::isinf(v));  // not connected to the goal
+                continue;
+              }
+              // The stated guarantee: 1e-6 relative or 1e-4 absolute; we check 1e-5 absolute.
+              EXPECT_NEAR(-v, oracle[s], 1e-5) << "seed " << seed << " cell " << s;
+              ++compared;
             }
-            // The stated guarantee: 1e-6 relative or 1e-4 absolute; we check 1e-5 absolute.
-            EXPECT_NEAR(-v, oracle[s], 1e-5) << "seed " << seed << " cell " << s;
-            ++compared;
           }
-        }
   }
-  EXPECT_GT(compared, 1000);
+  EXPECT_GT(compared, 2000);
 }
 
 TEST(SoftValueIteration, MatchesBruteForcePathEnumeration) {
@@ -208,6 +211,66 @@ TEST(SoftValueIteration, HugeEarlyCorrectionsDoNotFakeConvergence) {
   }
 }
 
+// A serpentine corridor: rows of '.' joined at alternating ends, about n^2 / 2 cells long.
+FeatureMap Serpentine(int n) {
+  std::vector<std::string> rows(n, std::string(n, '#'));
+  for (int r = 0; r < n; r += 2) {
+    rows[r] = std::string(n, '.');
+    if (r + 1 < n) rows[r + 1][(r / 2) % 2 ? 0 : n - 1] = '.';
+  }
+  return test::CharMap(rows);
+}
+
+TEST(SoftValueIteration, OverRelaxationConvergesToTheSameValuesInFarFewerSweepsOnACorridor) {
+  // Along a long corridor plain Gauss-Seidel removes the smooth relative error of V0 only a
+  // little per sweep; the relaxed update expects it and removes it at once. Both solved to
+  // 1e-10 nats must agree to 1e-8 (V reaches ~2900 nats here).
+  const FeatureMap m = Serpentine(40);
+  SolverOptions relaxed, plain;
+  relaxed.tolerance = plain.tolerance = 1e-10;
+  plain.adaptive_relaxation = false;
+  const RobotModel mr(m, relaxed), mp(m, plain);
+  const std::vector<double> w = {0, 0, 0};
+  const SoftValues vr = mr.Solve(w, 0), vp = mp.Solve(w, 0);
+  double vmax = 0.0;
+  for (int n = 0; n < mr.graph().num_nodes(); ++n) {
+    EXPECT_NEAR(vr.ValueAtNode(n), vp.ValueAtNode(n), 1e-8) << n;
+    vmax = std::max(vmax, vr.ValueAtNode(n));
+  }
+  EXPECT_GT(vmax, 1000.0);
+  EXPECT_EQ(vr.summary.relaxation, 1.0);
+  EXPECT_EQ(vp.summary.relaxation, 0.0);
+  EXPECT_LT(vr.summary.sweeps * 5, vp.summary.sweeps)
+      << vr.summary.sweeps << " vs " << vp.summary.sweeps;
+}
+
+TEST(SoftValueIteration, AStalledRelaxationIsCutAndStillConverges) {
+  // drywatergulch (Warcraft III terrain) with this goal and these weights: the relaxed sweep
+  // meets a mode that flips sign each sweep and holds the residual near 1e-6; the solver cuts
+  // the lane's relaxation and converges. Against plain Gauss-Seidel at every cell, and a batch
+  // holding that lane equals its single solve bit for bit.
+  const FeatureMap m = io::ReadMap(std::string(RABRL_DATA_DIR) + "/movingai/wc3/drywatergulch.map");
+  SolverOptions relaxed, plain;
+  plain.adaptive_relaxation = false;
+  const RobotModel mr(m, relaxed), mp(m, plain);
+  const std::vector<double> w = {-1, 0, -2};
+  const int goal = m.index(326, 473);
+  const auto order = mr.Order(goal);
+  SoftValues vr, vp;
+  mr.solver().Solve(order, w, &vr);
+  mp.solver().Solve(mp.Order(goal), w, &vp);
+  EXPECT_LT(vr.summary.relaxation, 1.0);
+  EXPECT_TRUE(vr.summary.converged);
+  for (int n = 0; n < mr.graph().num_nodes(); ++n)
+    EXPECT_NEAR(vr.ValueAtNode(n), vp.ValueAtNode(n), 2e-6) << n;
+  std::vector<SoftValues> batch;
+  mr.solver().SolveBatch(order, {{0, -1, -2}, w}, &batch);
+  EXPECT_EQ(batch[1].summary.sweeps, vr.summary.sweeps);
+  EXPECT_EQ(batch[1].summary.relaxation, vr.summary.relaxation);
+  EXPECT_EQ(batch[1].scale, vr.scale);
+  EXPECT_EQ(batch[1].reference, vr.reference);
+}
+
 TEST(SoftValueIteration, DivergenceIsReportedWithTheWeights) {
   const FeatureMap m = test::CharMap(std::vector<std::string>(256, std::string(256, '.')));
   SolverOptions o;
@@ -232,10 +295,13 @@ TEST(SoftValueIteration, BatchedSolvesEqualSingleSolvesBitForBit) {
   Rng rng(3);
   while (ws.size() < 11)
     ws.push_back({-2 + 3 * rng.uniform(), -2 + 3 * rng.uniform(), -2 + 3 * rng.uniform()});
-  for (auto schedule :
-       {SweepSchedule::kForward, SweepSchedule::kAlternating, SweepSchedule::kJacobi}) {
+  for (int variant = 0; variant < 4; ++variant) {
+    const SweepSchedule schedule = variant == 1   ? SweepSchedule::kAlternating
+                                   : variant == 2 ? SweepSchedule::kJacobi
+                                                  : SweepSchedule::kForward;
     SolverOptions o;
     o.schedule = schedule;
+    o.adaptive_relaxation = variant != 3;  // 3: plain Gauss-Seidel
     const RobotModel model(m, o);
     const auto order = model.Order(m.index(30, 20));
     std::vector<SoftValues> batch;

@@ -55,6 +55,10 @@ struct SolverOptions {
   // kForward: measured 1.3-1.5x fewer sweeps than kAlternating on random terrain
   // (docs/benchmarks.md).
   SweepSchedule schedule = SweepSchedule::kForward;
+  // Gauss-Seidel with a per-cell over-relaxation that expects the not-yet-updated neighbours
+  // to move by the same ratio as the cell (soft_value_iteration.cpp, docs/model.md): 512^2
+  // needs 64 sweeps instead of 155. false: plain Gauss-Seidel. Jacobi ignores it.
+  bool adaptive_relaxation = true;
   // When the correction u passes this, the reference is re-based (V0 <- V0 - log u, u <- 1).
   // Any value in [1e3, 1e300] gives the same V to the tolerance; exposed so tests can force it.
   double rebase_threshold = 1e150;
@@ -80,6 +84,9 @@ struct SolveSummary {
   // then within target_error_bound at the targets only (docs/model.md, "Target cells").
   bool targets_only = false;
   double target_error_bound = 0.0;
+  // The scale of the adaptive over-relaxation at the end: 1 as configured, less where the lane
+  // stalled and it was cut, 0 for plain Gauss-Seidel (SolverOptions::adaptive_relaxation).
+  double relaxation = 0.0;
   std::string BriefReport() const;
   std::string FullReport() const;
 };
@@ -94,6 +101,9 @@ struct GoalOrder {
   std::vector<int> targets;      // edge -> target position
   std::vector<std::uint8_t> diagonal;
   std::vector<int> reverse;  // edge -> the reverse edge
+  // Per position p: its edges are sorted by target position, and the first edge toward a
+  // later position (t > p) is first_later[p]; every p > 0 has an earlier neighbour.
+  std::vector<int> first_later;
   int size() const { return static_cast<int>(node_of_pos.size()); }
 };
 std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goal_node);
