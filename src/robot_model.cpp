@@ -264,45 +264,78 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   if (expected_counts)
     out.expected_features.assign(ws.size(), std::vector<std::vector<double>>(demos.size()));
   // Tasks: (goal, chunk of up to kBatchLanes distinct vectors), each one lane-batched solve.
+  // A batch runs until its slowest lane converges, so lanes that need similar numbers of sweeps
+  // should share a batch. The first goal's chunks follow the enumeration order; the sweeps each
+  // vector took there (they correlate 0.7-0.8 across goals on the 512^2 workload) order the
+  // vectors for the other goals. Every lane's result is its own single solve's, bit for bit,
+  // so the batching changes no output.
   const std::size_t lanes = SoftValueSolver::kBatchLanes;
-  const std::size_t chunks = (reps.size() + lanes - 1) / lanes;
-  const long tasks = static_cast<long>(chunks * goals.size());
   const long units = static_cast<long>(reps.size() * goals.size());
+  std::vector<int> vector_sweeps(reps.size(), 0);
   std::atomic<long> done{0}, sweeps{0};
   std::string error;
   std::mutex error_mutex;
   if (threads <= 0) threads = omp_get_max_threads();
+  struct Task {
+    std::size_t goal;
+    std::vector<std::size_t> vectors;  // indices into reps
+  };
+  auto run = [&](const std::vector<Task>& tasks) {
 #pragma omp parallel num_threads(threads)
-  {
-    std::vector<SoftValues> svs;
-    std::vector<std::vector<double>> chunk_ws;
+    {
+      std::vector<SoftValues> svs;
+      std::vector<std::vector<double>> chunk_ws;
 #pragma omp for schedule(dynamic, 1)
-    for (long t = 0; t < tasks; ++t) {
-      const std::size_t c = t / goals.size(), gi = t % goals.size();
-      const std::size_t first = c * lanes, last = std::min(reps.size(), first + lanes);
-      try {
-        chunk_ws.clear();
-        for (std::size_t k = first; k < last; ++k) chunk_ws.push_back(ws[reps[k]]);
-        const std::vector<int>& targets = starts[gi];
-        model.solver().SolveBatch(orders[gi], chunk_ws, &svs, targets.empty() ? nullptr : &targets);
-        for (std::size_t k = first; k < last; ++k) {
-          const std::size_t i = reps[k];
-          const SoftValues& sv = svs[k - first];
-          sweeps += sv.summary.sweeps;
-          for (int j : by_goal[gi]) {
-            out.log_likelihood[i][j] = model.LogLikelihood(sv, demos[j]);
-            if (expected_counts)
-              out.expected_features[i][j] =
-                  model.ExpectedVisits(sv, demos[j].start()).expected_features;
+      for (std::size_t t = 0; t < tasks.size(); ++t) {
+        const std::size_t gi = tasks[t].goal;
+        const std::vector<std::size_t>& chunk = tasks[t].vectors;
+        try {
+          chunk_ws.clear();
+          for (std::size_t k : chunk) chunk_ws.push_back(ws[reps[k]]);
+          const std::vector<int>& targets = starts[gi];
+          model.solver().SolveBatch(orders[gi], chunk_ws, &svs,
+                                    targets.empty() ? nullptr : &targets);
+          for (std::size_t c = 0; c < chunk.size(); ++c) {
+            const std::size_t i = reps[chunk[c]];
+            const SoftValues& sv = svs[c];
+            sweeps += sv.summary.sweeps;
+            if (gi == 0) vector_sweeps[chunk[c]] = sv.summary.sweeps;
+            for (int j : by_goal[gi]) {
+              out.log_likelihood[i][j] = model.LogLikelihood(sv, demos[j]);
+              if (expected_counts)
+                out.expected_features[i][j] =
+                    model.ExpectedVisits(sv, demos[j].start()).expected_features;
+            }
           }
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(error_mutex);
+          if (error.empty()) error = e.what();
         }
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (error.empty()) error = e.what();
+        const long d = (done += static_cast<long>(chunk.size()));
+        if (progress && omp_get_thread_num() == 0) progress(d, units);
       }
-      const long d = (done += static_cast<long>(last - first));
-      if (progress && omp_get_thread_num() == 0) progress(d, units);
     }
+  };
+  auto chunks_of = [&](std::size_t gi, const std::vector<std::size_t>& order) {
+    std::vector<Task> tasks;
+    for (std::size_t first = 0; first < order.size(); first += lanes)
+      tasks.push_back(
+          {gi, std::vector<std::size_t>(order.begin() + static_cast<std::ptrdiff_t>(first),
+                                        order.begin() + static_cast<std::ptrdiff_t>(std::min(
+                                                            order.size(), first + lanes)))});
+    return tasks;
+  };
+  std::vector<std::size_t> order(reps.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  if (!goals.empty()) run(chunks_of(0, order));
+  if (error.empty() && goals.size() > 1) {
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return vector_sweeps[a] > vector_sweeps[b];
+    });
+    std::vector<Task> rest;
+    for (std::size_t gi = 1; gi < goals.size(); ++gi)
+      for (auto& t : chunks_of(gi, order)) rest.push_back(std::move(t));
+    run(rest);
   }
   if (!error.empty()) throw Error(error);
   for (std::size_t i = 0; i < ws.size(); ++i)

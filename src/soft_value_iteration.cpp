@@ -220,13 +220,13 @@ void Reserve(std::vector<double>& v, std::size_t n) {
 // from `other` outside it (the same array unless Split), written to dst; lanes with active = 0
 // are not changed. The update of u(p) (in a forward sweep; a backward one swaps the roles of
 // earlier and later neighbours):
-//   a = sum over earlier t of g(p, e) u(t)   (already updated in this sweep)
-//   b = sum over later t of g(p, e) u(t)     (from the previous sweep)
-//   s = a + b                                (the Gauss-Seidel value)
-//   relax:  x = b / u(p),  f = max(0, min(x (1 + x (1 + x)), 0.75 (1 - x))),
-//           s <- max(s / 2, s + f (s - u(p)))
+//   s = sum over all t of g(p, e) u(t)       (the Gauss-Seidel value: earlier t already
+//                                              updated in this sweep, later t not yet)
+//   b = the same sum over the later t only
+//   relax:  x = b / u(p),  f = relax[l] max(0, min(x (1 + x (1 + x)), 0.75 (1 - x))),
+//           s <- max(s / 2, s (1 + f) - f u(p))
 // with relax[l] the lane's scale (1, cut by the solver when the lane stalls). The fixed point
-// is unchanged (s = u(p) there). Why f: f = x / (1 - x) gives u(p) = a / (1 - b / u(p)), the
+// is unchanged (s = u(p) there). Why f: f = x / (1 - x) gives u(p) = (s - b) / (1 - b / u(p)), the
 // update that expects the later neighbours to move by the same ratio as p itself, which is what
 // a smooth relative error does. Plain Gauss-Seidel carries such an error outward almost
 // undamped and removes it slowly: in a 1-D chain a constant relative error E is still
@@ -259,29 +259,30 @@ void SweepRange(const GoalOrder& o, const double* g, const double* active, int l
     nan[l] = stats_out[3 * L + l];
   }
   auto update = [&](int p) {
-    double a[L], b[L];
-    for (int l = 0; l < L; ++l) a[l] = b[l] = 0.0;
-    auto add = [&](int e, double* acc) {
+    double sum[L], b[L];
+    for (int l = 0; l < L; ++l) sum[l] = b[l] = 0.0;
+    const int fl = o.first_later[p];
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
       const int t = o.targets[e];
       const double* src = !Split || (t >= lo && t < hi) ? own : other;
       const double* ge = &g[static_cast<std::size_t>(e) * L];
       const double* ut = &src[static_cast<std::size_t>(t) * L];
-      for (int l = 0; l < L; ++l) acc[l] += ge[l] * ut[l];
-    };
-    for (int e = o.offsets[p]; e < o.first_later[p]; ++e) add(e, backward ? b : a);
-    for (int e = o.first_later[p]; e < o.offsets[p + 1]; ++e) add(e, backward ? a : b);
+      const double w = (e >= fl) != backward ? 1.0 : 0.0;
+      for (int l = 0; l < L; ++l) {
+        const double prod = ge[l] * ut[l];
+        sum[l] += prod;
+        if (relax) b[l] += prod * w;
+      }
+    }
     double* up = &dst[static_cast<std::size_t>(p) * L];
     for (int l = 0; l < L; ++l) {
       const double old = up[l], inv = 1.0 / old;
-      double s = a[l] + b[l];
+      double s = sum[l];
       if (relax) {
-        // s + f (s - u) = a (1 + f) + (b (1 + f) - f u): a last, the only term on the chain
-        // through the previous position's new value.
         const double x = b[l] * inv;
         const double f =
             relax[l] * std::max(0.0, std::min(x * (1.0 + x * (1.0 + x)), 0.75 * (1.0 - x)));
-        const double f1 = 1.0 + f;
-        s = std::max(0.5 * s, a[l] * f1 + (b[l] * f1 - f * old));
+        s = std::max(0.5 * s, s * (1.0 + f) - f * old);
       }
       s = kSweepCap < s ? kSweepCap : s;  // NaN stays NaN, as in the Highway kernel
       const double change = (s - old) * inv;

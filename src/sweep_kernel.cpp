@@ -40,32 +40,35 @@ HWY_INLINE void SweepImpl(D d, const int* offsets, const int* first_later, const
     fsc[c] = relax ? hn::LoadU(d, relax + c * kN) : zero;
   }
   auto update = [&](int p) HWY_ATTR {
-    // a: neighbours already updated in this sweep, b: the others.
-    V a[kChunks], b[kChunks];
-    for (int c = 0; c < kChunks; ++c) a[c] = b[c] = zero;
-    auto add = [&](int e, V* acc) HWY_ATTR {
+    // sum: all neighbours; b: those not yet updated in this sweep (edges from first_later[p]
+    // on when forward, before it when backward). One loop with a 0/1 weight for b: two loops
+    // split at first_later[p] were 9% slower (their trip counts vary from cell to cell).
+    V sum[kChunks], b[kChunks];
+    for (int c = 0; c < kChunks; ++c) sum[c] = b[c] = zero;
+    const int fl = first_later[p];
+    for (int e = offsets[p]; e < offsets[p + 1]; ++e) {
       const int t = targets[e];
       const double* src = !split || (t >= lo && t < hi) ? own : other;
       const double* ge = g + static_cast<std::size_t>(e) * 8;
       const double* ut = src + static_cast<std::size_t>(t) * 8;
-      for (int c = 0; c < kChunks; ++c)
-        acc[c] = hn::Add(acc[c], hn::Mul(hn::LoadU(d, ge + c * kN), hn::LoadU(d, ut + c * kN)));
-    };
-    for (int e = offsets[p]; e < first_later[p]; ++e) add(e, backward ? b : a);
-    for (int e = first_later[p]; e < offsets[p + 1]; ++e) add(e, backward ? a : b);
+      const V w = hn::Set(d, (e >= fl) != backward ? 1.0 : 0.0);
+      for (int c = 0; c < kChunks; ++c) {
+        const V prod = hn::Mul(hn::LoadU(d, ge + c * kN), hn::LoadU(d, ut + c * kN));
+        sum[c] = hn::Add(sum[c], prod);
+        if (relax) b[c] = hn::Add(b[c], hn::Mul(prod, w));
+      }
+    }
     double* up = dst + static_cast<std::size_t>(p) * 8;
     for (int c = 0; c < kChunks; ++c) {
       const V old = hn::LoadU(d, up + c * kN);
       const V inv = hn::Div(one, old);
-      V s = hn::Add(a[c], b[c]);
+      V s = sum[c];
       if (relax) {
         const V x = hn::Mul(b[c], inv);
         const V f = hn::Mul(
             fsc[c], hn::Max(zero, hn::Min(hn::Mul(x, hn::Add(one, hn::Mul(x, hn::Add(one, x)))),
                                           hn::Mul(slope, hn::Sub(one, x)))));
-        const V f1 = hn::Add(one, f);
-        s = hn::Max(hn::Mul(half, s),
-                    hn::Add(hn::Mul(a[c], f1), hn::Sub(hn::Mul(b[c], f1), hn::Mul(f, old))));
+        s = hn::Max(hn::Mul(half, s), hn::Sub(hn::Mul(s, hn::Add(one, f)), hn::Mul(f, old)));
       }
       s = hn::IfThenElse(hn::Lt(cap, s), cap, s);
       const V change = hn::Mul(hn::Sub(s, old), inv);
