@@ -8,7 +8,7 @@
 // Numerics. V reaches thousands of nats, so it is never exponentiated directly. The solver
 // carries V = V0 - log u: V0 is a per-cell reference in log space (one pass of the soft-min
 // over earlier neighbours in the order, an upper bound of V, later re-based) and
-// u = exp(V0 - V) >= 1 a bounded correction, updated by
+// u = exp(V0 - V) a bounded correction (>= 1 for plain Gauss-Seidel from u = 1), updated by
 //   u(s) = sum_a g(s,a) u(s'),   g(s,a) = exp(V0(s) - c_w(s,a) - V0(s')),
 // which is value iteration z = b + M z in a diagonally rescaled basis: 8 multiply-adds per cell
 // per sweep instead of 8 exp and a log. g is computed once per solve with vectorized exp. When u
@@ -20,12 +20,15 @@
 // SolveBatch runs 8 reward vectors in interleaved SIMD lanes (Highway kernels, run-time
 // dispatch); SolverOptions::threads splits one solve's positions over threads.
 //
-// Stopping rule. From u = 1 the iterates increase monotonically to the fixed point. After each
-// sweep the residual r_k = max_s |Delta V(s)| and the contraction estimate q = sqrt(r_k/r_{k-2})
-// bound the remaining error by r_k q / (1 - q); the solve stops when that bound is below
-// `tolerance` (default 1e-6 nats, far inside the 1e-4 absolute guarantee that docs/model.md
-// states). Divergence (an infinite partition function, spectral radius of M >= 1) shows as
-// q >= 1; it and a solve that does not converge in `max_sweeps` throw Error naming w.
+// Sweep. Gauss-Seidel with a per-cell over-relaxation from the share of the cell's sum that
+// comes from cells not yet updated in the sweep (SolverOptions::adaptive_relaxation; the math
+// at SweepRange in soft_value_iteration.cpp, docs/model.md): 67 sweeps instead of 155 at 512^2.
+//
+// Stopping rule. After each sweep the residual r_k = max_s |Delta V(s)| and the contraction
+// estimate q = sqrt(r_k/r_{k-2}) bound the remaining error by r_k q / (1 - q); the solve stops when
+// that bound is below `tolerance` (default 1e-6 nats, far inside the 1e-4 absolute guarantee that
+// docs/model.md states). Divergence (an infinite partition function, spectral radius of M >= 1)
+// shows as q >= 1; it and a solve that does not converge in `max_sweeps` throw Error naming w.
 //
 // Target cells. Most cells converge long before the slowest (cheap pockets enclosed by costly
 // terrain, where MaxEnt paths loop). When only V at some cells is needed, a solve given those
