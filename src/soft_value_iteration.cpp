@@ -224,7 +224,7 @@ void Reserve(std::vector<double>& v, std::size_t n) {
 //                                              updated in this sweep, later t not yet)
 //   b = the same sum over the later t only
 //   relax:  x = b / u(p),  f = relax[l] max(0, min(x (1 + x (1 + x)), 0.75 (1 - x))),
-//           s <- max(s / 2, s (1 + f) - f u(p))
+//           s <- max(s / 2, s + f (s - u(p)))   (fused multiply-adds in the kernel)
 // with relax[l] the lane's scale (1, cut by the solver when the lane stalls). The fixed point
 // is unchanged (s = u(p) there). Why f: f = x / (1 - x) gives u(p) = (s - b) / (1 - b / u(p)), the
 // update that expects the later neighbours to move by the same ratio as p itself, which is what
@@ -236,73 +236,17 @@ void Reserve(std::vector<double>& v, std::size_t n) {
 // keeps that gain <= 1; 0.75 (1 - x) is close and needs no division). x (1 + x (1 + x)) is
 // x / (1 - x) to third order. The s / 2 floor keeps u > 0 where the step would overshoot;
 // kSweepCap keeps u finite until the solver re-bases.
-// stats (4 x L): per lane the largest (s - u) / u, the largest (u - s) / u, the largest s, and
-// 1 if some s was NaN (max does not carry a NaN along).
+// stats (4 x L): per lane the largest and the smallest (s - u) / u, the largest s, and 1 if
+// some s was NaN (max does not carry a NaN along).
 template <int L, bool Split>
 void SweepRange(const GoalOrder& o, const double* g, const double* active, int lo, int hi,
                 bool backward, const double* relax, const double* own, const double* other,
                 double* dst, double* stats_out) {
-  static_assert(SoftValueSolver::kBatchLanes == kSweepLanes, "one lane count");
-  if constexpr (L == kSweepLanes) {
-    // Highway, dispatched at run time: GCC does not vectorize the generic code below for 8
-    // lanes (it compiled to scalar instructions, 0.84 ms per lane and 512^2 sweep).
-    SweepLanes8(o.offsets.data(), o.first_later.data(), o.targets.data(), g, active, lo, hi,
-                backward, Split, relax, own, other, dst, stats_out);
-    return;
-  }
-  // Local accumulators: the caller's may share a cache line with another thread's.
-  double rise[L], fall[L], umax[L], nan[L];
-  for (int l = 0; l < L; ++l) {
-    rise[l] = stats_out[l];
-    fall[l] = stats_out[L + l];
-    umax[l] = stats_out[2 * L + l];
-    nan[l] = stats_out[3 * L + l];
-  }
-  auto update = [&](int p) {
-    double sum[L], b[L];
-    for (int l = 0; l < L; ++l) sum[l] = b[l] = 0.0;
-    const int fl = o.first_later[p];
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-      const int t = o.targets[e];
-      const double* src = !Split || (t >= lo && t < hi) ? own : other;
-      const double* ge = &g[static_cast<std::size_t>(e) * L];
-      const double* ut = &src[static_cast<std::size_t>(t) * L];
-      const double w = (e >= fl) != backward ? 1.0 : 0.0;
-      for (int l = 0; l < L; ++l) {
-        const double prod = ge[l] * ut[l];
-        sum[l] += prod;
-        if (relax) b[l] += prod * w;
-      }
-    }
-    double* up = &dst[static_cast<std::size_t>(p) * L];
-    for (int l = 0; l < L; ++l) {
-      const double old = up[l], inv = 1.0 / old;
-      double s = sum[l];
-      if (relax) {
-        const double x = b[l] * inv;
-        const double f =
-            relax[l] * std::max(0.0, std::min(x * (1.0 + x * (1.0 + x)), 0.75 * (1.0 - x)));
-        s = std::max(0.5 * s, s * (1.0 + f) - f * old);
-      }
-      s = kSweepCap < s ? kSweepCap : s;  // NaN stays NaN, as in the Highway kernel
-      const double change = (s - old) * inv;
-      rise[l] = std::max(rise[l], change);
-      fall[l] = std::max(fall[l], -change);
-      umax[l] = std::max(umax[l], s);
-      if (std::isnan(s)) nan[l] = 1.0;
-      up[l] = active[l] != 0.0 ? s : old;
-    }
-  };
-  if (backward)
-    for (int p = hi - 1; p >= lo; --p) update(p);
-  else
-    for (int p = lo; p < hi; ++p) update(p);
-  for (int l = 0; l < L; ++l) {
-    stats_out[l] = rise[l];
-    stats_out[L + l] = fall[l];
-    stats_out[2 * L + l] = umax[l];
-    stats_out[3 * L + l] = nan[l];
-  }
+  static_assert(L == 1 || L == kSweepLanes, "the kernel has 1 or 8 lanes");
+  // Highway, dispatched at run time, for 1 lane too: GCC left a generic lane loop scalar, and
+  // one kernel keeps a lane's bits independent of L.
+  SweepLanes(L, o.offsets.data(), o.first_later.data(), o.targets.data(), g, active, lo, hi,
+             backward, Split, relax, own, other, dst, stats_out);
 }
 
 template <int L>
@@ -450,13 +394,15 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         }
       }
       for (int k = 0; k < threads; ++k)
-        for (int i = 0; i < 4 * L; ++i) stats[i] = std::max(stats[i], thread_stats[k * 4 * L + i]);
+        for (int i = 0; i < 4 * L; ++i)
+          stats[i] = i / L == 1 ? std::min(stats[i], thread_stats[k * 4 * L + i])
+                                : std::max(stats[i], thread_stats[k * 4 * L + i]);
     }
     // The largest |Delta V| = |log(s / u)| per lane: a rise r bounds it by r, a fall x < 1 by
     // x / (1 - x). A NaN or inf anywhere makes res or umax inf or NaN.
     double res[L], umax[L];
     for (int l = 0; l < L; ++l) {
-      const double fall = stats[L + l];
+      const double fall = -stats[L + l];
       res[l] = std::max(stats[l], fall < 1.0 ? fall / (1.0 - fall) : kInf);
       if (stats[3 * L + l] != 0.0) res[l] = std::numeric_limits<double>::quiet_NaN();
       umax[l] = stats[2 * L + l];

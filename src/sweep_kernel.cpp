@@ -15,67 +15,70 @@ namespace rabrl {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// Lanes of the vector type <= 8 always (a 16-byte vector holds 2 doubles, AVX-512 8): the 8
-// solver lanes are kChunks vectors.
-template <class D>
+// L solver lanes (1 or 8) are kChunks vectors of the tag's lanes (<= L). The update's math is
+// at SweepRange in soft_value_iteration.cpp; here with fused multiply-adds (MulAdd, emulated
+// where the CPU has no FMA), the same for 1 and 8 lanes.
+template <int L, class D>
 HWY_INLINE void SweepImpl(D d, const int* offsets, const int* first_later, const int* targets,
                           const double* g, const double* active, int lo, int hi, bool backward,
                           bool split, const double* relax, const double* own, const double* other,
                           double* dst, double* stats) {
   using V = hn::Vec<D>;
   constexpr std::size_t kN = hn::MaxLanes(d);
-  constexpr int kChunks = static_cast<int>(8 / kN);
+  constexpr int kChunks = static_cast<int>(L / kN);
+  static_assert(kChunks * kN == L, "whole vectors");
   V vrise[kChunks], vfall[kChunks], vmax[kChunks];
   hn::Mask<D> vnan[kChunks];
   hn::Mask<D> act[kChunks];
   V fsc[kChunks];
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0), half = hn::Set(d, 0.5),
-          slope = hn::Set(d, 0.75), cap = hn::Set(d, kSweepCap);
+          slope = hn::Set(d, -0.75), cap = hn::Set(d, kSweepCap);
   for (int c = 0; c < kChunks; ++c) {
     vrise[c] = hn::LoadU(d, stats + c * kN);
-    vfall[c] = hn::LoadU(d, stats + 8 + c * kN);
-    vmax[c] = hn::LoadU(d, stats + 16 + c * kN);
-    vnan[c] = hn::Ne(hn::LoadU(d, stats + 24 + c * kN), zero);
+    vfall[c] = hn::LoadU(d, stats + L + c * kN);
+    vmax[c] = hn::LoadU(d, stats + 2 * L + c * kN);
+    vnan[c] = hn::Ne(hn::LoadU(d, stats + 3 * L + c * kN), zero);
     act[c] = hn::Ne(hn::LoadU(d, active + c * kN), zero);
     fsc[c] = relax ? hn::LoadU(d, relax + c * kN) : zero;
   }
   auto update = [&](int p) HWY_ATTR {
     // sum: all neighbours; b: those not yet updated in this sweep (edges from first_later[p]
     // on when forward, before it when backward). One loop with a 0/1 weight for b: two loops
-    // split at first_later[p] were 9% slower (their trip counts vary from cell to cell).
+    // split at first_later[p] were 5-9% slower (their trip counts vary from cell to cell).
     V sum[kChunks], b[kChunks];
     for (int c = 0; c < kChunks; ++c) sum[c] = b[c] = zero;
     const int fl = first_later[p];
     for (int e = offsets[p]; e < offsets[p + 1]; ++e) {
       const int t = targets[e];
       const double* src = !split || (t >= lo && t < hi) ? own : other;
-      const double* ge = g + static_cast<std::size_t>(e) * 8;
-      const double* ut = src + static_cast<std::size_t>(t) * 8;
+      const double* ge = g + static_cast<std::size_t>(e) * L;
+      const double* ut = src + static_cast<std::size_t>(t) * L;
       const V w = hn::Set(d, (e >= fl) != backward ? 1.0 : 0.0);
       for (int c = 0; c < kChunks; ++c) {
         const V prod = hn::Mul(hn::LoadU(d, ge + c * kN), hn::LoadU(d, ut + c * kN));
         sum[c] = hn::Add(sum[c], prod);
-        if (relax) b[c] = hn::Add(b[c], hn::Mul(prod, w));
+        if (relax) b[c] = hn::MulAdd(prod, w, b[c]);
       }
     }
-    double* up = dst + static_cast<std::size_t>(p) * 8;
+    double* up = dst + static_cast<std::size_t>(p) * L;
     for (int c = 0; c < kChunks; ++c) {
       const V old = hn::LoadU(d, up + c * kN);
       const V inv = hn::Div(one, old);
       V s = sum[c];
       if (relax) {
+        // f = relax max(0, min(x (1 + x (1 + x)), 0.75 (1 - x))); s <- max(s/2, s + f (s - u)).
         const V x = hn::Mul(b[c], inv);
-        const V f = hn::Mul(
-            fsc[c], hn::Max(zero, hn::Min(hn::Mul(x, hn::Add(one, hn::Mul(x, hn::Add(one, x)))),
-                                          hn::Mul(slope, hn::Sub(one, x)))));
-        s = hn::Max(hn::Mul(half, s), hn::Sub(hn::Mul(s, hn::Add(one, f)), hn::Mul(f, old)));
+        const V poly = hn::Mul(x, hn::MulAdd(x, hn::Add(one, x), one));
+        const V f =
+            hn::Mul(fsc[c], hn::Max(zero, hn::Min(poly, hn::MulAdd(slope, x, hn::Neg(slope)))));
+        s = hn::Max(hn::Mul(half, s), hn::MulAdd(f, hn::Sub(s, old), s));
       }
-      s = hn::IfThenElse(hn::Lt(cap, s), cap, s);
+      vnan[c] = hn::Or(vnan[c], hn::IsNaN(s));
+      s = hn::Min(cap, s);
       const V change = hn::Mul(hn::Sub(s, old), inv);
       vrise[c] = hn::Max(vrise[c], change);
-      vfall[c] = hn::Max(vfall[c], hn::Neg(change));
+      vfall[c] = hn::Min(vfall[c], change);
       vmax[c] = hn::Max(vmax[c], s);
-      vnan[c] = hn::Or(vnan[c], hn::IsNaN(s));
       hn::StoreU(hn::IfThenElse(act[c], s, old), d, up + c * kN);
     }
   };
@@ -85,9 +88,9 @@ HWY_INLINE void SweepImpl(D d, const int* offsets, const int* first_later, const
     for (int p = lo; p < hi; ++p) update(p);
   for (int c = 0; c < kChunks; ++c) {
     hn::StoreU(vrise[c], d, stats + c * kN);
-    hn::StoreU(vfall[c], d, stats + 8 + c * kN);
-    hn::StoreU(vmax[c], d, stats + 16 + c * kN);
-    hn::StoreU(hn::IfThenElseZero(vnan[c], one), d, stats + 24 + c * kN);
+    hn::StoreU(vfall[c], d, stats + L + c * kN);
+    hn::StoreU(vmax[c], d, stats + 2 * L + c * kN);
+    hn::StoreU(hn::IfThenElseZero(vnan[c], one), d, stats + 3 * L + c * kN);
   }
 }
 
@@ -131,14 +134,20 @@ void MonotonePassImpl(int lanes, const int* offsets, const int* targets,
   }
 }
 
-void SweepLanes8Impl(const int* offsets, const int* first_later, const int* targets,
-                     const double* g, const double* active, int lo, int hi, bool backward,
-                     bool split, const double* relax, const double* own, const double* other,
-                     double* dst, double* stats) {
-  // At most 8 doubles per vector, so that the 8 lanes are a whole number of vectors.
-  const hn::CappedTag<double, 8> d;
-  SweepImpl(d, offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own, other,
-            dst, stats);
+void SweepLanesImpl(int lanes, const int* offsets, const int* first_later, const int* targets,
+                    const double* g, const double* active, int lo, int hi, bool backward,
+                    bool split, const double* relax, const double* own, const double* other,
+                    double* dst, double* stats) {
+  if (lanes == 1) {
+    const hn::CappedTag<double, 1> d1;
+    SweepImpl<1>(d1, offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own,
+                 other, dst, stats);
+  } else {
+    // At most 8 doubles per vector, so that the 8 lanes are a whole number of vectors.
+    const hn::CappedTag<double, 8> d8;
+    SweepImpl<8>(d8, offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own,
+                 other, dst, stats);
+  }
 }
 
 }  // namespace HWY_NAMESPACE
@@ -147,7 +156,7 @@ HWY_AFTER_NAMESPACE();
 
 #if HWY_ONCE
 namespace rabrl {
-HWY_EXPORT(SweepLanes8Impl);
+HWY_EXPORT(SweepLanesImpl);
 HWY_EXPORT(MonotonePassImpl);
 
 void MonotonePass(int lanes, const int* offsets, const int* targets, const unsigned char* diagonal,
@@ -155,12 +164,12 @@ void MonotonePass(int lanes, const int* offsets, const int* targets, const unsig
   HWY_DYNAMIC_DISPATCH(MonotonePassImpl)(lanes, offsets, targets, diagonal, uc, v0, n);
 }
 
-void SweepLanes8(const int* offsets, const int* first_later, const int* targets, const double* g,
-                 const double* active, int lo, int hi, bool backward, bool split,
-                 const double* relax, const double* own, const double* other, double* dst,
-                 double* stats) {
-  HWY_DYNAMIC_DISPATCH(SweepLanes8Impl)
-  (offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own, other, dst,
+void SweepLanes(int lanes, const int* offsets, const int* first_later, const int* targets,
+                const double* g, const double* active, int lo, int hi, bool backward, bool split,
+                const double* relax, const double* own, const double* other, double* dst,
+                double* stats) {
+  HWY_DYNAMIC_DISPATCH(SweepLanesImpl)
+  (lanes, offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own, other, dst,
    stats);
 }
 }  // namespace rabrl
