@@ -329,8 +329,10 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // Per lane: the scale of the over-relaxation f (SweepRange), the smallest residual so far and
   // the sweeps since it last halved. The relaxed sweep is not guaranteed to contract: on some
   // maps a mode that flips sign each sweep holds the residual near 1e-6 (drywatergulch: 210
-  // sweeps against 129 for plain Gauss-Seidel). A lane whose residual has not halved in 10
+  // sweeps against 129 for plain Gauss-Seidel). A lane whose residual has not halved in 15
   // sweeps has its scale cut to 0.7x, and below 0.2 to 0 (plain Gauss-Seidel, which contracts).
+  // 15: on drywatergulch 87 and 75 sweeps (10: 85 and 70; never: 131 and 144), on London 61
+  // (10: 112, a natural plateau cut); the 512^2 posterior workload is the same for 10-20.
   double relax_scale[L], best_res[L];
   int stalled[L], since_best[L];
   for (int l = 0; l < L; ++l) {
@@ -469,7 +471,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
       if (res[l] < 0.5 * best_res[l]) {
         best_res[l] = res[l];
         since_best[l] = 0;
-      } else if (++since_best[l] >= 10 && relax_scale[l] > 0.0) {
+      } else if (++since_best[l] >= 15 && relax_scale[l] > 0.0) {
         relax_scale[l] = relax_scale[l] * 0.7 < 0.2 ? 0.0 : relax_scale[l] * 0.7;
         best_res[l] = res[l];
         since_best[l] = 0;
