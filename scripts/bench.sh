@@ -5,4 +5,6 @@ BUILD=${1:-build}
 "$BUILD/bench/bench_planner"
 "$BUILD/bench/bench_solver"
 /usr/bin/python3 bench/reference/compare.py "$BUILD" 128 256 512
+/usr/bin/python3 bench/reference/relaxation_maps.py "$BUILD"
+bench/learn_512.sh "$BUILD"
 "$BUILD/rabrl" reproduce --out out/bench-reproduce --quiet | sed -n '/## Timings/,$p'

@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# `rabrl learn` end to end on a 512 x 512 map: 64 reward vectors (W = {-2,-1,0,1}^3, flat prior
+# so that every vector is evaluated) x 5 demonstrations, on 2 threads (docs/benchmarks.md).
+#   bench/learn_512.sh [BUILD] [OUT]
+# The map is random terrain like bench_solver's (8 x 8-cell blocks of grass, mud and asphalt,
+# 20% single-cell obstacles, seeded); the 5 demonstrations are `rabrl plan` paths between seeded
+# random free cells under w = (grass -1, mud -2, asphalt 0.5). Timed: the whole `rabrl learn`
+# process (map and demonstrations read, posterior, model.json and posterior.csv written).
+set -euo pipefail
+BUILD=${1:-build}
+OUT=${2:-out/bench-learn-512}
+mkdir -p "$OUT"
+/usr/bin/python3 - "$OUT" <<'EOF'
+import os, random, struct, sys, zlib
+out = sys.argv[1]
+n, bs = 512, 8
+rng = random.Random(42)
+colors = [(0, 128, 0), (139, 69, 19), (128, 128, 128), (0, 0, 0)]
+block = [[rng.randrange(3) for _ in range(n // bs + 1)] for _ in range(n // bs + 1)]
+labels = [[3 if rng.random() < 0.2 else block[r // bs][c // bs] for c in range(n)]
+          for r in range(n)]
+raw = b''.join(b'\x00' + bytes(v for c in range(n) for v in colors[labels[r][c]])
+               for r in range(n))
+def chunk(t, d):
+    return struct.pack('>I', len(d)) + t + d + struct.pack('>I', zlib.crc32(t + d) & 0xffffffff)
+png = b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', n, n, 8, 2, 0, 0, 0))
+png += chunk(b'IDAT', zlib.compress(raw, 6)) + chunk(b'IEND', b'')
+open(os.path.join(out, 'map.png'), 'wb').write(png)
+open(os.path.join(out, 'map.yaml'), 'w').write("""image: map.png
+resolution: 1.0
+origin: [0.0, 0.0, 0.0]
+classes:
+  - {name: grass, color: [0, 128, 0]}
+  - {name: mud, color: [139, 69, 19]}
+  - {name: asphalt, color: [128, 128, 128]}
+  - {name: building, color: [0, 0, 0], obstacle: true}
+""")
+# Start and goal cells in world metres (row r is at y = n - 1 - r + 0.5 at 1 m per cell).
+free = lambda: next((c, r) for c, r in iter(lambda: (rng.randrange(n), rng.randrange(n)), None)
+                    if labels[r][c] != 3)
+with open(os.path.join(out, 'pairs.txt'), 'w') as f:
+    for k in range(5):
+        (c0, r0), (c1, r1) = free(), free()
+        f.write(f'{c0 + 0.5},{n - 1 - r0 + 0.5} {c1 + 0.5},{n - 1 - r1 + 0.5}\n')
+EOF
+echo "demo,x,y" > "$OUT/demos.csv"
+k=0
+while read -r start goal; do
+  "$BUILD/rabrl" --quiet plan --map "$OUT/map.yaml" --weights grass=-1,mud=-2,asphalt=0.5 \
+    --start "$start" --goal "$goal" --out "$OUT/plan$k.csv" > /dev/null
+  tail -n +2 "$OUT/plan$k.csv" | awk -F, -v d="d$k" '{print d "," $5 "," $6}' >> "$OUT/demos.csv"
+  k=$((k + 1))
+done < "$OUT/pairs.txt"
+start=$(date +%s%N)
+"$BUILD/rabrl" --quiet --threads 2 learn --map "$OUT/map.yaml" --demos "$OUT/demos.csv" \
+  --method rabrl --prior flat --out "$OUT/model"
+end=$(date +%s%N)
+echo "rabrl learn, 64 vectors x 5 demonstrations, 512^2, 2 threads: $(((end - start) / 1000000)) ms"
+grep -o '"posterior_s": *[0-9.e+-]*' "$OUT/model/model.json" || true
