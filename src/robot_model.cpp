@@ -221,8 +221,22 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     }
     by_goal[it - goals.begin()].push_back(static_cast<int>(j));
   }
-  std::vector<std::shared_ptr<const GoalOrder>> orders;
-  for (int g : goals) orders.push_back(model.Order(g));
+  // One distance order per goal (~0.1 s each at 512^2), built in parallel.
+  std::vector<std::shared_ptr<const GoalOrder>> orders(goals.size());
+  {
+    const int order_threads = threads <= 0 ? omp_get_max_threads() : threads;
+    std::string order_error;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(order_threads)
+    for (std::size_t gi = 0; gi < goals.size(); ++gi) {
+      try {
+        orders[gi] = model.Order(goals[gi]);
+      } catch (const std::exception& e) {
+#pragma omp critical(rabrl_order_error)
+        if (order_error.empty()) order_error = e.what();
+      }
+    }
+    if (!order_error.empty()) throw Error(order_error);
+  }
   // The maxent likelihood needs V at the demonstrations' starts only (positions per goal);
   // expected counts need the policy everywhere, hence full solves (no targets).
   std::vector<std::vector<int>> starts(goals.size());

@@ -114,6 +114,9 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   dist[goal_node] = 0.0;
   open.push({0.0, goal_node});
   order->pos_of_node.assign(g.num_nodes(), -1);
+  order->node_of_pos.reserve(g.num_nodes());  // growing these cost ~half of this function
+  order->targets.reserve(g.targets.size());
+  order->diagonal.reserve(g.targets.size());
   while (!open.empty()) {
     const auto [d, n] = open.top();
     open.pop();
