@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <queue>
 #include <sstream>
@@ -361,8 +360,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   for (int sweep = 1; sweep <= options.max_sweeps && remaining > 0; ++sweep) {
     for (int k = 0; k < nt; ++k)
       for (int l = 0; l < L; ++l) target_old[k * L + l] = u[(*targets)[k] * L + l];
-    // Per lane (SweepRange): the largest rise and fall of u relative to its old value, and
-    // the largest u.
+    // Per lane (SweepRange): the largest rise and fall of u relative to its old value, the
+    // largest u, and whether some u was NaN.
     double stats[4 * L];
     for (double& v : stats) v = 0.0;
     const bool backward =
