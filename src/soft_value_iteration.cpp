@@ -300,16 +300,17 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // took 0.011 s on 2 threads against 0.006 s on 1).
   const int threads = std::max(1, std::min(options.threads, (n - 1) / 16384));
   for (int e = o.offsets[0] * L; e < o.offsets[1] * L; ++e) g[e] = -1e300;
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-  for (int p = 1; p < n; ++p)
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)
-      for (int l = 0; l < L; ++l) g[e * L + l] = exponent(p, e, l);
-        // Elementwise, so each lane's bits are as if alone whatever the chunks.
+  ExpArray(g.data(), g.data(), static_cast<std::size_t>(o.offsets[1]) * L);
+  // One pass computes the exponents and their exp (a pass of exponents, then ExpArray over the
+  // 100 MB, streamed the array twice). Elementwise, so each lane's bits are as if alone
+  // whatever the ranges.
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
-    const std::size_t k = omp_get_thread_num(), parts = omp_get_num_threads();
-    const std::size_t lo = g.size() * k / parts, hi = g.size() * (k + 1) / parts;
-    ExpArray(g.data() + lo, g.data() + lo, hi - lo);
+    const int k = omp_get_thread_num(), parts = omp_get_num_threads();
+    const int lo = 1 + static_cast<int>(static_cast<long>(n - 1) * k / parts),
+              hi = 1 + static_cast<int>(static_cast<long>(n - 1) * (k + 1) / parts);
+    EdgeWeightsPass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(),
+                    g.data(), lo, hi);
   }
   auto rebase_lane = [&](int l, std::vector<double>& u) {
     for (int p = 1; p < n; ++p) v0[p * L + l] -= std::log(u[p * L + l]);

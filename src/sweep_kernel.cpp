@@ -123,6 +123,41 @@ HWY_INLINE void MonotoneImpl(D d, const int* offsets, const int* targets,
   }
 }
 
+template <class D>
+HWY_INLINE void EdgeWeightsImpl(D d, int lanes, const int* offsets, const int* targets,
+                                const unsigned char* diagonal, const double* uc, const double* v0,
+                                double* g, int lo, int hi) {
+  using V = hn::Vec<D>;
+  const std::size_t kN = hn::Lanes(d);
+  const int chunks = static_cast<int>(lanes / kN);
+  const V sqrt2 = hn::Set(d, std::sqrt(2.0)), one = hn::Set(d, 1.0), floor = hn::Set(d, -700.0);
+  for (int p = lo; p < hi; ++p)
+    for (int e = offsets[p]; e < offsets[p + 1]; ++e) {
+      const std::size_t at_p = static_cast<std::size_t>(p) * lanes,
+                        at_t = static_cast<std::size_t>(targets[e]) * lanes;
+      const V len = diagonal[e] ? sqrt2 : one;
+      for (int c = 0; c < chunks; ++c) {
+        const V x = hn::Sub(hn::Sub(hn::LoadU(d, v0 + at_p + c * kN),
+                                    hn::Mul(len, hn::LoadU(d, uc + at_t + c * kN))),
+                            hn::LoadU(d, v0 + at_t + c * kN));
+        hn::StoreU(hn::Exp(d, hn::Max(x, floor)), d,
+                   g + static_cast<std::size_t>(e) * lanes + c * kN);
+      }
+    }
+}
+
+void EdgeWeightsPassImpl(int lanes, const int* offsets, const int* targets,
+                         const unsigned char* diagonal, const double* uc, const double* v0,
+                         double* g, int lo, int hi) {
+  if (lanes == 1) {
+    const hn::CappedTag<double, 1> d1;
+    EdgeWeightsImpl(d1, 1, offsets, targets, diagonal, uc, v0, g, lo, hi);
+  } else {
+    const hn::CappedTag<double, 8> d8;
+    EdgeWeightsImpl(d8, lanes, offsets, targets, diagonal, uc, v0, g, lo, hi);
+  }
+}
+
 void MonotonePassImpl(int lanes, const int* offsets, const int* targets,
                       const unsigned char* diagonal, const double* uc, double* v0, int n) {
   if (lanes == 1) {
@@ -158,10 +193,17 @@ HWY_AFTER_NAMESPACE();
 namespace rabrl {
 HWY_EXPORT(SweepLanesImpl);
 HWY_EXPORT(MonotonePassImpl);
+HWY_EXPORT(EdgeWeightsPassImpl);
 
 void MonotonePass(int lanes, const int* offsets, const int* targets, const unsigned char* diagonal,
                   const double* uc, double* v0, int n) {
   HWY_DYNAMIC_DISPATCH(MonotonePassImpl)(lanes, offsets, targets, diagonal, uc, v0, n);
+}
+
+void EdgeWeightsPass(int lanes, const int* offsets, const int* targets,
+                     const unsigned char* diagonal, const double* uc, const double* v0, double* g,
+                     int lo, int hi) {
+  HWY_DYNAMIC_DISPATCH(EdgeWeightsPassImpl)(lanes, offsets, targets, diagonal, uc, v0, g, lo, hi);
 }
 
 void SweepLanes(int lanes, const int* offsets, const int* first_later, const int* targets,

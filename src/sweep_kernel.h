@@ -33,4 +33,12 @@ void SweepLanes(int lanes, const int* offsets, const int* first_later, const int
 void MonotonePass(int lanes, const int* offsets, const int* targets, const unsigned char* diagonal,
                   const double* uc, double* v0, int n);
 
+// Edge weights g(p, e) = exp(max(V0(p) - len_e uc(t) - V0(t), -700)) of L interleaved lanes
+// (L = 1 or 8) for positions [lo, hi), t the edge's target: the exponent's operations are the
+// scalar ones in order, and Highway's exp is the one of ExpArray, so the bits equal an
+// exponent computed in scalar code and passed through ExpArray.
+void EdgeWeightsPass(int lanes, const int* offsets, const int* targets,
+                     const unsigned char* diagonal, const double* uc, const double* v0, double* g,
+                     int lo, int hi);
+
 }  // namespace rabrl
