@@ -221,31 +221,38 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     }
     by_goal[it - goals.begin()].push_back(static_cast<int>(j));
   }
-  // One distance order per goal (~0.1 s each at 512^2), built in parallel.
+  // One distance order per goal (~0.1 s each at 512^2). The first two are built in parallel
+  // before any solve; the others run as tasks behind the first goal's solves (below), where a
+  // thread would otherwise wait for the last of those. The maxent likelihood needs V at the
+  // demonstrations' starts only (positions per goal); expected counts need the policy
+  // everywhere, hence full solves (no targets).
+  if (threads <= 0) threads = omp_get_max_threads();
   std::vector<std::shared_ptr<const GoalOrder>> orders(goals.size());
-  {
-    const int order_threads = threads <= 0 ? omp_get_max_threads() : threads;
-    std::string order_error;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(order_threads)
-    for (std::size_t gi = 0; gi < goals.size(); ++gi) {
-      try {
-        orders[gi] = model.Order(goals[gi]);
-      } catch (const std::exception& e) {
-#pragma omp critical(rabrl_order_error)
-        if (order_error.empty()) order_error = e.what();
-      }
-    }
-    if (!order_error.empty()) throw Error(order_error);
-  }
-  // The maxent likelihood needs V at the demonstrations' starts only (positions per goal);
-  // expected counts need the policy everywhere, hence full solves (no targets).
   std::vector<std::vector<int>> starts(goals.size());
-  if (!expected_counts)
-    for (std::size_t gi = 0; gi < goals.size(); ++gi)
+  auto build_order = [&](std::size_t gi) {
+    orders[gi] = model.Order(goals[gi]);
+    if (!expected_counts)
       for (int j : by_goal[gi]) {
         const int p = orders[gi]->pos_of_node[model.node(demos[j].start())];
         if (p >= 0) starts[gi].push_back(p);
       }
+  };
+  std::string error;
+  std::mutex error_mutex;
+  auto record = [&](const std::exception& e) {
+    std::lock_guard<std::mutex> lock(error_mutex);
+    if (error.empty()) error = e.what();
+  };
+  const std::size_t early = std::min<std::size_t>(goals.size(), 2);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (std::size_t gi = 0; gi < early; ++gi) {
+    try {
+      build_order(gi);
+    } catch (const std::exception& e) {
+      record(e);
+    }
+  }
+  if (!error.empty()) throw Error(error);
 
   // The cost field of w is fixed by the costs of the distinct feature rows, kappa - w . phi: the
   // same arithmetic the solver does per cell, so equal keys mean bit-identical solves.
@@ -287,12 +294,9 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   const long units = static_cast<long>(reps.size() * goals.size());
   std::vector<int> vector_sweeps(reps.size(), 0);
   std::atomic<long> done{0}, sweeps{0};
-  std::string error;
-  std::mutex error_mutex;
-  if (threads <= 0) threads = omp_get_max_threads();
   struct Task {
     std::size_t goal;
-    std::vector<std::size_t> vectors;  // indices into reps
+    std::vector<std::size_t> vectors;  // indices into reps; none: build the goal's order
   };
   auto run = [&](const std::vector<Task>& tasks) {
 #pragma omp parallel num_threads(threads)
@@ -303,6 +307,14 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
       for (std::size_t t = 0; t < tasks.size(); ++t) {
         const std::size_t gi = tasks[t].goal;
         const std::vector<std::size_t>& chunk = tasks[t].vectors;
+        if (chunk.empty()) {
+          try {
+            build_order(gi);
+          } catch (const std::exception& e) {
+            record(e);
+          }
+          continue;
+        }
         try {
           chunk_ws.clear();
           for (std::size_t k : chunk) chunk_ws.push_back(ws[reps[k]]);
@@ -322,8 +334,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
             }
           }
         } catch (const std::exception& e) {
-          std::lock_guard<std::mutex> lock(error_mutex);
-          if (error.empty()) error = e.what();
+          record(e);
         }
         const long d = (done += static_cast<long>(chunk.size()));
         if (progress && omp_get_thread_num() == 0) progress(d, units);
@@ -341,7 +352,11 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   };
   std::vector<std::size_t> order(reps.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  if (!goals.empty()) run(chunks_of(0, order));
+  if (!goals.empty()) {
+    std::vector<Task> first = chunks_of(0, order);
+    for (std::size_t gi = early; gi < goals.size(); ++gi) first.push_back({gi, {}});
+    run(first);
+  }
   if (error.empty() && goals.size() > 1) {
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
       return vector_sweeps[a] > vector_sweeps[b];
