@@ -1,5 +1,6 @@
 #include "rabrl/motion_graph.h"
 
+#include <algorithm>
 #include <set>
 
 #include "rabrl/error.h"
@@ -20,6 +21,8 @@ MotionGraph MotionGraph::Build(const FeatureMap& map) {
       g.cell_of_node.push_back(i);
     }
   g.offsets.reserve(g.num_nodes() + 1);
+  g.targets.reserve(static_cast<std::size_t>(g.num_nodes()) * 8);
+  g.diagonal.reserve(static_cast<std::size_t>(g.num_nodes()) * 8);
   g.offsets.push_back(0);
   for (int n = 0; n < g.num_nodes(); ++n) {
     const Cell c = map.cell(g.cell_of_node[n]);
@@ -39,10 +42,14 @@ MotionGraph MotionGraph::Build(const FeatureMap& map) {
     for (int k = 0; k < g.num_features; ++k)
       g.features[static_cast<std::size_t>(n) * g.num_features + k] =
           map.feature(k, g.cell_of_node[n]);
+  // Terrain comes in runs of equal cells: a row equal to the previous node's is not looked up
+  // (a set insertion per node took ~30 ms at 512^2).
   std::set<std::vector<double>> rows;
+  const auto row = [&](int n) {
+    return g.features.begin() + static_cast<std::ptrdiff_t>(n) * g.num_features;
+  };
   for (int n = 0; n < g.num_nodes(); ++n)
-    rows.emplace(g.features.begin() + static_cast<std::ptrdiff_t>(n) * g.num_features,
-                 g.features.begin() + static_cast<std::ptrdiff_t>(n + 1) * g.num_features);
+    if (n == 0 || !std::equal(row(n), row(n + 1), row(n - 1))) rows.emplace(row(n), row(n + 1));
   for (const auto& r : rows) g.distinct_rows.insert(g.distinct_rows.end(), r.begin(), r.end());
   return g;
 }
