@@ -113,7 +113,7 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   dist[goal_node] = 0.0;
   open.push({0.0, goal_node});
   order->pos_of_node.assign(g.num_nodes(), -1);
-  order->node_of_pos.reserve(g.num_nodes());  // growing these cost ~half of this function
+  order->node_of_pos.reserve(g.num_nodes());  // growing these cost ~12% of this function
   order->targets.reserve(g.targets.size());
   order->diagonal.reserve(g.targets.size());
   while (!open.empty()) {
@@ -272,11 +272,11 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // Per-thread buffers, reused across solves: at 512^2 the edge weights alone are 100 MB for
   // 8 lanes, and fresh allocations cost more in page faults than the arithmetic.
   struct Workspace {
-    std::vector<double> uc, v0, g, tmp, u, u_next;
+    std::vector<double> uc, v0, g, u, u_next;
   };
   thread_local Workspace ws_buf;
-  std::vector<double>&uc = ws_buf.uc, &v0 = ws_buf.v0, &g = ws_buf.g, &tmp = ws_buf.tmp,
-  &u = ws_buf.u, &u_next = ws_buf.u_next;
+  std::vector<double>&uc = ws_buf.uc, &v0 = ws_buf.v0, &g = ws_buf.g, &u = ws_buf.u,
+  &u_next = ws_buf.u_next;
   Reserve(uc, nl);
   uc.resize(nl);
   Reserve(v0, nl);
@@ -291,37 +291,27 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // g(p, e) = exp(V0(p) - c(p, e) - V0(t)) for lane l; the goal's own row is absorbing.
   Reserve(g, ml);
   g.resize(ml);
-  auto exponent = [&](int p, int e, int l) {
-    const int t = o.targets[e];
-    return v0[p * L + l] - (o.diagonal[e] ? kSqrt2 : 1.0) * uc[t * L + l] - v0[t * L + l];
-  };
   // Threads (options.threads) split the positions into contiguous ranges of equal size, each of
   // at least 16384 (below that the per-sweep synchronisation costs more than it saves: 128^2
   // took 0.011 s on 2 threads against 0.006 s on 1).
   const int threads = std::max(1, std::min(options.threads, (n - 1) / 16384));
   for (int e = o.offsets[0] * L; e < o.offsets[1] * L; ++e) g[e] = -1e300;
   ExpArray(g.data(), g.data(), static_cast<std::size_t>(o.offsets[1]) * L);
-  // One pass computes the exponents and their exp (a pass of exponents, then ExpArray over the
-  // 100 MB, streamed the array twice). Elementwise, so each lane's bits are as if alone
-  // whatever the ranges.
+  // The other rows, here and after a re-base, in one pass of exponents and their exp (a pass of
+  // exponents, then ExpArray over the 100 MB, streamed the array twice). Elementwise, so each
+  // lane's bits are as if alone whatever the ranges, and a lane whose V0 did not change gets
+  // the same weights again.
+  auto edge_weights = [&] {
 #pragma omp parallel num_threads(threads) if (threads > 1)
-  {
-    const int k = omp_get_thread_num(), parts = omp_get_num_threads();
-    const int lo = 1 + static_cast<int>(static_cast<long>(n - 1) * k / parts),
-              hi = 1 + static_cast<int>(static_cast<long>(n - 1) * (k + 1) / parts);
-    EdgeWeightsPass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(),
-                    g.data(), lo, hi);
-  }
-  auto rebase_lane = [&](int l, std::vector<double>& u) {
-    for (int p = 1; p < n; ++p) v0[p * L + l] -= std::log(u[p * L + l]);
-    for (int p = 0; p < n; ++p) u[p * L + l] = 1.0;
-    tmp.resize(m);
-    for (int e = 0; e < o.offsets[1]; ++e) tmp[e] = -1e300;
-    for (int p = 1; p < n; ++p)
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) tmp[e] = exponent(p, e, l);
-    ExpArray(tmp.data(), tmp.data(), tmp.size());
-    for (int e = 0; e < m; ++e) g[e * L + l] = tmp[e];
+    {
+      const int k = omp_get_thread_num(), parts = omp_get_num_threads();
+      const int lo = 1 + static_cast<int>(static_cast<long>(n - 1) * k / parts),
+                hi = 1 + static_cast<int>(static_cast<long>(n - 1) * (k + 1) / parts);
+      EdgeWeightsPass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(),
+                      v0.data(), g.data(), lo, hi);
+    }
   };
+  edge_weights();
 
   Reserve(u, nl);
   u.assign(nl, 1.0);
@@ -426,6 +416,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         target_v[l] = std::min(target_v[l], std::abs(v0[t * L + l] - std::log(z)));
       }
     }
+    bool rebased = false;
     for (int l = 0; l < count; ++l) {
       if (active[l] == 0.0) continue;
       SolveSummary& sl = sum[l];
@@ -481,12 +472,17 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
       }
       sl.relaxation = relax_scale[l];
       if (umax[l] > options.rebase_threshold) {  // re-base: V0 <- V0 - log u, u <- 1
-        rebase_lane(l, u);
+        for (int p = 1; p < n; ++p) v0[p * L + l] -= std::log(u[p * L + l]);
+        for (int p = 0; p < n; ++p) u[p * L + l] = 1.0;
         if (jacobi)
           for (int p = 0; p < n; ++p) u_next[p * L + l] = 1.0;
         ++sl.rebases;
+        rebased = true;
       }
     }
+    // One pass for every lane that re-based in this sweep (the other lanes' weights come out
+    // the same); a lane's own pass would touch every cache line of g anyway.
+    if (rebased) edge_weights();
   }
   for (int l = 0; l < count; ++l)
     if (!sum[l].converged)
