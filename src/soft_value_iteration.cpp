@@ -281,6 +281,11 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   uc.resize(nl);
   Reserve(v0, nl);
   v0.assign(nl, 0.0);
+  for (int l = 0; l < count; ++l)
+    for (double x : *ws[l])
+      if (!std::isfinite(x))
+        throw Error("reward vector w = " + FormatWeights(graph.feature_names, *ws[l]) +
+                    " is not finite");
   double kappa[L];
   for (int l = 0; l < L; ++l) {
     const std::vector<double> r_node = graph.Rewards(*ws[l < count ? l : 0]);

@@ -489,4 +489,23 @@ TEST(SoftValueIteration, OptionsValidate) {
   EXPECT_FALSE(StringToSweepSchedule("nope", &s));
 }
 
+TEST(SoftValueIteration, ANonFiniteWeightIsRefusedNotSolved) {
+  // A NaN or infinite weight would give NaN costs: the solve must say so, in a batch and alone.
+  const FeatureMap m = RandomMap(20, 20, 0.1, 5);
+  const RobotModel model(m, SolverOptions{});
+  const auto order = model.Order(0);
+  for (double bad : {std::nan(""), HUGE_VAL}) {
+    try {
+      std::vector<SoftValues> out;
+      model.solver().SolveBatch(order, {{0, -1, 0}, {0, bad, 0}}, &out);
+      FAIL() << "no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("mud="), std::string::npos) << e.what();
+    }
+    SoftValues sv;
+    EXPECT_THROW(model.solver().Solve(order, {bad, 0, 0}, &sv), Error);
+  }
+}
+
 }  // namespace rabrl
