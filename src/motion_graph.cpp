@@ -1,7 +1,7 @@
 #include "rabrl/motion_graph.h"
 
 #include <algorithm>
-#include <set>
+#include <map>
 
 #include "rabrl/error.h"
 #include "rabrl/planner.h"
@@ -43,14 +43,23 @@ MotionGraph MotionGraph::Build(const FeatureMap& map) {
       g.features[static_cast<std::size_t>(n) * g.num_features + k] =
           map.feature(k, g.cell_of_node[n]);
   // Terrain comes in runs of equal cells: a row equal to the previous node's is not looked up
-  // (a set insertion per node took ~30 ms at 512^2).
-  std::set<std::vector<double>> rows;
+  // (a lookup per node took ~30 ms at 512^2).
+  std::map<std::vector<double>, int> rows;
   const auto row = [&](int n) {
     return g.features.begin() + static_cast<std::ptrdiff_t>(n) * g.num_features;
   };
+  const auto changes = [&](int n) { return n == 0 || !std::equal(row(n), row(n + 1), row(n - 1)); };
   for (int n = 0; n < g.num_nodes(); ++n)
-    if (n == 0 || !std::equal(row(n), row(n + 1), row(n - 1))) rows.emplace(row(n), row(n + 1));
-  for (const auto& r : rows) g.distinct_rows.insert(g.distinct_rows.end(), r.begin(), r.end());
+    if (changes(n)) rows.emplace(std::vector<double>(row(n), row(n + 1)), 0);
+  int index = 0;
+  for (auto& [r, i] : rows) {
+    i = index++;
+    g.distinct_rows.insert(g.distinct_rows.end(), r.begin(), r.end());
+  }
+  g.row_of_node.resize(g.num_nodes());
+  for (int n = 0; n < g.num_nodes(); ++n)
+    g.row_of_node[n] =
+        changes(n) ? rows.find(std::vector<double>(row(n), row(n + 1)))->second : g.row_of_node[n - 1];
   return g;
 }
 

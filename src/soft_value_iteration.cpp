@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <new>
 #include <limits>
 #include <queue>
 #include <sstream>
@@ -116,6 +118,7 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   order->node_of_pos.reserve(g.num_nodes());  // growing these cost ~12% of this function
   order->targets.reserve(g.targets.size());
   order->diagonal.reserve(g.targets.size());
+  order->move_kind.reserve(g.targets.size());
   while (!open.empty()) {
     const auto [d, n] = open.top();
     open.pop();
@@ -135,18 +138,19 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   order->offsets.reserve(n + 1);
   order->offsets.push_back(0);
   order->first_later.resize(n);
-  std::vector<std::pair<int, std::uint8_t>> edges;
+  std::vector<std::pair<int, int>> edges;  // (target position, edge)
   for (int p = 0; p < n; ++p) {
     const int node = order->node_of_pos[p];
     edges.clear();
     for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e)
-      edges.push_back({order->pos_of_node[g.targets[e]], g.diagonal[e]});
+      edges.push_back({order->pos_of_node[g.targets[e]], e});
     std::sort(edges.begin(), edges.end());
     order->first_later[p] = static_cast<int>(order->targets.size());
-    for (const auto& [t, diag] : edges) {
+    for (const auto& [t, e] : edges) {
       if (t < p) ++order->first_later[p];
       order->targets.push_back(t);
-      order->diagonal.push_back(diag);
+      order->diagonal.push_back(g.diagonal[e]);
+      order->move_kind.push_back(2 * g.row_of_node[g.targets[e]] + g.diagonal[e]);
     }
     order->offsets.push_back(static_cast<int>(order->targets.size()));
   }
@@ -204,19 +208,54 @@ namespace {
 // Gives v room for n doubles before anything is written to it. Large buffers are backed by
 // transparent huge pages where the kernel offers them (madvise mode): the solver touches tens of
 // MB once per solve, and 4 KB page faults cost a one-shot 512^2 solve ~15 ms on the project's VM.
+void AdviseHuge(void* data, std::size_t bytes) {
+#ifdef __linux__
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1), hi = (begin + bytes) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // a hint only
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
 void Reserve(std::vector<double>& v, std::size_t n) {
   if (v.capacity() >= n) return;
   std::vector<double> fresh;
   fresh.reserve(n);
-#ifdef __linux__
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(fresh.data());
-  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1),
-                       hi = (begin + n * sizeof(double)) & ~(kHuge - 1);
-  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // a hint only
-#endif
+  AdviseHuge(fresh.data(), n * sizeof(double));
   v.swap(fresh);
 }
+
+// The solver's per-lane arrays start on a cache line: a lane group (8 doubles, 64 bytes) then
+// never straddles two lines. malloc's 16-byte alignment split every load and store of the
+// sweep in two (measured: ... ).
+template <class T>
+struct LineAllocator {
+  using value_type = T;
+  LineAllocator() = default;
+  template <class U>
+  LineAllocator(const LineAllocator<U>&) {}
+  T* allocate(std::size_t n) {
+    const std::size_t bytes = (n * sizeof(T) + 63) / 64 * 64;
+    void* p = std::aligned_alloc(64, bytes);
+    if (!p) throw std::bad_alloc();
+    AdviseHuge(p, bytes);
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, std::size_t) { std::free(p); }
+  template <class U>
+  bool operator==(const LineAllocator<U>&) const {
+    return true;
+  }
+  template <class U>
+  bool operator!=(const LineAllocator<U>&) const {
+    return false;
+  }
+};
+template <class T>
+using LineVector = std::vector<T, LineAllocator<T>>;
 
 // One sweep over positions [lo, hi) of L lanes, read from `own` for targets in the range and
 // from `other` outside it (the same array unless Split), written to dst; lanes with active = 0
@@ -241,14 +280,46 @@ void Reserve(std::vector<double>& v, std::size_t n) {
 // stats (4 x L): per lane the largest and the smallest (s - u) / u, the largest s, and 1 if
 // some s was NaN (max does not carry a NaN along).
 template <int L, bool Split>
-void SweepRange(const GoalOrder& o, const double* g, const double* active, int lo, int hi,
-                bool backward, const double* relax, const double* own, const double* other,
-                double* dst, double* stats_out) {
+void SweepRange(const GoalOrder& o, const double* factor_mant, const std::int32_t* factor_exp,
+                const std::int32_t* ref_exp, const double* active, int lo, int hi, bool backward,
+                const double* relax, const double* own, const double* other, double* dst,
+                double* stats_out) {
   static_assert(L == 1 || L == kSweepLanes, "the kernel has 1 or 8 lanes");
   // Highway, dispatched at run time, for 1 lane too: GCC left a generic lane loop scalar, and
   // one kernel keeps a lane's bits independent of L.
-  SweepLanes(L, o.offsets.data(), o.first_later.data(), o.targets.data(), g, active, lo, hi,
-             backward, Split, relax, own, other, dst, stats_out);
+  SweepArgs a;
+  a.offsets = o.offsets.data();
+  a.first_later = o.first_later.data();
+  a.targets = o.targets.data();
+  a.kinds = o.move_kind.data();
+  a.factor_mant = factor_mant;
+  a.factor_exp = factor_exp;
+  a.ref_exp = ref_exp;
+  a.active = active;
+  a.relax = relax;
+  a.own = own;
+  a.other = other;
+  a.dst = dst;
+  a.lo = lo;
+  a.hi = hi;
+  a.backward = backward;
+  a.split = Split;
+  SweepLanes(L, a, stats_out);
+}
+
+// exp(x) as m 2^k with m in [1, 2), also where exp(x) alone would underflow.
+void SplitExp(double x, double* m, std::int32_t* k) {
+  int e = 0;
+  double f;
+  if (x >= -700.0) {
+    f = std::frexp(std::exp(x), &e);
+  } else {
+    const double q = std::floor(x / std::log(2.0));
+    f = std::frexp(std::exp(x - q * std::log(2.0)), &e);
+    e += static_cast<int>(q);
+  }
+  *m = 2.0 * f;
+  *k = e - 1;
 }
 
 template <int L>
@@ -261,7 +332,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   const int m = static_cast<int>(o.targets.size());
   const int count = static_cast<int>(ws.size());
   const double b = options.base_cost;
-  const std::size_t nl = static_cast<std::size_t>(n) * L, ml = static_cast<std::size_t>(m) * L;
+  const std::size_t nl = static_cast<std::size_t>(n) * L;
 
   // Per lane: kappa, the cost of entering each position per unit length (kappa - r >= b), and
   // V0, one forward pass of the soft Bellman equation restricted to earlier neighbours, i.e.
@@ -269,59 +340,83 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // from above (fewer paths) and already carries most of the path entropy, so the sweeps start
   // close to the fixed point. Every position > 0 has an earlier neighbour (its Dijkstra parent).
   // Unused lanes (count < L) repeat lane 0 and are never updated.
-  // Per-thread buffers, reused across solves: at 512^2 the edge weights alone are 100 MB for
-  // 8 lanes, and fresh allocations cost more in page faults than the arithmetic.
+  // The reference is then rounded up to a multiple of ln 2, V0 = J ln 2 with J an integer
+  // (u starts at exp(J ln 2 - V0) in [1, 2), so the first iterate is the same V), which makes
+  //   g(p, e) = exp(V0(p) - len uc(t) - V0(t)) = exp(-len uc(t)) 2^(J(p) - J(t))
+  // a table entry per (lane, target row, move length) times a power of two: the sweep builds
+  // it on the fly from integers (SweepLanes) instead of streaming a stored g, 8 bytes per edge
+  // and lane (100 MB per sweep for 8 lanes at 512^2), and a re-base is exact.
+  // Per-thread buffers, reused across solves: fresh allocations cost more in page faults than
+  // the arithmetic.
   struct Workspace {
-    std::vector<double> uc, v0, g, u, u_next;
+    LineVector<double> uc, v0, u, u_next, snapshot;
+    LineVector<std::int32_t> ref_exp;
   };
   thread_local Workspace ws_buf;
-  std::vector<double>&uc = ws_buf.uc, &v0 = ws_buf.v0, &g = ws_buf.g, &u = ws_buf.u,
-  &u_next = ws_buf.u_next;
-  Reserve(uc, nl);
+  LineVector<double>&uc = ws_buf.uc, &v0 = ws_buf.v0, &u = ws_buf.u, &u_next = ws_buf.u_next,
+  &snapshot = ws_buf.snapshot;
+  LineVector<std::int32_t>& ref_exp = ws_buf.ref_exp;
   uc.resize(nl);
-  Reserve(v0, nl);
   v0.assign(nl, 0.0);
   for (int l = 0; l < count; ++l)
     for (double x : *ws[l])
       if (!std::isfinite(x))
         throw Error("reward vector w = " + FormatWeights(graph.feature_names, *ws[l]) +
                     " is not finite");
+  // Rewards per distinct feature row, with the arithmetic of MotionGraph::Rewards per node.
+  const int D = graph.num_features;
+  const int rows = D > 0 ? static_cast<int>(graph.distinct_rows.size()) / D : 1;
+  const int kinds = 2 * std::max(rows, 1);
+  std::vector<double> factor_mant(static_cast<std::size_t>(kinds) * L);
+  std::vector<std::int32_t> factor_exp(static_cast<std::size_t>(kinds) * L);
   double kappa[L];
+  std::vector<double> r_row(rows), uc_row(rows);
   for (int l = 0; l < L; ++l) {
-    const std::vector<double> r_node = graph.Rewards(*ws[l < count ? l : 0]);
-    kappa[l] = KappaOf(r_node, b);
-    for (int p = 0; p < n; ++p) uc[p * L + l] = kappa[l] - r_node[o.node_of_pos[p]];
+    const std::vector<double>& w = *ws[l < count ? l : 0];
+    if (static_cast<int>(w.size()) != D)
+      throw Error("expected " + std::to_string(D) + " weights, got " + std::to_string(w.size()));
+    double r_max = -kInf;
+    for (int k = 0; k < rows; ++k) {
+      double s = 0.0;
+      for (int j = 0; j < D; ++j) s += w[j] * graph.distinct_rows[static_cast<std::size_t>(k) * D + j];
+      r_row[k] = s;
+      r_max = std::max(r_max, s);
+    }
+    kappa[l] = KappaOf({r_max}, b);
+    for (int k = 0; k < rows; ++k) {
+      uc_row[k] = kappa[l] - r_row[k];
+      for (int diag = 0; diag < 2; ++diag)
+        SplitExp(-(diag ? kSqrt2 : 1.0) * uc_row[k], &factor_mant[(2 * k + diag) * L + l],
+                 &factor_exp[(2 * k + diag) * L + l]);
+    }
+    for (int p = 0; p < n; ++p) uc[p * L + l] = uc_row[graph.row_of_node[o.node_of_pos[p]]];
   }
   MonotonePass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(), n);
-  // g(p, e) = exp(V0(p) - c(p, e) - V0(t)) for lane l; the goal's own row is absorbing.
-  Reserve(g, ml);
-  g.resize(ml);
   // Threads (options.threads) split the positions into contiguous ranges of equal size, each of
   // at least 16384 (below that the per-sweep synchronisation costs more than it saves: 128^2
   // took 0.011 s on 2 threads against 0.006 s on 1).
   const int threads = std::max(1, std::min(options.threads, (n - 1) / 16384));
-  for (int e = o.offsets[0] * L; e < o.offsets[1] * L; ++e) g[e] = -1e300;
-  ExpArray(g.data(), g.data(), static_cast<std::size_t>(o.offsets[1]) * L);
-  // The other rows, here and after a re-base, in one pass of exponents and their exp (a pass of
-  // exponents, then ExpArray over the 100 MB, streamed the array twice). Elementwise, so each
-  // lane's bits are as if alone whatever the ranges, and a lane whose V0 did not change gets
-  // the same weights again.
-  auto edge_weights = [&] {
-#pragma omp parallel num_threads(threads) if (threads > 1)
-    {
-      const int k = omp_get_thread_num(), parts = omp_get_num_threads();
-      const int lo = 1 + static_cast<int>(static_cast<long>(n - 1) * k / parts),
-                hi = 1 + static_cast<int>(static_cast<long>(n - 1) * (k + 1) / parts);
-      EdgeWeightsPass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(),
-                      v0.data(), g.data(), lo, hi);
+  // J = ceil(V0 / ln 2), u = exp(J ln 2 - V0). |J| stays below 2^28 so that J(p) - J(t) + E
+  // cannot overflow 32 bits: a cost-to-go of 1.8e8 nats, far beyond any map's.
+  constexpr double kMaxRef = 268435456.0;  // 2^28
+  const double ln2 = std::log(2.0);
+  u.resize(nl);
+  ref_exp.resize(nl);
+  for (std::size_t i = 0; i < nl; ++i) {
+    const double j = std::ceil(v0[i] / ln2);
+    if (!(std::abs(j) < kMaxRef)) {
+      const int l = static_cast<int>(i % L);
+      throw Error("soft value iteration: the cost-to-go of w = " +
+                  FormatWeights(graph.feature_names, *ws[l < count ? l : 0]) +
+                  " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread");
     }
-  };
-  edge_weights();
+    ref_exp[i] = static_cast<std::int32_t>(j);
+    u[i] = j * ln2 - v0[i];
+  }
+  ExpArray(u.data(), u.data(), nl);
 
-  Reserve(u, nl);
-  u.assign(nl, 1.0);
   const bool jacobi = options.schedule == SweepSchedule::kJacobi;
-  if (jacobi) u_next.assign(nl, 1.0);
+  if (jacobi) u_next = u;
   SolveSummary sum[L];
   double r1[L], r2[L], active[L];
   // Per lane: the scale of the over-relaxation f (SweepRange), the smallest residual so far and
@@ -348,8 +443,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   for (int k = 0; k <= threads; ++k)
     bounds[k] = 1 + static_cast<int>((static_cast<long>(n - 1) * k) / threads);
   // The goal (position 0) is in no range: its u = 1 is read from the snapshot.
-  std::vector<double> snapshot, thread_stats(4 * L * threads);
-  Reserve(snapshot, threads > 1 && !jacobi ? nl : 0);
+  std::vector<double> thread_stats(4 * L * threads);
   snapshot.assign(threads > 1 && !jacobi ? nl : 0, 1.0);
   const int nt = targets ? static_cast<int>(targets->size()) : 0;
   std::vector<double> target_old(static_cast<std::size_t>(nt) * L);
@@ -370,7 +464,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     const double* src = u.data();
     double* dst = jacobi ? u_next.data() : u.data();
     if (threads == 1) {
-      SweepRange<L, false>(o, g.data(), active, 1, n, backward, relax, src, src, dst, stats);
+      SweepRange<L, false>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(), active, 1, n, backward, relax, src, src, dst, stats);
     } else {
       // Each thread sweeps its own range of positions in place and reads the other ranges
       // from a copy taken at the start of the sweep: race-free, and the same bits whatever
@@ -389,7 +483,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         for (int k = me; k < threads; k += team) {
           double* r = &thread_stats[static_cast<std::size_t>(k) * 4 * L];
           for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
-          SweepRange<L, true>(o, g.data(), active, bounds[k], bounds[k + 1], backward, relax, src,
+          SweepRange<L, true>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(), active,
+                              bounds[k], bounds[k + 1], backward, relax, src,
                               jacobi ? src : snapshot.data(), dst, r);
         }
       }
@@ -418,10 +513,9 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         const int t = (*targets)[k];
         const double a = target_old[k * L + l], z = u[t * L + l];
         target_change[l] = std::max(target_change[l], std::abs(z - a) / std::min(z, a));
-        target_v[l] = std::min(target_v[l], std::abs(v0[t * L + l] - std::log(z)));
+        target_v[l] = std::min(target_v[l], std::abs(ref_exp[t * L + l] * ln2 - std::log(z)));
       }
     }
-    bool rebased = false;
     for (int l = 0; l < count; ++l) {
       if (active[l] == 0.0) continue;
       SolveSummary& sl = sum[l];
@@ -476,18 +570,22 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         since_best[l] = 0;
       }
       sl.relaxation = relax_scale[l];
-      if (umax[l] > options.rebase_threshold) {  // re-base: V0 <- V0 - log u, u <- 1
-        for (int p = 1; p < n; ++p) v0[p * L + l] -= std::log(u[p * L + l]);
-        for (int p = 0; p < n; ++p) u[p * L + l] = 1.0;
+      if (umax[l] > options.rebase_threshold) {
+        // Re-base: u = m 2^e with m in [1, 2) becomes J <- J - e, u <- m, V unchanged. Exact:
+        // u and g change by powers of two only, so the next sweep's products are the same
+        // bits scaled (SweepLanes).
+        for (int p = 1; p < n; ++p) {
+          int e = 0;
+          const double f = std::frexp(u[p * L + l], &e);
+          u[p * L + l] = 2.0 * f;
+          ref_exp[p * L + l] -= e - 1;
+          if (!(std::abs(ref_exp[p * L + l]) < kMaxRef)) ThrowDiverged(graph, *ws[l], b, "");
+        }
         if (jacobi)
-          for (int p = 0; p < n; ++p) u_next[p * L + l] = 1.0;
+          for (int p = 1; p < n; ++p) u_next[p * L + l] = u[p * L + l];
         ++sl.rebases;
-        rebased = true;
       }
     }
-    // One pass for every lane that re-based in this sweep (the other lanes' weights come out
-    // the same); a lane's own pass would touch every cache line of g anyway.
-    if (rebased) edge_weights();
   }
   for (int l = 0; l < count; ++l)
     if (!sum[l].converged)
@@ -504,25 +602,23 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     out.summary = sum[l];
     // A solve that stopped at its target cells has no valid policy: it returns V only.
     const bool values_only = sum[l].targets_only;
-    if (L == 1) {
-      // Same layout: hand the buffers over (the workspace takes the output's old ones).
-      out.reference.swap(v0);
-      out.scale.swap(u);
-      if (values_only)
-        out.edge_weight.clear();
-      else
-        out.edge_weight.swap(g);
-    } else {
-      out.reference.resize(n);
-      out.scale.resize(n);
-      for (int p = 0; p < n; ++p) {
-        out.reference[p] = v0[p * L + l];
-        out.scale[p] = u[p * L + l];
-      }
-      out.edge_weight.clear();
-      if (!values_only) {
-        out.edge_weight.resize(m);
-        for (int e = 0; e < m; ++e) out.edge_weight[e] = g[e * L + l];
+    out.reference.resize(n);
+    for (int p = 0; p < n; ++p) out.reference[p] = ref_exp[p * L + l] * ln2;
+    out.scale.resize(n);
+    for (int p = 0; p < n; ++p) out.scale[p] = u[p * L + l];
+    // The move weights, for the policy: the sweep's g bit for bit (ldexp is exact here); the
+    // goal's row is absorbing (weight 0).
+    out.edge_weight.clear();
+    if (!values_only) {
+      out.edge_weight.assign(m, 0.0);
+      for (int p = 1; p < n; ++p) {
+        const std::int32_t jp = ref_exp[p * L + l];
+        for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+          const std::size_t k = static_cast<std::size_t>(o.move_kind[e]) * L + l;
+          const std::int32_t x = factor_exp[k] + jp - ref_exp[o.targets[e] * L + l];
+          out.edge_weight[e] =
+              std::ldexp(factor_mant[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
+        }
       }
     }
     if (values_only) {

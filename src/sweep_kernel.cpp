@@ -17,13 +17,16 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 // L solver lanes (1 or 8) are kChunks vectors of the tag's lanes (<= L). The update's math is
 // at SweepRange in soft_value_iteration.cpp; here with fused multiply-adds (MulAdd, emulated
-// where the CPU has no FMA), the same for 1 and 8 lanes.
+// where the CPU has no FMA), the same for 1 and 8 lanes. The move weight
+// g = a 2^clamp(K + J(p) - J(t)) is built from its parts in integer arithmetic on the exponent
+// bits: a in [1, 2) and the clamp to [-kMoveExpLimit, kMoveExpLimit] keep it a normal double, so
+// this is exact and equals std::ldexp(a, E).
 template <int L, class D>
-HWY_INLINE void SweepImpl(D d, const int* offsets, const int* first_later, const int* targets,
-                          const double* g, const double* active, int lo, int hi, bool backward,
-                          bool split, const double* relax, const double* own, const double* other,
-                          double* dst, double* stats) {
+HWY_INLINE void SweepImpl(D d, const SweepArgs& a, double* stats) {
   using V = hn::Vec<D>;
+  const hn::Rebind<std::int32_t, D> di;
+  const hn::Rebind<std::int64_t, D> dl;
+  using VI = hn::Vec<decltype(di)>;
   constexpr std::size_t kN = hn::MaxLanes(d);
   constexpr int kChunks = static_cast<int>(L / kN);
   static_assert(kChunks * kN == L, "whole vectors");
@@ -33,34 +36,44 @@ HWY_INLINE void SweepImpl(D d, const int* offsets, const int* first_later, const
   V fsc[kChunks];
   const V zero = hn::Zero(d), one = hn::Set(d, 1.0), half = hn::Set(d, 0.5),
           slope = hn::Set(d, -0.75), cap = hn::Set(d, kSweepCap);
+  const VI emin = hn::Set(di, -kMoveExpLimit), emax = hn::Set(di, kMoveExpLimit);
   for (int c = 0; c < kChunks; ++c) {
     vrise[c] = hn::LoadU(d, stats + c * kN);
     vfall[c] = hn::LoadU(d, stats + L + c * kN);
     vmax[c] = hn::LoadU(d, stats + 2 * L + c * kN);
     vnan[c] = hn::Ne(hn::LoadU(d, stats + 3 * L + c * kN), zero);
-    act[c] = hn::Ne(hn::LoadU(d, active + c * kN), zero);
-    fsc[c] = relax ? hn::LoadU(d, relax + c * kN) : zero;
+    act[c] = hn::Ne(hn::LoadU(d, a.active + c * kN), zero);
+    fsc[c] = a.relax ? hn::LoadU(d, a.relax + c * kN) : zero;
   }
+  const bool relax = a.relax != nullptr;
   auto update = [&](int p) HWY_ATTR {
     // sum: all neighbours; b: those not yet updated in this sweep (edges from first_later[p]
     // on when forward, before it when backward). One loop with a 0/1 weight for b: two loops
     // split at first_later[p] were 5-9% slower (their trip counts vary from cell to cell).
     V sum[kChunks], b[kChunks];
-    for (int c = 0; c < kChunks; ++c) sum[c] = b[c] = zero;
-    const int fl = first_later[p];
-    for (int e = offsets[p]; e < offsets[p + 1]; ++e) {
-      const int t = targets[e];
-      const double* src = !split || (t >= lo && t < hi) ? own : other;
-      const double* ge = g + static_cast<std::size_t>(e) * L;
-      const double* ut = src + static_cast<std::size_t>(t) * L;
-      const V w = hn::Set(d, (e >= fl) != backward ? 1.0 : 0.0);
+    VI jp[kChunks];
+    for (int c = 0; c < kChunks; ++c) {
+      sum[c] = b[c] = zero;
+      jp[c] = hn::LoadU(di, a.ref_exp + static_cast<std::size_t>(p) * L + c * kN);
+    }
+    const int fl = a.first_later[p];
+    for (int e = a.offsets[p]; e < a.offsets[p + 1]; ++e) {
+      const int t = a.targets[e];
+      const double* src = !a.split || (t >= a.lo && t < a.hi) ? a.own : a.other;
+      const std::size_t kt = static_cast<std::size_t>(a.kinds[e]) * L,
+                        tt = static_cast<std::size_t>(t) * L;
+      const V w = hn::Set(d, static_cast<double>((e >= fl) ^ a.backward));
       for (int c = 0; c < kChunks; ++c) {
-        const V prod = hn::Mul(hn::LoadU(d, ge + c * kN), hn::LoadU(d, ut + c * kN));
+        const VI ex = hn::Min(emax, hn::Max(emin, hn::Sub(hn::Add(hn::LoadU(di, a.factor_exp + kt + c * kN), jp[c]),
+                                                   hn::LoadU(di, a.ref_exp + tt + c * kN))));
+        const V g = hn::BitCast(d, hn::Add(hn::BitCast(dl, hn::LoadU(d, a.factor_mant + kt + c * kN)),
+                                           hn::ShiftLeft<52>(hn::PromoteTo(dl, ex))));
+        const V prod = hn::Mul(g, hn::LoadU(d, src + tt + c * kN));
         sum[c] = hn::Add(sum[c], prod);
         if (relax) b[c] = hn::MulAdd(prod, w, b[c]);
       }
     }
-    double* up = dst + static_cast<std::size_t>(p) * L;
+    double* up = a.dst + static_cast<std::size_t>(p) * L;
     for (int c = 0; c < kChunks; ++c) {
       const V old = hn::LoadU(d, up + c * kN);
       const V inv = hn::Div(one, old);
@@ -82,10 +95,10 @@ HWY_INLINE void SweepImpl(D d, const int* offsets, const int* first_later, const
       hn::StoreU(hn::IfThenElse(act[c], s, old), d, up + c * kN);
     }
   };
-  if (backward)
-    for (int p = hi - 1; p >= lo; --p) update(p);
+  if (a.backward)
+    for (int p = a.hi - 1; p >= a.lo; --p) update(p);
   else
-    for (int p = lo; p < hi; ++p) update(p);
+    for (int p = a.lo; p < a.hi; ++p) update(p);
   for (int c = 0; c < kChunks; ++c) {
     hn::StoreU(vrise[c], d, stats + c * kN);
     hn::StoreU(vfall[c], d, stats + L + c * kN);
@@ -123,41 +136,6 @@ HWY_INLINE void MonotoneImpl(D d, const int* offsets, const int* targets,
   }
 }
 
-template <class D>
-HWY_INLINE void EdgeWeightsImpl(D d, int lanes, const int* offsets, const int* targets,
-                                const unsigned char* diagonal, const double* uc, const double* v0,
-                                double* g, int lo, int hi) {
-  using V = hn::Vec<D>;
-  const std::size_t kN = hn::Lanes(d);
-  const int chunks = static_cast<int>(lanes / kN);
-  const V sqrt2 = hn::Set(d, std::sqrt(2.0)), one = hn::Set(d, 1.0), floor = hn::Set(d, -700.0);
-  for (int p = lo; p < hi; ++p)
-    for (int e = offsets[p]; e < offsets[p + 1]; ++e) {
-      const std::size_t at_p = static_cast<std::size_t>(p) * lanes,
-                        at_t = static_cast<std::size_t>(targets[e]) * lanes;
-      const V len = diagonal[e] ? sqrt2 : one;
-      for (int c = 0; c < chunks; ++c) {
-        const V x = hn::Sub(hn::Sub(hn::LoadU(d, v0 + at_p + c * kN),
-                                    hn::Mul(len, hn::LoadU(d, uc + at_t + c * kN))),
-                            hn::LoadU(d, v0 + at_t + c * kN));
-        hn::StoreU(hn::Exp(d, hn::Max(x, floor)), d,
-                   g + static_cast<std::size_t>(e) * lanes + c * kN);
-      }
-    }
-}
-
-void EdgeWeightsPassImpl(int lanes, const int* offsets, const int* targets,
-                         const unsigned char* diagonal, const double* uc, const double* v0,
-                         double* g, int lo, int hi) {
-  if (lanes == 1) {
-    const hn::CappedTag<double, 1> d1;
-    EdgeWeightsImpl(d1, 1, offsets, targets, diagonal, uc, v0, g, lo, hi);
-  } else {
-    const hn::CappedTag<double, 8> d8;
-    EdgeWeightsImpl(d8, lanes, offsets, targets, diagonal, uc, v0, g, lo, hi);
-  }
-}
-
 void MonotonePassImpl(int lanes, const int* offsets, const int* targets,
                       const unsigned char* diagonal, const double* uc, double* v0, int n) {
   if (lanes == 1) {
@@ -169,19 +147,14 @@ void MonotonePassImpl(int lanes, const int* offsets, const int* targets,
   }
 }
 
-void SweepLanesImpl(int lanes, const int* offsets, const int* first_later, const int* targets,
-                    const double* g, const double* active, int lo, int hi, bool backward,
-                    bool split, const double* relax, const double* own, const double* other,
-                    double* dst, double* stats) {
+void SweepLanesImpl(int lanes, const SweepArgs& a, double* stats) {
   if (lanes == 1) {
     const hn::CappedTag<double, 1> d1;
-    SweepImpl<1>(d1, offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own,
-                 other, dst, stats);
+    SweepImpl<1>(d1, a, stats);
   } else {
     // At most 8 doubles per vector, so that the 8 lanes are a whole number of vectors.
     const hn::CappedTag<double, 8> d8;
-    SweepImpl<8>(d8, offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own,
-                 other, dst, stats);
+    SweepImpl<8>(d8, a, stats);
   }
 }
 
@@ -193,26 +166,14 @@ HWY_AFTER_NAMESPACE();
 namespace rabrl {
 HWY_EXPORT(SweepLanesImpl);
 HWY_EXPORT(MonotonePassImpl);
-HWY_EXPORT(EdgeWeightsPassImpl);
 
 void MonotonePass(int lanes, const int* offsets, const int* targets, const unsigned char* diagonal,
                   const double* uc, double* v0, int n) {
   HWY_DYNAMIC_DISPATCH(MonotonePassImpl)(lanes, offsets, targets, diagonal, uc, v0, n);
 }
 
-void EdgeWeightsPass(int lanes, const int* offsets, const int* targets,
-                     const unsigned char* diagonal, const double* uc, const double* v0, double* g,
-                     int lo, int hi) {
-  HWY_DYNAMIC_DISPATCH(EdgeWeightsPassImpl)(lanes, offsets, targets, diagonal, uc, v0, g, lo, hi);
-}
-
-void SweepLanes(int lanes, const int* offsets, const int* first_later, const int* targets,
-                const double* g, const double* active, int lo, int hi, bool backward, bool split,
-                const double* relax, const double* own, const double* other, double* dst,
-                double* stats) {
-  HWY_DYNAMIC_DISPATCH(SweepLanesImpl)
-  (lanes, offsets, first_later, targets, g, active, lo, hi, backward, split, relax, own, other, dst,
-   stats);
+void SweepLanes(int lanes, const SweepArgs& a, double* stats) {
+  HWY_DYNAMIC_DISPATCH(SweepLanesImpl)(lanes, a, stats);
 }
 }  // namespace rabrl
 #endif

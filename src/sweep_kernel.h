@@ -3,6 +3,7 @@
 // kSweepLanes = 8 interleaved lanes, vectorized with Highway and dispatched at run time (SSE2 to
 // AVX-512). Internal to the core library.
 #include <cstddef>
+#include <cstdint>
 
 namespace rabrl {
 
@@ -10,20 +11,42 @@ constexpr int kSweepLanes = 8;
 // A sweep caps u here (far below overflow), and the solver re-bases the lane after the sweep:
 // an over-relaxed sweep can raise u by e^700 along a long maze corridor in one go.
 constexpr double kSweepCap = 1e300;
+// The binary exponent of a move weight is clamped to +-1000: 2^-1000 ~ e^-693 is the floor of
+// a move's weight (a move that much worse than the cell's best adds nothing a double can hold)
+// and 2^1000 a transient cap; with a mantissa in [1, 2) the weight is always a normal double.
+constexpr std::int32_t kMoveExpLimit = 1000;
 
-// One Gauss-Seidel sweep over positions [lo, hi) for L = `lanes` interleaved lanes (1 or 8;
-// soft_value_iteration.cpp has the update's math): s = sum of g(p, e) u(t_e) over all moves
-// of p, b the same over the moves to cells not yet updated in this sweep (t > p forward, t < p
+// One Gauss-Seidel sweep over positions [lo, hi) of L interleaved lanes (L = 1 or 8).
+// The move weight of edge e from p to t (soft_value_iteration.cpp has the math) is
+//   g(p, e) = m(k) 2^clamp(E(k) + J(p) - J(t)),   k = kinds[e] (2 x target's row + diagonal),
+// m, E the mantissa in [1, 2) and binary exponent of exp(-len uc) per kind and lane, J the
+// reference's binary exponent per position and lane (V0 = J ln 2); it is built on the fly, so
+// the sweep streams no per-edge, per-lane array. s = sum of g(p, e) u(t) over all moves of p,
+// b the same over the moves to cells not yet updated in this sweep (t > p forward, t < p
 // backward; edges [offsets[p], first_later[p]) go to t < p), u(t) read from `own` when
 // lo <= t < hi or `split` is false, else from `other`; the new u(p) (written to dst) is s, or
 // with `relax` (L per-lane scales of f, or null) the adaptively over-relaxed value. Lanes whose
-// `active` is 0 keep their value. stats (4 x L) accumulate per lane the largest (s - u) / u,
-// the smallest (s - u) / u, the largest s, and 1 if some s was NaN. One kernel for 1 and 8
-// lanes, so a lane's bits do not depend on L.
-void SweepLanes(int lanes, const int* offsets, const int* first_later, const int* targets,
-                const double* g, const double* active, int lo, int hi, bool backward, bool split,
-                const double* relax, const double* own, const double* other, double* dst,
-                double* stats);
+// `active` is 0 keep their value.
+struct SweepArgs {
+  const int* offsets = nullptr;
+  const int* first_later = nullptr;
+  const int* targets = nullptr;
+  const int* kinds = nullptr;
+  const double* factor_mant = nullptr;       // kind x lane
+  const std::int32_t* factor_exp = nullptr;  // kind x lane
+  const std::int32_t* ref_exp = nullptr;     // position x lane: J
+  const double* active = nullptr;            // L
+  const double* relax = nullptr;             // L, or null: plain Gauss-Seidel
+  const double* own = nullptr;
+  const double* other = nullptr;
+  double* dst = nullptr;
+  int lo = 0, hi = 0;
+  bool backward = false, split = false;
+};
+// stats (4 x L) accumulate per lane the largest (s - u) / u, the smallest (s - u) / u, the
+// largest s, and 1 if some s was NaN. One kernel for 1 and 8 lanes, so a lane's bits do not
+// depend on L.
+void SweepLanes(int lanes, const SweepArgs& args, double* stats);
 
 // The reference V0 of L interleaved lanes (L = 1 or 8): position 0 has V0 = 0, and for
 // p = 1 .. n-1, over the edges e of p toward earlier positions t < p (at least one exists),
@@ -32,13 +55,5 @@ void SweepLanes(int lanes, const int* offsets, const int* first_later, const int
 // lane's bits do not depend on L.
 void MonotonePass(int lanes, const int* offsets, const int* targets, const unsigned char* diagonal,
                   const double* uc, double* v0, int n);
-
-// Edge weights g(p, e) = exp(max(V0(p) - len_e uc(t) - V0(t), -700)) of L interleaved lanes
-// (L = 1 or 8) for positions [lo, hi), t the edge's target: the exponent's operations are the
-// scalar ones in order, and Highway's exp is the one of ExpArray, so the bits equal an
-// exponent computed in scalar code and passed through ExpArray.
-void EdgeWeightsPass(int lanes, const int* offsets, const int* targets,
-                     const unsigned char* diagonal, const double* uc, const double* v0, double* g,
-                     int lo, int hi);
 
 }  // namespace rabrl

@@ -20,6 +20,7 @@ struct MotionGraph {
   std::vector<std::uint8_t> diagonal;  // edge -> 1 for a diagonal (length sqrt 2)
   std::vector<double> features;        // node-major phi: features[node * D + k]
   std::vector<double> distinct_rows;   // the distinct phi(s) of the nodes, row-major (D each)
+  std::vector<int> row_of_node;        // node -> its phi's index in distinct_rows
 
   int num_nodes() const { return static_cast<int>(cell_of_node.size()); }
   int num_edges() const { return static_cast<int>(targets.size()); }

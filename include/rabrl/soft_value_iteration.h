@@ -103,6 +103,9 @@ struct GoalOrder {
   std::vector<int> offsets;      // CSR over positions
   std::vector<int> targets;      // edge -> target position
   std::vector<std::uint8_t> diagonal;
+  // edge -> 2 x (the target's index in MotionGraph::distinct_rows) + diagonal: the move's cost
+  // per lane comes from a table by this kind, so that no per-edge cost is stored per vector.
+  std::vector<int> move_kind;
   std::vector<int> reverse;  // edge -> the reverse edge
   // Per position p: its edges are sorted by target position, and the first edge toward a
   // later position (t > p) is first_later[p]; every p > 0 has an earlier neighbour.
