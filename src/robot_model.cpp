@@ -284,12 +284,13 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   out.log_likelihood.assign(ws.size(), std::vector<double>(demos.size(), 0.0));
   if (expected_counts)
     out.expected_features.assign(ws.size(), std::vector<std::vector<double>>(demos.size()));
-  // Tasks: (goal, chunk of up to kBatchLanes distinct vectors), each one lane-batched solve.
-  // A batch runs until its slowest lane converges, so lanes that need similar numbers of sweeps
-  // should share a batch. The first goal's chunks follow the enumeration order; the sweeps each
-  // vector took there (they correlate 0.7-0.8 across goals on the 512^2 workload) order the
-  // vectors for the other goals. Every lane's result is its own single solve's, bit for bit,
-  // so the batching changes no output.
+  // Tasks: (goal, group of distinct vectors), each one lane-batched solve (SolveBatch), in
+  // which a lane takes the group's next vector as soon as its own has converged: `threads`
+  // groups per goal, so that every thread has one. The longest solves should start first, so
+  // that the group's end is not one slow vector alone in its lanes. The first goal's groups
+  // deal the vectors in enumeration order; the sweeps each vector took there (they correlate
+  // 0.7-0.8 across goals on the 512^2 workload) order and deal them for the other goals. Every
+  // lane's result is its own single solve's, bit for bit, so the grouping changes no output.
   const std::size_t lanes = SoftValueSolver::kBatchLanes;
   const long units = static_cast<long>(reps.size() * goals.size());
   std::vector<int> vector_sweeps(reps.size(), 0);
@@ -342,12 +343,10 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     }
   };
   auto chunks_of = [&](std::size_t gi, const std::vector<std::size_t>& order) {
-    std::vector<Task> tasks;
-    for (std::size_t first = 0; first < order.size(); first += lanes)
-      tasks.push_back(
-          {gi, std::vector<std::size_t>(order.begin() + static_cast<std::ptrdiff_t>(first),
-                                        order.begin() + static_cast<std::ptrdiff_t>(std::min(
-                                                            order.size(), first + lanes)))});
+    const std::size_t groups =
+        std::max<std::size_t>(1, std::min<std::size_t>(threads, (order.size() + lanes - 1) / lanes));
+    std::vector<Task> tasks(groups, Task{gi, {}});
+    for (std::size_t k = 0; k < order.size(); ++k) tasks[k % groups].vectors.push_back(order[k]);
     return tasks;
   };
   std::vector<std::size_t> order(reps.size());

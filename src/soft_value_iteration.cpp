@@ -199,12 +199,6 @@ namespace {
               ": the partition function is infinite (raise --base-cost)");
 }
 
-// The solver for up to L reward vectors toward one goal at once. Lane l of every per-position
-// and per-edge array holds vector l (index * L + l), so the inner loop runs over lanes with
-// unit stride and the compiler vectorizes it; L independent dependency chains hide the
-// latency of the in-place Gauss-Seidel update. Every lane does exactly the arithmetic of a
-// solve on its own (L = 1), in the same order, and stops being updated when it converges, so
-// batched and single results are bit for bit equal.
 // Gives v room for n doubles before anything is written to it. Large buffers are backed by
 // transparent huge pages where the kernel offers them (madvise mode): the solver touches tens of
 // MB once per solve, and 4 KB page faults cost a one-shot 512^2 solve ~15 ms on the project's VM.
@@ -322,6 +316,15 @@ void SplitExp(double x, double* m, std::int32_t* k) {
   *k = e - 1;
 }
 
+// The solver for reward vectors toward one goal, L (1 or 8) at a time in interleaved lanes.
+// Lane l of every per-position array holds one vector (index * L + l), so the kernel runs over
+// lanes with unit stride. With L = 8 and more vectors than lanes, a lane whose vector has
+// converged takes the next one (after its results are copied out) instead of idling until the
+// batch's slowest lane is done: the lanes' sweep counts differ by 1.3-1.4x in a batch. Every
+// lane does exactly the arithmetic of a solve on its own (L = 1), in the same order, counting
+// its own sweeps, so batched and single results are bit for bit equal. The alternating
+// schedule sweeps all lanes in one direction, so there a new set of vectors starts only when
+// every lane is free.
 template <int L>
 void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
                 const std::shared_ptr<const GoalOrder>& order_ptr,
@@ -333,102 +336,119 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   const int count = static_cast<int>(ws.size());
   const double b = options.base_cost;
   const std::size_t nl = static_cast<std::size_t>(n) * L;
+  const bool jacobi = options.schedule == SweepSchedule::kJacobi;
+  const bool refill = options.schedule != SweepSchedule::kAlternating;
+  const double ln2 = std::log(2.0);
+  // |J| stays below 2^28 so that J(p) - J(t) + E cannot overflow 32 bits: a cost-to-go of
+  // 1.8e8 nats, far beyond any map's.
+  constexpr double kMaxRef = 268435456.0;  // 2^28
+  for (int i = 0; i < count; ++i)
+    for (double x : *ws[i])
+      if (!std::isfinite(x))
+        throw Error("reward vector w = " + FormatWeights(graph.feature_names, *ws[i]) +
+                    " is not finite");
 
-  // Per lane: kappa, the cost of entering each position per unit length (kappa - r >= b), and
+  // Per vector: kappa, the cost of entering each position per unit length (kappa - r >= b), and
   // V0, one forward pass of the soft Bellman equation restricted to earlier neighbours, i.e.
   // the soft value over paths that approach the goal monotonically in the order. It bounds V
   // from above (fewer paths) and already carries most of the path entropy, so the sweeps start
   // close to the fixed point. Every position > 0 has an earlier neighbour (its Dijkstra parent).
-  // Unused lanes (count < L) repeat lane 0 and are never updated.
   // The reference is then rounded up to a multiple of ln 2, V0 = J ln 2 with J an integer
   // (u starts at exp(J ln 2 - V0) in [1, 2), so the first iterate is the same V), which makes
   //   g(p, e) = exp(V0(p) - len uc(t) - V0(t)) = exp(-len uc(t)) 2^(J(p) - J(t))
-  // a table entry per (lane, target row, move length) times a power of two: the sweep builds
+  // a table entry per (vector, target row, move length) times a power of two: the sweep builds
   // it on the fly from integers (SweepLanes) instead of streaming a stored g, 8 bytes per edge
   // and lane (100 MB per sweep for 8 lanes at 512^2), and a re-base is exact.
   // Per-thread buffers, reused across solves: fresh allocations cost more in page faults than
-  // the arithmetic.
+  // the arithmetic. staged_*: up to L vectors prepared together (V0's pass is vectorized over
+  // lanes), waiting for a free lane.
   struct Workspace {
-    LineVector<double> uc, v0, u, u_next, snapshot;
-    LineVector<std::int32_t> ref_exp;
+    LineVector<double> uc, v0, u, u_next, snapshot, staged_u;
+    LineVector<std::int32_t> ref_exp, staged_j;
   };
   thread_local Workspace ws_buf;
   LineVector<double>&uc = ws_buf.uc, &v0 = ws_buf.v0, &u = ws_buf.u, &u_next = ws_buf.u_next,
-  &snapshot = ws_buf.snapshot;
-  LineVector<std::int32_t>& ref_exp = ws_buf.ref_exp;
-  uc.resize(nl);
-  v0.assign(nl, 0.0);
-  for (int l = 0; l < count; ++l)
-    for (double x : *ws[l])
-      if (!std::isfinite(x))
-        throw Error("reward vector w = " + FormatWeights(graph.feature_names, *ws[l]) +
-                    " is not finite");
-  // Rewards per distinct feature row, with the arithmetic of MotionGraph::Rewards per node.
+  &snapshot = ws_buf.snapshot, &staged_u = ws_buf.staged_u;
+  LineVector<std::int32_t>&ref_exp = ws_buf.ref_exp, &staged_j = ws_buf.staged_j;
+
   const int D = graph.num_features;
   const int rows = D > 0 ? static_cast<int>(graph.distinct_rows.size()) / D : 1;
   const int kinds = 2 * std::max(rows, 1);
+  // The move-cost table (kind x lane) of the vectors in the lanes, and each vector's kappa.
   std::vector<double> factor_mant(static_cast<std::size_t>(kinds) * L);
   std::vector<std::int32_t> factor_exp(static_cast<std::size_t>(kinds) * L);
-  double kappa[L];
-  std::vector<double> r_row(rows), uc_row(rows);
-  for (int l = 0; l < L; ++l) {
-    const std::vector<double>& w = *ws[l < count ? l : 0];
+  std::vector<double> kappa(count);
+  std::vector<std::vector<double>> uc_rows(count);
+  // Rewards per distinct feature row, with the arithmetic of MotionGraph::Rewards per node.
+  auto costs_of = [&](int i) {
+    const std::vector<double>& w = *ws[i];
     if (static_cast<int>(w.size()) != D)
       throw Error("expected " + std::to_string(D) + " weights, got " + std::to_string(w.size()));
+    std::vector<double> r_row(rows);
     double r_max = -kInf;
     for (int k = 0; k < rows; ++k) {
       double s = 0.0;
-      for (int j = 0; j < D; ++j) s += w[j] * graph.distinct_rows[static_cast<std::size_t>(k) * D + j];
+      for (int j = 0; j < D; ++j)
+        s += w[j] * graph.distinct_rows[static_cast<std::size_t>(k) * D + j];
       r_row[k] = s;
       r_max = std::max(r_max, s);
     }
-    kappa[l] = KappaOf({r_max}, b);
-    for (int k = 0; k < rows; ++k) {
-      uc_row[k] = kappa[l] - r_row[k];
-      for (int diag = 0; diag < 2; ++diag)
-        SplitExp(-(diag ? kSqrt2 : 1.0) * uc_row[k], &factor_mant[(2 * k + diag) * L + l],
-                 &factor_exp[(2 * k + diag) * L + l]);
+    kappa[i] = KappaOf({r_max}, b);
+    uc_rows[i].resize(rows);
+    for (int k = 0; k < rows; ++k) uc_rows[i][k] = kappa[i] - r_row[k];
+  };
+  // V0 of up to L vectors (batch[k] in lane k; lanes past the batch repeat its first vector),
+  // as J and u into (j_out, u_out), L interleaved lanes.
+  auto prepare = [&](const std::vector<int>& batch, std::int32_t* j_out, double* u_out) {
+    uc.resize(nl);
+    v0.assign(nl, 0.0);
+    for (int l = 0; l < L; ++l) {
+      const int i = batch[l < static_cast<int>(batch.size()) ? l : 0];
+      const std::vector<double>& ucr = uc_rows[i];
+      for (int p = 0; p < n; ++p) uc[p * L + l] = ucr[graph.row_of_node[o.node_of_pos[p]]];
     }
-    for (int p = 0; p < n; ++p) uc[p * L + l] = uc_row[graph.row_of_node[o.node_of_pos[p]]];
-  }
-  MonotonePass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(), n);
+    MonotonePass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(),
+                 n);
+    for (std::size_t x = 0; x < nl; ++x) {
+      const double j = std::ceil(v0[x] / ln2);
+      if (!(std::abs(j) < kMaxRef)) {
+        const int l = static_cast<int>(x % L);
+        throw Error("soft value iteration: the cost-to-go of w = " +
+                    FormatWeights(graph.feature_names,
+                                  *ws[batch[l < static_cast<int>(batch.size()) ? l : 0]]) +
+                    " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread");
+      }
+      j_out[x] = static_cast<std::int32_t>(j);
+      u_out[x] = j * ln2 - v0[x];
+    }
+    ExpArray(u_out, u_out, nl);
+  };
   // Threads (options.threads) split the positions into contiguous ranges of equal size, each of
   // at least 16384 (below that the per-sweep synchronisation costs more than it saves: 128^2
   // took 0.011 s on 2 threads against 0.006 s on 1).
   const int threads = std::max(1, std::min(options.threads, (n - 1) / 16384));
-  // J = ceil(V0 / ln 2), u = exp(J ln 2 - V0). |J| stays below 2^28 so that J(p) - J(t) + E
-  // cannot overflow 32 bits: a cost-to-go of 1.8e8 nats, far beyond any map's.
-  constexpr double kMaxRef = 268435456.0;  // 2^28
-  const double ln2 = std::log(2.0);
-  u.resize(nl);
-  ref_exp.resize(nl);
-  for (std::size_t i = 0; i < nl; ++i) {
-    const double j = std::ceil(v0[i] / ln2);
-    if (!(std::abs(j) < kMaxRef)) {
-      const int l = static_cast<int>(i % L);
-      throw Error("soft value iteration: the cost-to-go of w = " +
-                  FormatWeights(graph.feature_names, *ws[l < count ? l : 0]) +
-                  " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread");
-    }
-    ref_exp[i] = static_cast<std::int32_t>(j);
-    u[i] = j * ln2 - v0[i];
-  }
-  ExpArray(u.data(), u.data(), nl);
+  std::vector<int> bounds(threads + 1);
+  for (int k = 0; k <= threads; ++k)
+    bounds[k] = 1 + static_cast<int>((static_cast<long>(n - 1) * k) / threads);
+  std::vector<double> thread_stats(4 * L * threads);
+  const int nt = targets ? static_cast<int>(targets->size()) : 0;
+  std::vector<double> target_old(static_cast<std::size_t>(nt) * L);
 
-  const bool jacobi = options.schedule == SweepSchedule::kJacobi;
-  if (jacobi) u_next = u;
+  // Per lane: its vector (-1: free), its sweeps, its summary and its stopping-rule state. The
+  // scale of the over-relaxation f (SweepRange), the smallest residual so far and the sweeps
+  // since it last halved: the relaxed sweep is not guaranteed to contract, and on some maps a
+  // mode that flips sign each sweep holds the residual near 1e-6 (drywatergulch: 210 sweeps
+  // against 129 for plain Gauss-Seidel). A lane whose residual has not halved in 15 sweeps has
+  // its scale cut to 0.7x, and below 0.2 to 0 (plain Gauss-Seidel, which contracts). 15: on
+  // drywatergulch 87 and 75 sweeps (10: 85 and 70; never: 131 and 144), on London 61 (10: 112,
+  // a natural plateau cut); the 512^2 posterior workload is the same for 10-20.
+  int vec[L], sweeps[L], stalled[L], since_best[L];
   SolveSummary sum[L];
-  double r1[L], r2[L], active[L];
-  // Per lane: the scale of the over-relaxation f (SweepRange), the smallest residual so far and
-  // the sweeps since it last halved. The relaxed sweep is not guaranteed to contract: on some
-  // maps a mode that flips sign each sweep holds the residual near 1e-6 (drywatergulch: 210
-  // sweeps against 129 for plain Gauss-Seidel). A lane whose residual has not halved in 15
-  // sweeps has its scale cut to 0.7x, and below 0.2 to 0 (plain Gauss-Seidel, which contracts).
-  // 15: on drywatergulch 87 and 75 sweeps (10: 85 and 70; never: 131 and 144), on London 61
-  // (10: 112, a natural plateau cut); the 512^2 posterior workload is the same for 10-20.
-  double relax_scale[L], best_res[L];
-  int stalled[L], since_best[L];
-  for (int l = 0; l < L; ++l) {
+  double r1[L], r2[L], active[L], relax_scale[L], best_res[L];
+  auto start_lane = [&](int l, int i) {
+    vec[l] = i;
+    sweeps[l] = 0;
+    sum[l] = SolveSummary{};
     sum[l].row_sum_bound = 4.0 * std::exp(-b) + 4.0 * std::exp(-kSqrt2 * b);
     r1[l] = r2[l] = kInf;
     relax_scale[l] = !jacobi && options.adaptive_relaxation ? 1.0 : 0.0;
@@ -436,26 +456,91 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     best_res[l] = kInf;
     since_best[l] = 0;
     stalled[l] = 0;
-    active[l] = l < count ? 1.0 : 0.0;
+    active[l] = 1.0;
+    for (int k = 0; k < rows; ++k)
+      for (int diag = 0; diag < 2; ++diag)
+        SplitExp(-(diag ? kSqrt2 : 1.0) * uc_rows[i][k], &factor_mant[(2 * k + diag) * L + l],
+                 &factor_exp[(2 * k + diag) * L + l]);
+  };
+  // The results of the vector in lane l.
+  auto finish_lane = [&](int l) {
+    SoftValues& out = *outs[vec[l]];
+    out.order = order_ptr;
+    out.weights = *ws[vec[l]];
+    out.kappa = kappa[vec[l]];
+    out.summary = sum[l];
+    // A solve that stopped at its target cells has no valid policy: it returns V only.
+    const bool values_only = sum[l].targets_only;
+    out.reference.resize(n);
+    out.scale.resize(n);
+    for (int p = 0; p < n; ++p) {
+      out.reference[p] = ref_exp[p * L + l] * ln2;
+      out.scale[p] = u[p * L + l];
+    }
+    // The move weights, for the policy: the sweep's g bit for bit (ldexp is exact here); the
+    // goal's row is absorbing (weight 0).
+    out.edge_weight.clear();
+    out.policy_norm.clear();
+    if (values_only) return;
+    out.edge_weight.assign(m, 0.0);
+    for (int p = 1; p < n; ++p) {
+      const std::int32_t jp = ref_exp[p * L + l];
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+        const std::size_t k = static_cast<std::size_t>(o.move_kind[e]) * L + l;
+        const std::int32_t x = factor_exp[k] + jp - ref_exp[o.targets[e] * L + l];
+        out.edge_weight[e] =
+            std::ldexp(factor_mant[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
+      }
+    }
+    auto& norm = out.policy_norm;
+    Reserve(norm, n);
+    norm.assign(n, 1.0);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+    for (int p = 1; p < n; ++p) {
+      double z = 0.0;
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)
+        z += out.edge_weight[e] * out.scale[o.targets[e]];
+      norm[p] = z;
+    }
+  };
+
+  // The first L vectors go straight into the lanes; the rest are staged L at a time.
+  for (int i = 0; i < count; ++i) costs_of(i);
+  int next = 0;
+  {
+    std::vector<int> first;
+    while (next < count && next < L) first.push_back(next++);
+    u.resize(nl);
+    ref_exp.resize(nl);
+    prepare(first, ref_exp.data(), u.data());
+    for (int l = 0; l < L; ++l) {
+      if (l < static_cast<int>(first.size())) {
+        start_lane(l, first[l]);
+      } else {
+        start_lane(l, first[0]);  // a copy of lane 0 that is never updated
+        vec[l] = -1;
+        active[l] = 0.0;
+      }
+    }
   }
-  int remaining = count;
-  std::vector<int> bounds(threads + 1);
-  for (int k = 0; k <= threads; ++k)
-    bounds[k] = 1 + static_cast<int>((static_cast<long>(n - 1) * k) / threads);
-  // The goal (position 0) is in no range: its u = 1 is read from the snapshot.
-  std::vector<double> thread_stats(4 * L * threads);
-  snapshot.assign(threads > 1 && !jacobi ? nl : 0, 1.0);
-  const int nt = targets ? static_cast<int>(targets->size()) : 0;
-  std::vector<double> target_old(static_cast<std::size_t>(nt) * L);
-  for (int sweep = 1; sweep <= options.max_sweeps && remaining > 0; ++sweep) {
+  std::vector<int> staged;  // vectors in staged_u / staged_j, by lane there
+  std::size_t staged_taken = 0;
+  if (jacobi) u_next = u;
+  if (threads > 1 && !jacobi) snapshot.assign(nl, 1.0);  // the goal's u = 1 is read from here
+  int running = next;
+  while (running > 0) {
     for (int k = 0; k < nt; ++k)
       for (int l = 0; l < L; ++l) target_old[k * L + l] = u[(*targets)[k] * L + l];
     // Per lane (SweepRange): the largest rise and fall of u relative to its old value, the
     // largest u, and whether some u was NaN.
     double stats[4 * L];
     for (double& v : stats) v = 0.0;
+    // Only the alternating schedule looks at the parity, and there all lanes started together.
+    int lane_sweep = 0;
+    for (int l = 0; l < L; ++l)
+      if (active[l] != 0.0) lane_sweep = sweeps[l] + 1;
     const bool backward =
-        !jacobi && options.schedule == SweepSchedule::kAlternating && sweep % 2 == 0;
+        !jacobi && options.schedule == SweepSchedule::kAlternating && lane_sweep % 2 == 0;
     const double* relax = !jacobi && options.adaptive_relaxation ? relax_scale : nullptr;
     if (jacobi) {
       for (int l = 0; l < L; ++l) u_next[l] = 1.0;
@@ -464,7 +549,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     const double* src = u.data();
     double* dst = jacobi ? u_next.data() : u.data();
     if (threads == 1) {
-      SweepRange<L, false>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(), active, 1, n, backward, relax, src, src, dst, stats);
+      SweepRange<L, false>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(), active, 1, n,
+                           backward, relax, src, src, dst, stats);
     } else {
       // Each thread sweeps its own range of positions in place and reads the other ranges
       // from a copy taken at the start of the sweep: race-free, and the same bits whatever
@@ -516,12 +602,15 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         target_v[l] = std::min(target_v[l], std::abs(ref_exp[t * L + l] * ln2 - std::log(z)));
       }
     }
-    for (int l = 0; l < count; ++l) {
+    bool freed = false;
+    for (int l = 0; l < L; ++l) {
       if (active[l] == 0.0) continue;
+      const std::vector<double>& w = *ws[vec[l]];
       SolveSummary& sl = sum[l];
+      const int sweep = ++sweeps[l];
       sl.sweeps = sweep;
       sl.residual = res[l];
-      if (!std::isfinite(res[l]) || !std::isfinite(umax[l])) ThrowDiverged(graph, *ws[l], b, "");
+      if (!std::isfinite(res[l]) || !std::isfinite(umax[l])) ThrowDiverged(graph, w, b, "");
       bool done = false;
       if (res[l] == 0.0) {
         sl.error_bound = 0.0;
@@ -548,17 +637,25 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         }
         stalled[l] = (q >= 0.9999) ? stalled[l] + 1 : 0;
         if (!done && stalled[l] >= 30 && res[l] > 1e-3)
-          ThrowDiverged(graph, *ws[l], b,
+          ThrowDiverged(graph, w, b,
                         " (residual " + std::to_string(res[l]) + " nats not shrinking after " +
                             std::to_string(sweep) + " sweeps)");
       }
       if (done) {
         sl.converged = true;
         if (!sl.targets_only) sl.target_error_bound = sl.error_bound;
+        finish_lane(l);
         active[l] = 0.0;
-        --remaining;
+        vec[l] = -1;
+        --running;
+        freed = true;
         continue;
       }
+      if (sweep >= options.max_sweeps)
+        throw Error("soft value iteration did not converge for w = " +
+                    FormatWeights(graph.feature_names, w) + " in " +
+                    std::to_string(options.max_sweeps) + " sweeps (residual " +
+                    std::to_string(res[l]) + " nats); raise --base-cost");
       r2[l] = r1[l];
       r1[l] = res[l];
       if (res[l] < 0.5 * best_res[l]) {
@@ -579,61 +676,34 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
           const double f = std::frexp(u[p * L + l], &e);
           u[p * L + l] = 2.0 * f;
           ref_exp[p * L + l] -= e - 1;
-          if (!(std::abs(ref_exp[p * L + l]) < kMaxRef)) ThrowDiverged(graph, *ws[l], b, "");
+          if (!(std::abs(ref_exp[p * L + l]) < kMaxRef)) ThrowDiverged(graph, w, b, "");
         }
-        if (jacobi)
-          for (int p = 1; p < n; ++p) u_next[p * L + l] = u[p * L + l];
         ++sl.rebases;
       }
     }
-  }
-  for (int l = 0; l < count; ++l)
-    if (!sum[l].converged)
-      throw Error("soft value iteration did not converge for w = " +
-                  FormatWeights(graph.feature_names, *ws[l]) + " in " +
-                  std::to_string(options.max_sweeps) + " sweeps (residual " +
-                  std::to_string(sum[l].residual) + " nats); raise --base-cost");
-
-  for (int l = 0; l < count; ++l) {
-    SoftValues& out = *outs[l];
-    out.order = order_ptr;
-    out.weights = *ws[l];
-    out.kappa = kappa[l];
-    out.summary = sum[l];
-    // A solve that stopped at its target cells has no valid policy: it returns V only.
-    const bool values_only = sum[l].targets_only;
-    out.reference.resize(n);
-    for (int p = 0; p < n; ++p) out.reference[p] = ref_exp[p * L + l] * ln2;
-    out.scale.resize(n);
-    for (int p = 0; p < n; ++p) out.scale[p] = u[p * L + l];
-    // The move weights, for the policy: the sweep's g bit for bit (ldexp is exact here); the
-    // goal's row is absorbing (weight 0).
-    out.edge_weight.clear();
-    if (!values_only) {
-      out.edge_weight.assign(m, 0.0);
-      for (int p = 1; p < n; ++p) {
-        const std::int32_t jp = ref_exp[p * L + l];
-        for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-          const std::size_t k = static_cast<std::size_t>(o.move_kind[e]) * L + l;
-          const std::int32_t x = factor_exp[k] + jp - ref_exp[o.targets[e] * L + l];
-          out.edge_weight[e] =
-              std::ldexp(factor_mant[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
-        }
+    // Free lanes take the next vectors: at once (forward, Jacobi), or once all are free.
+    const bool pending = next < count || staged_taken < staged.size();
+    if (!freed || !pending || (!refill && running > 0)) continue;
+    std::vector<int> lanes;
+    for (int l = 0; l < L; ++l)
+      if (vec[l] < 0) lanes.push_back(l);
+    for (int l : lanes) {
+      if (next >= count && staged_taken >= staged.size()) break;
+      if (staged_taken >= staged.size()) {
+        staged.clear();
+        staged_taken = 0;
+        while (next < count && static_cast<int>(staged.size()) < L) staged.push_back(next++);
+        staged_u.resize(nl);
+        staged_j.resize(nl);
+        prepare(staged, staged_j.data(), staged_u.data());
       }
-    }
-    if (values_only) {
-      out.policy_norm.clear();
-      continue;
-    }
-    auto& norm = out.policy_norm;
-    Reserve(norm, n);
-    norm.assign(n, 1.0);
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-    for (int p = 1; p < n; ++p) {
-      double z = 0.0;
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)
-        z += out.edge_weight[e] * out.scale[o.targets[e]];
-      norm[p] = z;
+      const int s = static_cast<int>(staged_taken++);
+      for (std::size_t p = 0; p < static_cast<std::size_t>(n); ++p) {
+        u[p * L + l] = staged_u[p * L + s];
+        ref_exp[p * L + l] = staged_j[p * L + s];
+      }
+      start_lane(l, staged[s]);
+      ++running;
     }
   }
 }
@@ -651,19 +721,16 @@ void SoftValueSolver::SolveBatch(const std::shared_ptr<const GoalOrder>& order,
                                  std::vector<SoftValues>* out,
                                  const std::vector<int>* target_positions) const {
   out->resize(weights.size());
-  for (std::size_t first = 0; first < weights.size(); first += kBatchLanes) {
-    const std::size_t count = std::min<std::size_t>(kBatchLanes, weights.size() - first);
-    std::vector<const std::vector<double>*> ws;
-    std::vector<SoftValues*> outs;
-    for (std::size_t k = 0; k < count; ++k) {
-      ws.push_back(&weights[first + k]);
-      outs.push_back(&(*out)[first + k]);
-    }
-    if (count == 1)
-      SolveLanes<1>(graph_, options_, order, ws, outs.data(), target_positions);
-    else
-      SolveLanes<kBatchLanes>(graph_, options_, order, ws, outs.data(), target_positions);
+  std::vector<const std::vector<double>*> ws;
+  std::vector<SoftValues*> outs;
+  for (std::size_t k = 0; k < weights.size(); ++k) {
+    ws.push_back(&weights[k]);
+    outs.push_back(&(*out)[k]);
   }
+  if (weights.size() == 1)
+    SolveLanes<1>(graph_, options_, order, ws, outs.data(), target_positions);
+  else if (!weights.empty())
+    SolveLanes<kBatchLanes>(graph_, options_, order, ws, outs.data(), target_positions);
 }
 
 }  // namespace rabrl
