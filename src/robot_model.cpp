@@ -145,12 +145,16 @@ double RobotModel::PathCost(const std::vector<double>& w, double kappa,
 double RobotModel::LogLikelihood(const SoftValues& sv, const Demonstration& demo) const {
   if (graph_.cell_of_node[sv.order->goal_node] != demo.goal())
     throw Error("LogLikelihood: solution is for another goal");
+  return LogLikelihood(sv.weights, sv.kappa, sv.ValueAtNode(node(demo.start())), demo);
+}
+
+double RobotModel::LogLikelihood(const std::vector<double>& w, double kappa, double v_start,
+                                 const Demonstration& demo) const {
   if (!IsValidPath(map_, demo.cells))
     throw Error("demonstration '" + demo.name + "' is not a valid 8-connected path");
-  const double v = sv.ValueAtNode(node(demo.start()));
-  if (!std::isfinite(v))
+  if (!std::isfinite(v_start))
     throw Error("demonstration '" + demo.name + "': goal unreachable from its start");
-  return -PathCost(sv.weights, sv.kappa, demo.cells) + v;
+  return -PathCost(w, kappa, demo.cells) + v_start;
 }
 
 DemoEvaluation RobotModel::Evaluate(const std::vector<double>& w, const Demonstration& demo) const {
@@ -228,12 +232,13 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   // everywhere, hence full solves (no targets).
   if (threads <= 0) threads = omp_get_max_threads();
   std::vector<std::shared_ptr<const GoalOrder>> orders(goals.size());
-  std::vector<std::vector<int>> starts(goals.size());
+  std::vector<std::vector<int>> starts(goals.size()), start_index(goals.size());
   auto build_order = [&](std::size_t gi) {
     orders[gi] = model.Order(goals[gi]);
     if (!expected_counts)
       for (int j : by_goal[gi]) {
         const int p = orders[gi]->pos_of_node[model.node(demos[j].start())];
+        start_index[gi].push_back(p >= 0 ? static_cast<int>(starts[gi].size()) : -1);
         if (p >= 0) starts[gi].push_back(p);
       }
   };
@@ -303,6 +308,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
 #pragma omp parallel num_threads(threads)
     {
       std::vector<SoftValues> svs;
+      std::vector<TargetValues> tvs;
       std::vector<std::vector<double>> chunk_ws;
 #pragma omp for schedule(dynamic, 1)
       for (std::size_t t = 0; t < tasks.size(); ++t) {
@@ -320,18 +326,31 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
           chunk_ws.clear();
           for (std::size_t k : chunk) chunk_ws.push_back(ws[reps[k]]);
           const std::vector<int>& targets = starts[gi];
-          model.solver().SolveBatch(orders[gi], chunk_ws, &svs,
-                                    targets.empty() ? nullptr : &targets);
+          // The likelihood needs V at the starts only; expected counts need full solves.
+          const bool at_targets = !expected_counts && !targets.empty();
+          if (at_targets)
+            model.solver().SolveBatchAtTargets(orders[gi], chunk_ws, targets, &tvs);
+          else
+            model.solver().SolveBatch(orders[gi], chunk_ws, &svs,
+                                      targets.empty() ? nullptr : &targets);
           for (std::size_t c = 0; c < chunk.size(); ++c) {
             const std::size_t i = reps[chunk[c]];
-            const SoftValues& sv = svs[c];
-            sweeps += sv.summary.sweeps;
-            if (gi == 0) vector_sweeps[chunk[c]] = sv.summary.sweeps;
-            for (int j : by_goal[gi]) {
-              out.log_likelihood[i][j] = model.LogLikelihood(sv, demos[j]);
+            const SolveSummary& summary = at_targets ? tvs[c].summary : svs[c].summary;
+            sweeps += summary.sweeps;
+            if (gi == 0) vector_sweeps[chunk[c]] = summary.sweeps;
+            for (std::size_t k = 0; k < by_goal[gi].size(); ++k) {
+              const int j = by_goal[gi][k];
+              if (!at_targets) {
+                out.log_likelihood[i][j] = model.LogLikelihood(svs[c], demos[j]);
+              } else {
+                const int s = start_index[gi][k];
+                out.log_likelihood[i][j] = model.LogLikelihood(
+                    tvs[c].weights, tvs[c].kappa,
+                    s >= 0 ? tvs[c].values[s] : std::numeric_limits<double>::infinity(), demos[j]);
+              }
               if (expected_counts)
                 out.expected_features[i][j] =
-                    model.ExpectedVisits(sv, demos[j].start()).expected_features;
+                    model.ExpectedVisits(svs[c], demos[j].start()).expected_features;
             }
           }
         } catch (const std::exception& e) {

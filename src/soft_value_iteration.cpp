@@ -329,7 +329,7 @@ template <int L>
 void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
                 const std::shared_ptr<const GoalOrder>& order_ptr,
                 const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs,
-                const std::vector<int>* targets) {
+                const std::vector<int>* targets, TargetValues* target_outs = nullptr) {
   const GoalOrder& o = *order_ptr;
   const int n = o.size();
   const int m = static_cast<int>(o.targets.size());
@@ -464,6 +464,18 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   };
   // The results of the vector in lane l.
   auto finish_lane = [&](int l) {
+    if (target_outs) {
+      TargetValues& out = target_outs[vec[l]];
+      out.weights = *ws[vec[l]];
+      out.kappa = kappa[vec[l]];
+      out.summary = sum[l];
+      out.values.resize(nt);
+      for (int k = 0; k < nt; ++k) {
+        const int t = (*targets)[k];
+        out.values[k] = ref_exp[t * L + l] * ln2 - std::log(u[t * L + l]);  // SoftValues::value
+      }
+      return;
+    }
     SoftValues& out = *outs[vec[l]];
     out.order = order_ptr;
     out.weights = *ws[vec[l]];
@@ -731,6 +743,19 @@ void SoftValueSolver::SolveBatch(const std::shared_ptr<const GoalOrder>& order,
     SolveLanes<1>(graph_, options_, order, ws, outs.data(), target_positions);
   else if (!weights.empty())
     SolveLanes<kBatchLanes>(graph_, options_, order, ws, outs.data(), target_positions);
+}
+
+void SoftValueSolver::SolveBatchAtTargets(const std::shared_ptr<const GoalOrder>& order,
+                                          const std::vector<std::vector<double>>& weights,
+                                          const std::vector<int>& target_positions,
+                                          std::vector<TargetValues>* out) const {
+  out->resize(weights.size());
+  std::vector<const std::vector<double>*> ws;
+  for (const auto& w : weights) ws.push_back(&w);
+  if (weights.size() == 1)
+    SolveLanes<1>(graph_, options_, order, ws, nullptr, &target_positions, out->data());
+  else if (!weights.empty())
+    SolveLanes<kBatchLanes>(graph_, options_, order, ws, nullptr, &target_positions, out->data());
 }
 
 }  // namespace rabrl

@@ -65,6 +65,9 @@ class RobotModel {
   DemoEvaluation Evaluate(const SoftValues& values, const Demonstration& demo) const;
   // log P(xi | w) from a solution toward the demonstration's goal (no visitation needed).
   double LogLikelihood(const SoftValues& values, const Demonstration& demo) const;
+  // The same from V at the demonstration's start, toward its goal, for w (kappa_w known).
+  double LogLikelihood(const std::vector<double>& w, double kappa, double v_start,
+                       const Demonstration& demo) const;
   // A path sampled from pi_w, start cell to the goal of `values`.
   std::vector<int> SamplePath(const SoftValues& values, int start_cell, Rng& rng) const;
 

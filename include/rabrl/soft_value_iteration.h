@@ -133,6 +133,14 @@ struct SoftValues {
   }
 };
 
+// V of one reward vector at given positions only (SoftValueSolver::SolveBatchAtTargets).
+struct TargetValues {
+  std::vector<double> weights;
+  double kappa = 0.0;
+  std::vector<double> values;  // V at each target position, in the order given
+  SolveSummary summary;
+};
+
 class SoftValueSolver {
  public:
   SoftValueSolver(const MotionGraph& graph, SolverOptions options);
@@ -154,6 +162,13 @@ class SoftValueSolver {
   void SolveBatch(const std::shared_ptr<const GoalOrder>& order,
                   const std::vector<std::vector<double>>& weights, std::vector<SoftValues>* out,
                   const std::vector<int>* target_positions = nullptr) const;
+  // V at target_positions only, for many vectors: what the likelihood of demonstrations needs,
+  // without the per-position arrays of a SoftValues (at 512^2, 3.4 MB per vector to allocate
+  // and fill). (*out)[i].values[k] is bit for bit SolveBatch's value(target_positions[k]).
+  void SolveBatchAtTargets(const std::shared_ptr<const GoalOrder>& order,
+                           const std::vector<std::vector<double>>& weights,
+                           const std::vector<int>& target_positions,
+                           std::vector<TargetValues>* out) const;
 
  private:
   const MotionGraph& graph_;
