@@ -116,9 +116,6 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   open.push({0.0, goal_node});
   order->pos_of_node.assign(g.num_nodes(), -1);
   order->node_of_pos.reserve(g.num_nodes());  // growing these cost ~12% of this function
-  order->targets.reserve(g.targets.size());
-  order->diagonal.reserve(g.targets.size());
-  order->move_kind.reserve(g.targets.size());
   while (!open.empty()) {
     const auto [d, n] = open.top();
     open.pop();
@@ -134,33 +131,50 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
       }
     }
   }
+  // CSR over positions, each position's moves sorted by target position (insertion sort of
+  // at most 8; std::sort and push_back took ~45 ms of this at 512^2).
   const int n = order->size();
-  order->offsets.reserve(n + 1);
-  order->offsets.push_back(0);
+  const std::size_t m_max = g.targets.size();
+  order->offsets.resize(n + 1);
   order->first_later.resize(n);
-  std::vector<std::pair<int, int>> edges;  // (target position, edge)
+  order->targets.resize(m_max);
+  order->diagonal.resize(m_max);
+  order->move_kind.resize(m_max);
+  int k = 0;
   for (int p = 0; p < n; ++p) {
     const int node = order->node_of_pos[p];
-    edges.clear();
-    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e)
-      edges.push_back({order->pos_of_node[g.targets[e]], e});
-    std::sort(edges.begin(), edges.end());
-    order->first_later[p] = static_cast<int>(order->targets.size());
-    for (const auto& [t, e] : edges) {
-      if (t < p) ++order->first_later[p];
-      order->targets.push_back(t);
-      order->diagonal.push_back(g.diagonal[e]);
-      order->move_kind.push_back(2 * g.row_of_node[g.targets[e]] + g.diagonal[e]);
+    int t_of[8], e_of[8], c = 0;
+    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e) {
+      const int t = order->pos_of_node[g.targets[e]];
+      int j = c++;
+      for (; j > 0 && t_of[j - 1] > t; --j) {
+        t_of[j] = t_of[j - 1];
+        e_of[j] = e_of[j - 1];
+      }
+      t_of[j] = t;
+      e_of[j] = e;
     }
-    order->offsets.push_back(static_cast<int>(order->targets.size()));
+    order->offsets[p] = k;
+    order->first_later[p] = k;
+    for (int j = 0; j < c; ++j, ++k) {
+      const int e = e_of[j];
+      if (t_of[j] < p) ++order->first_later[p];
+      order->targets[k] = t_of[j];
+      order->diagonal[k] = g.diagonal[e];
+      order->move_kind[k] = 2 * g.row_of_node[g.targets[e]] + g.diagonal[e];
+    }
   }
-  order->reverse.assign(order->targets.size(), -1);
+  order->offsets[n] = k;
+  order->targets.resize(k);
+  order->diagonal.resize(k);
+  order->move_kind.resize(k);
+  // Reverse edges in one pass: moves are symmetric and each position's moves are sorted by
+  // target, so visiting p in increasing order meets t's moves back to p in t's own order.
+  order->reverse.assign(k, -1);
+  std::vector<int> cursor(order->offsets.begin(), order->offsets.end() - 1);
   for (int p = 0; p < n; ++p)
-    for (int e = order->offsets[p]; e < order->offsets[p + 1]; ++e) {
-      const int t = order->targets[e];
-      for (int f = order->offsets[t]; f < order->offsets[t + 1]; ++f)
-        if (order->targets[f] == p) order->reverse[e] = f;
-    }
+    for (int e = order->offsets[p]; e < order->offsets[p + 1]; ++e)
+      order->reverse[e] = cursor[order->targets[e]]++;
   return order;
 }
 

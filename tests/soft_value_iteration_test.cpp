@@ -508,4 +508,82 @@ TEST(SoftValueIteration, ANonFiniteWeightIsRefusedNotSolved) {
   }
 }
 
+TEST(SoftValueIteration, GoalOrderIsADistanceOrderWithSortedMovesAndTheirReverses) {
+  // Against the motion graph: every move of a node appears once at its position, sorted by
+  // target position, first_later splits earlier from later targets, reverse[e] is the move
+  // back, and the kind names the target's feature row and the move's length.
+  const FeatureMap m = RandomMap(37, 23, 0.2, 11);
+  const RobotModel model(m, SolverOptions{});
+  const MotionGraph& g = model.graph();
+  const auto order = model.Order(m.index(0, 0));
+  const GoalOrder& o = *order;
+  ASSERT_EQ(o.node_of_pos[0], o.goal_node);
+  for (int p = 0; p < o.size(); ++p) {
+    const int node = o.node_of_pos[p];
+    ASSERT_EQ(o.pos_of_node[node], p);
+    std::set<int> expected, seen;
+    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e)
+      expected.insert(o.pos_of_node[g.targets[e]]);
+    int earlier = 0;
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+      const int t = o.targets[e];
+      seen.insert(t);
+      if (e > o.offsets[p]) {
+        EXPECT_LT(o.targets[e - 1], t);
+      }
+      earlier += t < p;
+      ASSERT_GE(o.reverse[e], o.offsets[t]);
+      ASSERT_LT(o.reverse[e], o.offsets[t + 1]);
+      EXPECT_EQ(o.targets[o.reverse[e]], p);
+      EXPECT_EQ(o.reverse[o.reverse[e]], e);
+      const Cell a = m.cell(g.cell_of_node[node]), c = m.cell(g.cell_of_node[o.node_of_pos[t]]);
+      const int diagonal = a.col != c.col && a.row != c.row;
+      EXPECT_EQ(o.diagonal[e], diagonal);
+      EXPECT_EQ(o.move_kind[e], 2 * g.row_of_node[o.node_of_pos[t]] + diagonal);
+    }
+    EXPECT_EQ(seen, expected) << p;
+    EXPECT_EQ(o.first_later[p], o.offsets[p] + earlier);
+    if (p > 0) {
+      EXPECT_GT(earlier, 0) << p;  // its Dijkstra parent
+    }
+  }
+  // The rows: row_of_node names a distinct row equal to the node's features.
+  const int D = g.num_features;
+  for (int node = 0; node < g.num_nodes(); ++node)
+    for (int k = 0; k < D; ++k)
+      EXPECT_EQ(g.distinct_rows[static_cast<std::size_t>(g.row_of_node[node]) * D + k],
+                g.features[static_cast<std::size_t>(node) * D + k]);
+}
+
+TEST(SoftValueIteration, ValuesAtTargetsEqualTheBatchSolvesBitForBit) {
+  // 19 vectors: lanes refill twice. V at the targets, kappa and the summary must be what
+  // SolveBatch (and so Solve) gives for the same targets.
+  const FeatureMap m = RandomMap(60, 50, 0.15, 8);
+  const RobotModel model(m, SolverOptions{});
+  const auto order = model.Order(0);
+  std::vector<std::vector<double>> ws;
+  Rng rng(4);
+  while (ws.size() < 19)
+    ws.push_back({-2 + 3 * rng.uniform(), -2 + 3 * rng.uniform(), -2 + 3 * rng.uniform()});
+  std::vector<int> targets = {order->size() - 1, order->size() / 2, 7, order->size() / 2};
+  std::vector<SoftValues> batch;
+  std::vector<TargetValues> at;
+  model.solver().SolveBatch(order, ws, &batch, &targets);
+  model.solver().SolveBatchAtTargets(order, ws, targets, &at);
+  ASSERT_EQ(at.size(), ws.size());
+  for (std::size_t i = 0; i < ws.size(); ++i) {
+    EXPECT_EQ(at[i].weights, ws[i]);
+    EXPECT_EQ(at[i].kappa, batch[i].kappa);
+    EXPECT_EQ(at[i].summary.sweeps, batch[i].summary.sweeps);
+    EXPECT_EQ(at[i].summary.targets_only, batch[i].summary.targets_only);
+    ASSERT_EQ(at[i].values.size(), targets.size());
+    for (std::size_t k = 0; k < targets.size(); ++k)
+      EXPECT_EQ(at[i].values[k], batch[i].value(targets[k])) << i << " " << k;
+  }
+  // One vector alone takes the 1-lane path: the same bits.
+  std::vector<TargetValues> one;
+  model.solver().SolveBatchAtTargets(order, {ws[5]}, targets, &one);
+  EXPECT_EQ(one[0].values, at[5].values);
+}
+
 }  // namespace rabrl
