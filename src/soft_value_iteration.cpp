@@ -23,6 +23,59 @@ namespace rabrl {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 const double kSqrt2 = std::sqrt(2.0);
+
+// Gives v room for n doubles before anything is written to it. Large buffers are backed by
+// transparent huge pages where the kernel offers them (madvise mode): the solver touches tens of
+// MB once per solve, and 4 KB page faults cost a one-shot 512^2 solve ~15 ms on the project's VM.
+void AdviseHuge(void* data, std::size_t bytes) {
+#ifdef __linux__
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1), hi = (begin + bytes) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // a hint only
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
+template <class T>
+void Reserve(std::vector<T>& v, std::size_t n) {
+  if (v.capacity() >= n) return;
+  std::vector<T> fresh;
+  fresh.reserve(n);
+  AdviseHuge(fresh.data(), n * sizeof(T));
+  v.swap(fresh);
+}
+
+// The solver's per-lane arrays start on a cache line: a lane group (8 doubles, 64 bytes) then
+// never straddles two lines. malloc's 16-byte alignment split every load and store of the
+// sweep in two (measured: ... ).
+template <class T>
+struct LineAllocator {
+  using value_type = T;
+  LineAllocator() = default;
+  template <class U>
+  LineAllocator(const LineAllocator<U>&) {}
+  T* allocate(std::size_t n) {
+    const std::size_t bytes = (n * sizeof(T) + 63) / 64 * 64;
+    void* p = std::aligned_alloc(64, bytes);
+    if (!p) throw std::bad_alloc();
+    AdviseHuge(p, bytes);
+    return static_cast<T*>(p);
+  }
+  void deallocate(T* p, std::size_t) { std::free(p); }
+  template <class U>
+  bool operator==(const LineAllocator<U>&) const {
+    return true;
+  }
+  template <class U>
+  bool operator!=(const LineAllocator<U>&) const {
+    return false;
+  }
+};
+template <class T>
+using LineVector = std::vector<T, LineAllocator<T>>;
 }  // namespace
 
 const char* SweepScheduleToString(SweepSchedule s) {
@@ -109,13 +162,18 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   auto order = std::make_shared<GoalOrder>();
   order->goal_node = goal_node;
   // Dijkstra with unit move lengths (1, sqrt 2): the geometric distance from the goal.
-  std::vector<double> dist(g.num_nodes(), kInf);
+  std::vector<double> dist;
+  Reserve(dist, g.num_nodes());
+  dist.assign(g.num_nodes(), kInf);
   using Item = std::pair<double, int>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
   dist[goal_node] = 0.0;
   open.push({0.0, goal_node});
+  // Reserved up front and backed by huge pages: growing them cost ~12% of this function, and
+  // 4 KB page faults are slow on virtual machines (~40 ms of the 512^2 order's ~100 ms).
+  Reserve(order->pos_of_node, g.num_nodes());
   order->pos_of_node.assign(g.num_nodes(), -1);
-  order->node_of_pos.reserve(g.num_nodes());  // growing these cost ~12% of this function
+  Reserve(order->node_of_pos, g.num_nodes());
   while (!open.empty()) {
     const auto [d, n] = open.top();
     open.pop();
@@ -132,17 +190,29 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
     }
   }
   // CSR over positions, each position's moves sorted by target position (insertion sort of
-  // at most 8; std::sort and push_back took ~45 ms of this at 512^2).
+  // at most 8). Filled in node order, where a node's neighbours are near it in memory, not in
+  // position order (a random node per position: ~45 ms of cache misses at 512^2).
   const int n = order->size();
-  const std::size_t m_max = g.targets.size();
-  order->offsets.resize(n + 1);
+  Reserve(order->offsets, n + 1);
+  order->offsets.assign(n + 1, 0);
+  for (int node = 0; node < g.num_nodes(); ++node) {
+    const int p = order->pos_of_node[node];
+    if (p >= 0) order->offsets[p + 1] = g.offsets[node + 1] - g.offsets[node];
+  }
+  for (int p = 0; p < n; ++p) order->offsets[p + 1] += order->offsets[p];
+  const int k = order->offsets[n];
+  Reserve(order->first_later, n);
+  Reserve(order->targets, k);
+  Reserve(order->diagonal, k);
+  Reserve(order->move_kind, k);
+  Reserve(order->reverse, k);
   order->first_later.resize(n);
-  order->targets.resize(m_max);
-  order->diagonal.resize(m_max);
-  order->move_kind.resize(m_max);
-  int k = 0;
-  for (int p = 0; p < n; ++p) {
-    const int node = order->node_of_pos[p];
+  order->targets.resize(k);
+  order->diagonal.resize(k);
+  order->move_kind.resize(k);
+  for (int node = 0; node < g.num_nodes(); ++node) {
+    const int p = order->pos_of_node[node];
+    if (p < 0) continue;
     int t_of[8], e_of[8], c = 0;
     for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e) {
       const int t = order->pos_of_node[g.targets[e]];
@@ -154,20 +224,16 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
       t_of[j] = t;
       e_of[j] = e;
     }
-    order->offsets[p] = k;
-    order->first_later[p] = k;
-    for (int j = 0; j < c; ++j, ++k) {
+    int at = order->offsets[p];
+    order->first_later[p] = at;
+    for (int j = 0; j < c; ++j, ++at) {
       const int e = e_of[j];
       if (t_of[j] < p) ++order->first_later[p];
-      order->targets[k] = t_of[j];
-      order->diagonal[k] = g.diagonal[e];
-      order->move_kind[k] = 2 * g.row_of_node[g.targets[e]] + g.diagonal[e];
+      order->targets[at] = t_of[j];
+      order->diagonal[at] = g.diagonal[e];
+      order->move_kind[at] = 2 * g.row_of_node[g.targets[e]] + g.diagonal[e];
     }
   }
-  order->offsets[n] = k;
-  order->targets.resize(k);
-  order->diagonal.resize(k);
-  order->move_kind.resize(k);
   // Reverse edges in one pass: moves are symmetric and each position's moves are sorted by
   // target, so visiting p in increasing order meets t's moves back to p in t's own order.
   order->reverse.assign(k, -1);
@@ -213,57 +279,6 @@ namespace {
               ": the partition function is infinite (raise --base-cost)");
 }
 
-// Gives v room for n doubles before anything is written to it. Large buffers are backed by
-// transparent huge pages where the kernel offers them (madvise mode): the solver touches tens of
-// MB once per solve, and 4 KB page faults cost a one-shot 512^2 solve ~15 ms on the project's VM.
-void AdviseHuge(void* data, std::size_t bytes) {
-#ifdef __linux__
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(data);
-  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1), hi = (begin + bytes) & ~(kHuge - 1);
-  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // a hint only
-#else
-  (void)data;
-  (void)bytes;
-#endif
-}
-
-void Reserve(std::vector<double>& v, std::size_t n) {
-  if (v.capacity() >= n) return;
-  std::vector<double> fresh;
-  fresh.reserve(n);
-  AdviseHuge(fresh.data(), n * sizeof(double));
-  v.swap(fresh);
-}
-
-// The solver's per-lane arrays start on a cache line: a lane group (8 doubles, 64 bytes) then
-// never straddles two lines. malloc's 16-byte alignment split every load and store of the
-// sweep in two (measured: ... ).
-template <class T>
-struct LineAllocator {
-  using value_type = T;
-  LineAllocator() = default;
-  template <class U>
-  LineAllocator(const LineAllocator<U>&) {}
-  T* allocate(std::size_t n) {
-    const std::size_t bytes = (n * sizeof(T) + 63) / 64 * 64;
-    void* p = std::aligned_alloc(64, bytes);
-    if (!p) throw std::bad_alloc();
-    AdviseHuge(p, bytes);
-    return static_cast<T*>(p);
-  }
-  void deallocate(T* p, std::size_t) { std::free(p); }
-  template <class U>
-  bool operator==(const LineAllocator<U>&) const {
-    return true;
-  }
-  template <class U>
-  bool operator!=(const LineAllocator<U>&) const {
-    return false;
-  }
-};
-template <class T>
-using LineVector = std::vector<T, LineAllocator<T>>;
 
 // One sweep over positions [lo, hi) of L lanes, read from `own` for targets in the range and
 // from `other` outside it (the same array unless Split), written to dst; lanes with active = 0
