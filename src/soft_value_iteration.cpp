@@ -392,11 +392,11 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // the arithmetic. staged_*: up to L vectors prepared together (V0's pass is vectorized over
   // lanes), waiting for a free lane.
   struct Workspace {
-    LineVector<double> uc, v0, u, u_next, snapshot, staged_u;
+    LineVector<double> v0, u, u_next, snapshot, staged_u;
     LineVector<std::int32_t> ref_exp, staged_j;
   };
   thread_local Workspace ws_buf;
-  LineVector<double>&uc = ws_buf.uc, &v0 = ws_buf.v0, &u = ws_buf.u, &u_next = ws_buf.u_next,
+  LineVector<double>&v0 = ws_buf.v0, &u = ws_buf.u, &u_next = ws_buf.u_next,
   &snapshot = ws_buf.snapshot, &staged_u = ws_buf.staged_u;
   LineVector<std::int32_t>&ref_exp = ws_buf.ref_exp, &staged_j = ws_buf.staged_j;
 
@@ -428,29 +428,42 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   };
   // V0 of up to L vectors (batch[k] in lane k; lanes past the batch repeat its first vector),
   // as J and u into (j_out, u_out), L interleaved lanes.
+  std::vector<double> move_cost(static_cast<std::size_t>(kinds) * L);
   auto prepare = [&](const std::vector<int>& batch, std::int32_t* j_out, double* u_out) {
-    uc.resize(nl);
-    v0.assign(nl, 0.0);
+    auto vector_of_lane = [&](int l) {
+      return batch[l < static_cast<int>(batch.size()) ? l : 0];
+    };
+    for (int l = 0; l < L; ++l)
+      for (int k = 0; k < rows; ++k)
+        for (int diag = 0; diag < 2; ++diag)
+          move_cost[(2 * k + diag) * L + l] = (diag ? kSqrt2 : 1.0) * uc_rows[vector_of_lane(l)][k];
+    v0.resize(nl);
     for (int l = 0; l < L; ++l) {
-      const int i = batch[l < static_cast<int>(batch.size()) ? l : 0];
-      const std::vector<double>& ucr = uc_rows[i];
-      for (int p = 0; p < n; ++p) uc[p * L + l] = ucr[graph.row_of_node[o.node_of_pos[p]]];
+      v0[l] = 0.0;
+      j_out[l] = 0;
+      u_out[l] = 1.0;
     }
-    MonotonePass(L, o.offsets.data(), o.targets.data(), o.diagonal.data(), uc.data(), v0.data(),
-                 n);
-    for (std::size_t x = 0; x < nl; ++x) {
-      const double j = std::ceil(v0[x] / ln2);
-      if (!(std::abs(j) < kMaxRef)) {
-        const int l = static_cast<int>(x % L);
-        throw Error("soft value iteration: the cost-to-go of w = " +
-                    FormatWeights(graph.feature_names,
-                                  *ws[batch[l < static_cast<int>(batch.size()) ? l : 0]]) +
-                    " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread");
-      }
-      j_out[x] = static_cast<std::int32_t>(j);
-      u_out[x] = j * ln2 - v0[x];
+    MonotoneArgs a;
+    a.offsets = o.offsets.data();
+    a.first_later = o.first_later.data();
+    a.targets = o.targets.data();
+    a.kinds = o.move_kind.data();
+    a.move_cost = move_cost.data();
+    a.v0 = v0.data();
+    a.ref_exp = j_out;
+    a.u = u_out;
+    a.n = n;
+    if (!(MonotonePass(L, a) / ln2 < kMaxRef - 1)) {
+      int l = 0;
+      for (std::size_t x = 0; x < nl; ++x)
+        if (!(std::abs(v0[x]) / ln2 < kMaxRef - 1)) {
+          l = static_cast<int>(x % L);
+          break;
+        }
+      throw Error("soft value iteration: the cost-to-go of w = " +
+                  FormatWeights(graph.feature_names, *ws[vector_of_lane(l)]) +
+                  " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread");
     }
-    ExpArray(u_out, u_out, nl);
   };
   // Threads (options.threads) split the positions into contiguous ranges of equal size, each of
   // at least 16384 (below that the per-sweep synchronisation costs more than it saves: 128^2

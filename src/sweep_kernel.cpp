@@ -120,43 +120,45 @@ HWY_INLINE void SweepImpl(D d, const SweepArgs& a, double* stats) {
 }
 
 template <class D>
-HWY_INLINE void MonotoneImpl(D d, const int* offsets, const int* targets,
-                             const unsigned char* diagonal, const double* uc, double* v0, int n,
-                             int lanes) {
+HWY_INLINE double MonotoneImpl(D d, const MonotoneArgs& a, int lanes) {
   using V = hn::Vec<D>;
+  const hn::Rebind<std::int32_t, D> di;
   const std::size_t kN = hn::Lanes(d);
   const int chunks = static_cast<int>(lanes / kN);
-  const V inf = hn::Set(d, HUGE_VAL), sqrt2 = hn::Set(d, std::sqrt(2.0)), one = hn::Set(d, 1.0);
-  for (int p = 1; p < n; ++p) {
+  const V inf = hn::Set(d, HUGE_VAL), ln2 = hn::Set(d, std::log(2.0));
+  V vmax = hn::Zero(d);
+  for (int p = 1; p < a.n; ++p) {
     for (int c = 0; c < chunks; ++c) {
       V x[8];
       int k = 0;
       V best = inf;
-      for (int e = offsets[p]; e < offsets[p + 1]; ++e) {
-        const int t = targets[e];
-        if (t >= p) continue;
-        const std::size_t at = static_cast<std::size_t>(t) * lanes + c * kN;
-        x[k] = hn::Add(hn::Mul(diagonal[e] ? sqrt2 : one, hn::LoadU(d, uc + at)),
-                       hn::LoadU(d, v0 + at));
+      for (int e = a.offsets[p]; e < a.first_later[p]; ++e) {
+        const std::size_t at = static_cast<std::size_t>(a.targets[e]) * lanes + c * kN,
+                          kt = static_cast<std::size_t>(a.kinds[e]) * lanes + c * kN;
+        x[k] = hn::Add(hn::LoadU(d, a.move_cost + kt), hn::LoadU(d, a.v0 + at));
         best = hn::Min(best, x[k++]);
       }
       V z = hn::Zero(d);
       for (int j = 0; j < k; ++j) z = hn::Add(z, hn::Exp(d, hn::Sub(best, x[j])));
-      hn::StoreU(hn::Sub(best, hn::Log(d, z)), d,
-                 v0 + static_cast<std::size_t>(p) * lanes + c * kN);
+      const V v = hn::Sub(best, hn::Log(d, z));
+      const std::size_t at = static_cast<std::size_t>(p) * lanes + c * kN;
+      hn::StoreU(v, d, a.v0 + at);
+      vmax = hn::Max(vmax, hn::Abs(v));
+      const V j = hn::Ceil(hn::Div(v, ln2));
+      hn::StoreU(hn::DemoteTo(di, j), di, a.ref_exp + at);
+      hn::StoreU(hn::Exp(d, hn::Sub(hn::Mul(j, ln2), v)), d, a.u + at);
     }
   }
+  return hn::GetLane(hn::MaxOfLanes(d, vmax));
 }
 
-void MonotonePassImpl(int lanes, const int* offsets, const int* targets,
-                      const unsigned char* diagonal, const double* uc, double* v0, int n) {
+double MonotonePassImpl(int lanes, const MonotoneArgs& a) {
   if (lanes == 1) {
     const hn::CappedTag<double, 1> d1;
-    MonotoneImpl(d1, offsets, targets, diagonal, uc, v0, n, 1);
-  } else {
-    const hn::CappedTag<double, 8> d8;
-    MonotoneImpl(d8, offsets, targets, diagonal, uc, v0, n, lanes);
+    return MonotoneImpl(d1, a, 1);
   }
+  const hn::CappedTag<double, 8> d8;
+  return MonotoneImpl(d8, a, lanes);
 }
 
 void SweepLanesImpl(int lanes, const SweepArgs& a, double* stats) {
@@ -179,9 +181,8 @@ namespace rabrl {
 HWY_EXPORT(SweepLanesImpl);
 HWY_EXPORT(MonotonePassImpl);
 
-void MonotonePass(int lanes, const int* offsets, const int* targets, const unsigned char* diagonal,
-                  const double* uc, double* v0, int n) {
-  HWY_DYNAMIC_DISPATCH(MonotonePassImpl)(lanes, offsets, targets, diagonal, uc, v0, n);
+double MonotonePass(int lanes, const MonotoneArgs& args) {
+  return HWY_DYNAMIC_DISPATCH(MonotonePassImpl)(lanes, args);
 }
 
 void SweepLanes(int lanes, const SweepArgs& a, double* stats) {

@@ -48,12 +48,24 @@ struct SweepArgs {
 // depend on L.
 void SweepLanes(int lanes, const SweepArgs& args, double* stats);
 
-// The reference V0 of L interleaved lanes (L = 1 or 8): position 0 has V0 = 0, and for
-// p = 1 .. n-1, over the edges e of p toward earlier positions t < p (at least one exists),
-//   x_e = len_e uc(t) + V0(t),  V0(p) = m - log sum_e exp(m - x_e),  m = min_e x_e,
-// len_e = sqrt 2 for a diagonal, else 1. Vectorized over lanes with Highway's exp and log, so a
-// lane's bits do not depend on L.
-void MonotonePass(int lanes, const int* offsets, const int* targets, const unsigned char* diagonal,
-                  const double* uc, double* v0, int n);
+// The reference V0 of L interleaved lanes (L = 1 or 8), with the solver's start from it: position
+// 0 has V0 = 0 (its J and u are not written), and for p = 1 .. n-1, over the edges e of p toward
+// earlier positions, [offsets[p], first_later[p]) (at least one exists),
+//   x_e = c(k_e) + V0(t),  V0(p) = m - log sum_e exp(m - x_e),  m = min_e x_e,
+// c(k) = len uc of move kind k (GoalOrder::move_kind) per lane; then J(p) = ceil(V0(p) / ln 2)
+// and u(p) = exp(J(p) ln 2 - V0(p)) in [1, 2). Vectorized over lanes with Highway's exp and
+// log, so a lane's bits do not depend on L. Returns max |V0|.
+struct MonotoneArgs {
+  const int* offsets = nullptr;
+  const int* first_later = nullptr;
+  const int* targets = nullptr;
+  const int* kinds = nullptr;
+  const double* move_cost = nullptr;  // kind x lane
+  double* v0 = nullptr;               // position x lane; position 0 must hold 0
+  std::int32_t* ref_exp = nullptr;    // position x lane: J
+  double* u = nullptr;                // position x lane
+  int n = 0;
+};
+double MonotonePass(int lanes, const MonotoneArgs& args);
 
 }  // namespace rabrl
