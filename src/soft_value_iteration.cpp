@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <new>
 #include <limits>
 #include <queue>
@@ -304,9 +305,9 @@ namespace {
 // some s was NaN (max does not carry a NaN along).
 template <int L, bool Split>
 void SweepRange(const GoalOrder& o, const double* factor_mant, const std::int32_t* factor_exp,
-                const std::int32_t* ref_exp, const double* active, int lo, int hi, bool backward,
-                const double* relax, const double* own, const double* other, double* dst,
-                double* stats_out) {
+                const std::int32_t* ref_exp, const double* g, const double* active, int lo, int hi,
+                bool backward, const double* relax, const double* own, const double* other,
+                double* dst, double* stats_out) {
   static_assert(L == 1 || L == kSweepLanes, "the kernel has 1 or 8 lanes");
   // Highway, dispatched at run time, for 1 lane too: GCC left a generic lane loop scalar, and
   // one kernel keeps a lane's bits independent of L.
@@ -318,6 +319,7 @@ void SweepRange(const GoalOrder& o, const double* factor_mant, const std::int32_
   a.factor_mant = factor_mant;
   a.factor_exp = factor_exp;
   a.ref_exp = ref_exp;
+  a.g = g;
   a.active = active;
   a.relax = relax;
   a.own = own;
@@ -328,6 +330,16 @@ void SweepRange(const GoalOrder& o, const double* factor_mant, const std::int32_
   a.backward = backward;
   a.split = Split;
   SweepLanes(L, a, stats_out);
+}
+
+// m 2^e for m in [1, 2) and |e| <= kMoveExpLimit, on the exponent bits as the sweep kernel does:
+// exact, and equal to std::ldexp(m, e).
+double ScaleByPow2(double m, std::int32_t e) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &m, sizeof bits);
+  bits += static_cast<std::uint64_t>(static_cast<std::int64_t>(e)) << 52;
+  std::memcpy(&m, &bits, sizeof bits);
+  return m;
 }
 
 // exp(x) as m 2^k with m in [1, 2), also where exp(x) alone would underflow.
@@ -392,12 +404,12 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // the arithmetic. staged_*: up to L vectors prepared together (V0's pass is vectorized over
   // lanes), waiting for a free lane.
   struct Workspace {
-    LineVector<double> v0, u, u_next, snapshot, staged_u;
+    LineVector<double> v0, u, u_next, snapshot, staged_u, g1;
     LineVector<std::int32_t> ref_exp, staged_j;
   };
   thread_local Workspace ws_buf;
   LineVector<double>&v0 = ws_buf.v0, &u = ws_buf.u, &u_next = ws_buf.u_next,
-  &snapshot = ws_buf.snapshot, &staged_u = ws_buf.staged_u;
+  &snapshot = ws_buf.snapshot, &staged_u = ws_buf.staged_u, &g1 = ws_buf.g1;
   LineVector<std::int32_t>&ref_exp = ws_buf.ref_exp, &staged_j = ws_buf.staged_j;
 
   const int D = graph.num_features;
@@ -504,6 +516,19 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         SplitExp(-(diag ? kSqrt2 : 1.0) * uc_rows[i][k], &factor_mant[(2 * k + diag) * L + l],
                  &factor_exp[(2 * k + diag) * L + l]);
   };
+  // The move weights g of lane l, for every edge (the goal's row is absorbing: weight 0), the
+  // bits the sweep builds.
+  auto move_weights = [&](int l, double* g_out) {
+    for (int e = o.offsets[0]; e < o.offsets[1]; ++e) g_out[e] = 0.0;
+    for (int p = 1; p < n; ++p) {
+      const std::int32_t jp = ref_exp[p * L + l];
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+        const std::size_t k = static_cast<std::size_t>(o.move_kind[e]) * L + l;
+        const std::int32_t x = factor_exp[k] + jp - ref_exp[o.targets[e] * L + l];
+        g_out[e] = ScaleByPow2(factor_mant[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
+      }
+    }
+  };
   // The results of the vector in lane l.
   auto finish_lane = [&](int l) {
     if (target_outs) {
@@ -531,20 +556,15 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
       out.reference[p] = ref_exp[p * L + l] * ln2;
       out.scale[p] = u[p * L + l];
     }
-    // The move weights, for the policy: the sweep's g bit for bit (ldexp is exact here); the
-    // goal's row is absorbing (weight 0).
+    // The move weights, for the policy: the sweep's g bit for bit.
     out.edge_weight.clear();
     out.policy_norm.clear();
     if (values_only) return;
-    out.edge_weight.assign(m, 0.0);
-    for (int p = 1; p < n; ++p) {
-      const std::int32_t jp = ref_exp[p * L + l];
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-        const std::size_t k = static_cast<std::size_t>(o.move_kind[e]) * L + l;
-        const std::int32_t x = factor_exp[k] + jp - ref_exp[o.targets[e] * L + l];
-        out.edge_weight[e] =
-            std::ldexp(factor_mant[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
-      }
+    if (L == 1) {
+      out.edge_weight.assign(g1.begin(), g1.begin() + m);
+    } else {
+      out.edge_weight.resize(m);
+      move_weights(l, out.edge_weight.data());
     }
     auto& norm = out.policy_norm;
     Reserve(norm, n);
@@ -577,6 +597,11 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
       }
     }
   }
+  // One lane sweeps with g stored (SweepArgs::g), computed here and after each re-base.
+  if (L == 1) {
+    g1.resize(m);
+    move_weights(0, g1.data());
+  }
   std::vector<int> staged;  // vectors in staged_u / staged_j, by lane there
   std::size_t staged_taken = 0;
   if (jacobi) u_next = u;
@@ -603,7 +628,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     const double* src = u.data();
     double* dst = jacobi ? u_next.data() : u.data();
     if (threads == 1) {
-      SweepRange<L, false>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(), active, 1, n,
+      SweepRange<L, false>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(),
+                           L == 1 ? g1.data() : nullptr, active, 1, n,
                            backward, relax, src, src, dst, stats);
     } else {
       // Each thread sweeps its own range of positions in place and reads the other ranges
@@ -623,7 +649,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
         for (int k = me; k < threads; k += team) {
           double* r = &thread_stats[static_cast<std::size_t>(k) * 4 * L];
           for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
-          SweepRange<L, true>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(), active,
+          SweepRange<L, true>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(),
+                              L == 1 ? g1.data() : nullptr, active,
                               bounds[k], bounds[k + 1], backward, relax, src,
                               jacobi ? src : snapshot.data(), dst, r);
         }
@@ -733,6 +760,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
           if (!(std::abs(ref_exp[p * L + l]) < kMaxRef)) ThrowDiverged(graph, w, b, "");
         }
         ++sl.rebases;
+        if (L == 1) move_weights(0, g1.data());
       }
     }
     // Free lanes take the next vectors: at once (forward, Jacobi), or once all are free.

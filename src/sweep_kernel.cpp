@@ -24,7 +24,7 @@ namespace hn = hwy::HWY_NAMESPACE;
 // this is exact and equals std::ldexp(a, E).
 constexpr int kPrefetch = 24;  // positions ahead: 8-64 measured, 24 best
 
-template <int L, class D>
+template <int L, bool kStored, class D>
 HWY_INLINE void SweepImpl(D d, const SweepArgs& a, double* stats) {
   using V = hn::Vec<D>;
   const hn::Rebind<std::int32_t, D> di;
@@ -67,7 +67,7 @@ HWY_INLINE void SweepImpl(D d, const SweepArgs& a, double* stats) {
     if (q >= a.lo && q < a.hi) {
       const int t = a.backward ? a.targets[a.offsets[q]] : a.targets[a.offsets[q + 1] - 1];
       hwy::Prefetch(a.own + static_cast<std::size_t>(t) * L);
-      hwy::Prefetch(a.ref_exp + static_cast<std::size_t>(t) * L);
+      if (!kStored) hwy::Prefetch(a.ref_exp + static_cast<std::size_t>(t) * L);
     }
     for (int e = a.offsets[p]; e < a.offsets[p + 1]; ++e) {
       const int t = a.targets[e];
@@ -76,10 +76,17 @@ HWY_INLINE void SweepImpl(D d, const SweepArgs& a, double* stats) {
                         tt = static_cast<std::size_t>(t) * L;
       const V w = hn::Set(d, static_cast<double>((e >= fl) ^ a.backward));
       for (int c = 0; c < kChunks; ++c) {
-        const VI ex = hn::Min(emax, hn::Max(emin, hn::Sub(hn::Add(hn::LoadU(di, a.factor_exp + kt + c * kN), jp[c]),
-                                                   hn::LoadU(di, a.ref_exp + tt + c * kN))));
-        const V g = hn::BitCast(d, hn::Add(hn::BitCast(dl, hn::LoadU(d, a.factor_mant + kt + c * kN)),
-                                           hn::ShiftLeft<52>(hn::PromoteTo(dl, ex))));
+        V g;
+        if (kStored) {
+          g = hn::LoadU(d, a.g + static_cast<std::size_t>(e) * L + c * kN);
+        } else {
+          const VI ex = hn::Min(
+              emax,
+              hn::Max(emin, hn::Sub(hn::Add(hn::LoadU(di, a.factor_exp + kt + c * kN), jp[c]),
+                                    hn::LoadU(di, a.ref_exp + tt + c * kN))));
+          g = hn::BitCast(d, hn::Add(hn::BitCast(dl, hn::LoadU(d, a.factor_mant + kt + c * kN)),
+                                     hn::ShiftLeft<52>(hn::PromoteTo(dl, ex))));
+        }
         const V prod = hn::Mul(g, hn::LoadU(d, src + tt + c * kN));
         sum[c] = hn::Add(sum[c], prod);
         if (relax) b[c] = hn::MulAdd(prod, w, b[c]);
@@ -164,11 +171,14 @@ double MonotonePassImpl(int lanes, const MonotoneArgs& a) {
 void SweepLanesImpl(int lanes, const SweepArgs& a, double* stats) {
   if (lanes == 1) {
     const hn::CappedTag<double, 1> d1;
-    SweepImpl<1>(d1, a, stats);
+    if (a.g)
+      SweepImpl<1, true>(d1, a, stats);
+    else
+      SweepImpl<1, false>(d1, a, stats);
   } else {
     // At most 8 doubles per vector, so that the 8 lanes are a whole number of vectors.
     const hn::CappedTag<double, 8> d8;
-    SweepImpl<8>(d8, a, stats);
+    SweepImpl<8, false>(d8, a, stats);
   }
 }
 

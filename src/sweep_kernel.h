@@ -35,6 +35,9 @@ struct SweepArgs {
   const double* factor_mant = nullptr;       // kind x lane
   const std::int32_t* factor_exp = nullptr;  // kind x lane
   const std::int32_t* ref_exp = nullptr;     // position x lane: J
+  // L = 1 only, or null: g per edge, stored (the same bits as built on the fly). One lane has
+  // no memory traffic to save, and the on-the-fly build costs it ~20% (BM_Solve/512).
+  const double* g = nullptr;
   const double* active = nullptr;            // L
   const double* relax = nullptr;             // L, or null: plain Gauss-Seidel
   const double* own = nullptr;

@@ -6,19 +6,22 @@
 // so log Z_w(start, goal) = -V(start) and log P(xi | w) = -C_w(xi) + V(start).
 //
 // Numerics. V reaches thousands of nats, so it is never exponentiated directly. The solver
-// carries V = V0 - log u: V0 is a per-cell reference in log space (one pass of the soft-min
-// over earlier neighbours in the order, an upper bound of V, later re-based) and
-// u = exp(V0 - V) a bounded correction (>= 1 for plain Gauss-Seidel from u = 1), updated by
-//   u(s) = sum_a g(s,a) u(s'),   g(s,a) = exp(V0(s) - c_w(s,a) - V0(s')),
+// carries V = V0 - log u: V0 = J ln 2 is a per-cell reference in log space (one pass of the
+// soft-min over earlier neighbours in the order, an upper bound of V, rounded up to a multiple
+// of ln 2, later re-based) and u = exp(V0 - V) a bounded correction, updated by
+//   u(s) = sum_a g(s,a) u(s'),   g(s,a) = exp(V0(s) - c_w(s,a) - V0(s'))
+//                                       = exp(-len (kappa - r(s'))) 2^(J(s) - J(s')),
 // which is value iteration z = b + M z in a diagonally rescaled basis: 8 multiply-adds per cell
-// per sweep instead of 8 exp and a log. g is computed once per solve with vectorized exp. When u
-// grows past 1e150 the reference is re-based (V0 <- V0 - log u, u <- 1).
-//
+// per sweep instead of 8 exp and a log. The first factor of g is a small table per vector (by
+// the target's feature row and the move's length), the second an exact power of two, so the
+// sweep builds g on the fly. When u grows past 1e150 the reference is re-based, exactly
+// (V0 <- V0 - e ln 2, u <- u 2^-e).
 // Order. Cells are swept in order of geometric (unit-cost) distance from the goal, computed once
 // per goal and shared by every reward vector; kForward (default) sweeps that order outward from
 // the goal (Gauss-Seidel), kAlternating outward then inward, kJacobi is plain value iteration.
-// SolveBatch runs 8 reward vectors in interleaved SIMD lanes (Highway kernels, run-time
-// dispatch); SolverOptions::threads splits one solve's positions over threads.
+// SolveBatch runs reward vectors 8 at a time in interleaved SIMD lanes (Highway kernels, run-time
+// dispatch), a lane taking the next vector as soon as its own has converged;
+// SolverOptions::threads splits one solve's positions over threads.
 //
 // Sweep. Gauss-Seidel with a per-cell over-relaxation from the share of the cell's sum that
 // comes from cells not yet updated in the sweep (SolverOptions::adaptive_relaxation; the math
@@ -62,7 +65,8 @@ struct SolverOptions {
   // to move by the same ratio as the cell (soft_value_iteration.cpp, docs/model.md): 512^2
   // needs 64 sweeps instead of 155. false: plain Gauss-Seidel. Jacobi ignores it.
   bool adaptive_relaxation = true;
-  // When the correction u passes this, the reference is re-based (V0 <- V0 - log u, u <- 1).
+  // When the correction u passes this, the reference is re-based (exactly: u = m 2^e, m in
+  // [1, 2), becomes m and V0 drops by e ln 2).
   // Any value in [1e3, 1e300] gives the same V to the tolerance; exposed so tests can force it.
   double rebase_threshold = 1e150;
   // Threads for one solve: each sweeps a contiguous range of positions in place and reads the
@@ -118,7 +122,7 @@ struct SoftValues {
   std::shared_ptr<const GoalOrder> order;
   std::vector<double> weights;
   double kappa = 0.0;
-  std::vector<double> reference;    // V0 per position
+  std::vector<double> reference;    // V0 per position (a multiple of ln 2)
   std::vector<double> scale;        // u per position
   std::vector<double> edge_weight;  // g per edge
   std::vector<double> policy_norm;  // sum_e g_e u(t_e) per position (normalises pi exactly)
@@ -155,9 +159,9 @@ class SoftValueSolver {
   // result (summary.targets_only) has empty edge_weight and policy_norm.
   void Solve(const std::shared_ptr<const GoalOrder>& order, const std::vector<double>& weights,
              SoftValues* out, const std::vector<int>* target_positions = nullptr) const;
-  // The same for many vectors toward one goal, kBatchLanes at a time in SIMD lanes (measured
-  // 2.0-2.6x the throughput of one-by-one solves, docs/benchmarks.md). (*out)[i] is bit for bit
-  // what Solve gives for weights[i].
+  // The same for many vectors toward one goal, kBatchLanes at a time in SIMD lanes, a lane
+  // taking the next vector when its own converges (docs/benchmarks.md has the throughput against
+  // one-by-one solves). (*out)[i] is bit for bit what Solve gives for weights[i].
   static constexpr int kBatchLanes = 8;
   void SolveBatch(const std::shared_ptr<const GoalOrder>& order,
                   const std::vector<std::vector<double>>& weights, std::vector<SoftValues>* out,
