@@ -58,8 +58,8 @@ MotionGraph MotionGraph::Build(const FeatureMap& map) {
   }
   g.row_of_node.resize(g.num_nodes());
   for (int n = 0; n < g.num_nodes(); ++n)
-    g.row_of_node[n] =
-        changes(n) ? rows.find(std::vector<double>(row(n), row(n + 1)))->second : g.row_of_node[n - 1];
+    g.row_of_node[n] = changes(n) ? rows.find(std::vector<double>(row(n), row(n + 1)))->second
+                                  : g.row_of_node[n - 1];
   return g;
 }
 

@@ -362,8 +362,8 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     }
   };
   auto chunks_of = [&](std::size_t gi, const std::vector<std::size_t>& order) {
-    const std::size_t groups =
-        std::max<std::size_t>(1, std::min<std::size_t>(threads, (order.size() + lanes - 1) / lanes));
+    const std::size_t groups = std::max<std::size_t>(
+        1, std::min<std::size_t>(threads, (order.size() + lanes - 1) / lanes));
     std::vector<Task> tasks(groups, Task{gi, {}});
     for (std::size_t k = 0; k < order.size(); ++k) tasks[k % groups].vectors.push_back(order[k]);
     return tasks;

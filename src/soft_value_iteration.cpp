@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <new>
 #include <limits>
+#include <new>
 #include <queue>
 #include <sstream>
 #ifdef __linux__
@@ -280,7 +280,6 @@ namespace {
               ": the partition function is infinite (raise --base-cost)");
 }
 
-
 // One sweep over positions [lo, hi) of L lanes, read from `own` for targets in the range and
 // from `other` outside it (the same array unless Split), written to dst; lanes with active = 0
 // are not changed. The update of u(p) (in a forward sweep; a backward one swaps the roles of
@@ -403,13 +402,17 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // Per-thread buffers, reused across solves: fresh allocations cost more in page faults than
   // the arithmetic. staged_*: up to L vectors prepared together (V0's pass is vectorized over
   // lanes), waiting for a free lane.
+  // One lane's u and g are plain vectors, handed to the result at the end instead of copied (a
+  // double cannot straddle a cache line anyway).
+  using LaneBuffer = std::conditional_t<L == 1, std::vector<double>, LineVector<double>>;
   struct Workspace {
-    LineVector<double> v0, u, u_next, snapshot, staged_u, g1;
+    LineVector<double> v0, snapshot, staged_u;
+    LaneBuffer u, u_next, g1;
     LineVector<std::int32_t> ref_exp, staged_j;
   };
   thread_local Workspace ws_buf;
-  LineVector<double>&v0 = ws_buf.v0, &u = ws_buf.u, &u_next = ws_buf.u_next,
-  &snapshot = ws_buf.snapshot, &staged_u = ws_buf.staged_u, &g1 = ws_buf.g1;
+  LineVector<double>&v0 = ws_buf.v0, &snapshot = ws_buf.snapshot, &staged_u = ws_buf.staged_u;
+  LaneBuffer &u = ws_buf.u, &u_next = ws_buf.u_next, &g1 = ws_buf.g1;
   LineVector<std::int32_t>&ref_exp = ws_buf.ref_exp, &staged_j = ws_buf.staged_j;
 
   const int D = graph.num_features;
@@ -442,9 +445,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // as J and u into (j_out, u_out), L interleaved lanes.
   std::vector<double> move_cost(static_cast<std::size_t>(kinds) * L);
   auto prepare = [&](const std::vector<int>& batch, std::int32_t* j_out, double* u_out) {
-    auto vector_of_lane = [&](int l) {
-      return batch[l < static_cast<int>(batch.size()) ? l : 0];
-    };
+    auto vector_of_lane = [&](int l) { return batch[l < static_cast<int>(batch.size()) ? l : 0]; };
     for (int l = 0; l < L; ++l)
       for (int k = 0; k < rows; ++k)
         for (int diag = 0; diag < 2; ++diag)
@@ -520,6 +521,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // bits the sweep builds.
   auto move_weights = [&](int l, double* g_out) {
     for (int e = o.offsets[0]; e < o.offsets[1]; ++e) g_out[e] = 0.0;
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
     for (int p = 1; p < n; ++p) {
       const std::int32_t jp = ref_exp[p * L + l];
       for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
@@ -551,17 +553,19 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     // A solve that stopped at its target cells has no valid policy: it returns V only.
     const bool values_only = sum[l].targets_only;
     out.reference.resize(n);
-    out.scale.resize(n);
-    for (int p = 0; p < n; ++p) {
-      out.reference[p] = ref_exp[p * L + l] * ln2;
-      out.scale[p] = u[p * L + l];
+    for (int p = 0; p < n; ++p) out.reference[p] = ref_exp[p * L + l] * ln2;
+    if constexpr (L == 1) {
+      out.scale.swap(u);  // the workspace takes the result's old buffers
+    } else {
+      out.scale.resize(n);
+      for (int p = 0; p < n; ++p) out.scale[p] = u[p * L + l];
     }
     // The move weights, for the policy: the sweep's g bit for bit.
     out.edge_weight.clear();
     out.policy_norm.clear();
     if (values_only) return;
-    if (L == 1) {
-      out.edge_weight.assign(g1.begin(), g1.begin() + m);
+    if constexpr (L == 1) {
+      out.edge_weight.swap(g1);
     } else {
       out.edge_weight.resize(m);
       move_weights(l, out.edge_weight.data());
@@ -584,6 +588,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   {
     std::vector<int> first;
     while (next < count && next < L) first.push_back(next++);
+    if constexpr (L == 1) Reserve(u, nl);
     u.resize(nl);
     ref_exp.resize(nl);
     prepare(first, ref_exp.data(), u.data());
@@ -599,6 +604,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   }
   // One lane sweeps with g stored (SweepArgs::g), computed here and after each re-base.
   if (L == 1) {
+    if constexpr (L == 1) Reserve(g1, m);
     g1.resize(m);
     move_weights(0, g1.data());
   }
@@ -629,8 +635,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     double* dst = jacobi ? u_next.data() : u.data();
     if (threads == 1) {
       SweepRange<L, false>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(),
-                           L == 1 ? g1.data() : nullptr, active, 1, n,
-                           backward, relax, src, src, dst, stats);
+                           L == 1 ? g1.data() : nullptr, active, 1, n, backward, relax, src, src,
+                           dst, stats);
     } else {
       // Each thread sweeps its own range of positions in place and reads the other ranges
       // from a copy taken at the start of the sweep: race-free, and the same bits whatever
@@ -650,9 +656,8 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
           double* r = &thread_stats[static_cast<std::size_t>(k) * 4 * L];
           for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
           SweepRange<L, true>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(),
-                              L == 1 ? g1.data() : nullptr, active,
-                              bounds[k], bounds[k + 1], backward, relax, src,
-                              jacobi ? src : snapshot.data(), dst, r);
+                              L == 1 ? g1.data() : nullptr, active, bounds[k], bounds[k + 1],
+                              backward, relax, src, jacobi ? src : snapshot.data(), dst, r);
         }
       }
       for (int k = 0; k < threads; ++k)

@@ -3,8 +3,8 @@
 #define HWY_TARGET_INCLUDE "src/sweep_kernel.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 // clang-format: the order of these includes matters.
-#include <hwy/contrib/math/math-inl.h>
 #include <hwy/cache_control.h>
+#include <hwy/contrib/math/math-inl.h>
 #include <hwy/highway.h>
 
 #include <cmath>
@@ -81,9 +81,8 @@ HWY_INLINE void SweepImpl(D d, const SweepArgs& a, double* stats) {
           g = hn::LoadU(d, a.g + static_cast<std::size_t>(e) * L + c * kN);
         } else {
           const VI ex = hn::Min(
-              emax,
-              hn::Max(emin, hn::Sub(hn::Add(hn::LoadU(di, a.factor_exp + kt + c * kN), jp[c]),
-                                    hn::LoadU(di, a.ref_exp + tt + c * kN))));
+              emax, hn::Max(emin, hn::Sub(hn::Add(hn::LoadU(di, a.factor_exp + kt + c * kN), jp[c]),
+                                          hn::LoadU(di, a.ref_exp + tt + c * kN))));
           g = hn::BitCast(d, hn::Add(hn::BitCast(dl, hn::LoadU(d, a.factor_mant + kt + c * kN)),
                                      hn::ShiftLeft<52>(hn::PromoteTo(dl, ex))));
         }

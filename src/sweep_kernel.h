@@ -38,8 +38,8 @@ struct SweepArgs {
   // L = 1 only, or null: g per edge, stored (the same bits as built on the fly). One lane has
   // no memory traffic to save, and the on-the-fly build costs it ~20% (BM_Solve/512).
   const double* g = nullptr;
-  const double* active = nullptr;            // L
-  const double* relax = nullptr;             // L, or null: plain Gauss-Seidel
+  const double* active = nullptr;  // L
+  const double* relax = nullptr;   // L, or null: plain Gauss-Seidel
   const double* own = nullptr;
   const double* other = nullptr;
   double* dst = nullptr;
