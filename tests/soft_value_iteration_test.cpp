@@ -295,13 +295,17 @@ TEST(SoftValueIteration, BatchedSolvesEqualSingleSolvesBitForBit) {
   Rng rng(3);
   while (ws.size() < 11)
     ws.push_back({-2 + 3 * rng.uniform(), -2 + 3 * rng.uniform(), -2 + 3 * rng.uniform()});
-  for (int variant = 0; variant < 4; ++variant) {
+  // 11 vectors in 8 lanes: in the forward and Jacobi schedules lanes take vectors 8-10 as they
+  // free up, in the alternating one only when all 8 are done. Variant 4 re-bases often, in
+  // refilled lanes too.
+  for (int variant = 0; variant < 5; ++variant) {
     const SweepSchedule schedule = variant == 1   ? SweepSchedule::kAlternating
                                    : variant == 2 ? SweepSchedule::kJacobi
                                                   : SweepSchedule::kForward;
     SolverOptions o;
     o.schedule = schedule;
     o.adaptive_relaxation = variant != 3;  // 3: plain Gauss-Seidel
+    if (variant == 4) o.rebase_threshold = 1e3;
     const RobotModel model(m, o);
     const auto order = model.Order(m.index(30, 20));
     std::vector<SoftValues> batch;
@@ -318,6 +322,10 @@ TEST(SoftValueIteration, BatchedSolvesEqualSingleSolvesBitForBit) {
       EXPECT_EQ(batch[i].scale, single.scale) << i;
       EXPECT_EQ(batch[i].edge_weight, single.edge_weight) << i;
       EXPECT_EQ(batch[i].policy_norm, single.policy_norm) << i;
+      EXPECT_EQ(batch[i].summary.rebases, single.summary.rebases) << i;
+      if (variant == 4 && i >= 8) {
+        EXPECT_GT(single.summary.rebases, 0) << i;
+      }
       sweep_counts.insert(single.summary.sweeps);
     }
     EXPECT_GT(sweep_counts.size(), 2u) << SweepScheduleToString(schedule);
