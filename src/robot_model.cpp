@@ -291,7 +291,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     out.expected_features.assign(ws.size(), std::vector<std::vector<double>>(demos.size()));
   // Tasks: (goal, group of distinct vectors), each one lane-batched solve (SolveBatch), in
   // which a lane takes the group's next vector as soon as its own has converged: `threads`
-  // groups per goal, so that every thread has one. The longest solves should start first, so
+  // groups per goal (more for more than 64 vectors each), so that every thread has one. The longest solves should start first, so
   // that the group's end is not one slow vector alone in its lanes. The first goal's groups
   // deal the vectors in enumeration order; the sweeps each vector took there (they correlate
   // 0.7-0.8 across goals on the 512^2 workload) order and deal them for the other goals. Every
@@ -362,8 +362,12 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     }
   };
   auto chunks_of = [&](std::size_t gi, const std::vector<std::size_t>& order) {
+    // At least one group per thread (while each fills its lanes), and at most 64 vectors per
+    // group, so that the progress callback (called per group) still moves on large spaces.
+    constexpr std::size_t kMaxGroup = 64;
     const std::size_t groups = std::max<std::size_t>(
-        1, std::min<std::size_t>(threads, (order.size() + lanes - 1) / lanes));
+        {1, std::min<std::size_t>(threads, (order.size() + lanes - 1) / lanes),
+         (order.size() + kMaxGroup - 1) / kMaxGroup});
     std::vector<Task> tasks(groups, Task{gi, {}});
     for (std::size_t k = 0; k < order.size(); ++k) tasks[k % groups].vectors.push_back(order[k]);
     return tasks;
