@@ -722,10 +722,23 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
           }
         }
         stalled[l] = (q >= 0.9999) ? stalled[l] + 1 : 0;
-        if (!done && stalled[l] >= 30 && res[l] > 1e-3)
-          ThrowDiverged(graph, w, b,
-                        " (residual " + std::to_string(res[l]) + " nats not shrinking after " +
-                            std::to_string(sweep) + " sweeps)");
+        if (!done && stalled[l] >= 30 && res[l] > 1e-3) {
+          const std::string detail = " (residual " + std::to_string(res[l]) +
+                                     " nats not shrinking after " + std::to_string(sweep) +
+                                     " sweeps)";
+          // Moves dearer than a double's e^-700 are not divergence: V0 is then far above V in
+          // cells whose monotone paths must cross such terrain, and u can rise by at most the
+          // 1e300 cap per sweep (~690 nats), which reads as a residual that does not shrink.
+          double cost_max = 0.0;
+          for (double c : uc_rows[vec[l]]) cost_max = std::max(cost_max, kSqrt2 * c);
+          if (cost_max > 700.0)
+            throw Error(
+                "soft value iteration stalled for w = " + FormatWeights(graph.feature_names, w) +
+                detail + ": a move costs up to " + std::to_string(cost_max) +
+                " nats, beyond the ~700 a solve can weigh against the others; lower "
+                "the weights' spread, or mark impassable terrain as an obstacle");
+          ThrowDiverged(graph, w, b, detail);
+        }
       }
       if (done) {
         sl.converged = true;

@@ -594,4 +594,51 @@ TEST(SoftValueIteration, ValuesAtTargetsEqualTheBatchSolvesBitForBit) {
   EXPECT_EQ(one[0].values, at[5].values);
 }
 
+TEST(SoftValueIteration, VeryCostlyTerrainSolvesOrIsRefusedWithAClearError) {
+  // Mud at 1e4 nats per cell is never entered on this map: V must match the dense solve (where
+  // e^-1e4 is 0). At 1e6 the V0 pass leaves cells far above V (their monotone paths cross
+  // mud), more than the solver's reference can follow: refused, naming w and the cost, not
+  // called divergence. A cost-to-go beyond 1.8e8 nats (a pocket inside three rings of mud at
+  // 1e8) is refused as out of range.
+  const FeatureMap m = RandomMap(30, 30, 0.1, 6);
+  const RobotModel model(m, SolverOptions{});
+  const auto order = model.Order(0);
+  const std::vector<double> costly = {0, -1e4, 0};
+  SoftValues sv;
+  model.solver().Solve(order, costly, &sv);
+  const std::vector<double> log_z = DenseLogZ(m, costly, model.options().base_cost, 0);
+  int compared = 0;
+  for (int cell = 0; cell < m.num_cells(); ++cell) {
+    if (m.is_obstacle(cell) || !std::isfinite(log_z[cell])) continue;
+    const int node = model.graph().node_of_cell[cell];
+    EXPECT_NEAR(-sv.ValueAtNode(node), log_z[cell], 1e-5) << cell;
+    ++compared;
+  }
+  EXPECT_GT(compared, 700);
+  const std::string stalled = test::ErrorOf([&] {
+    SoftValues out;
+    model.solver().Solve(order, {0, -1e6, 0}, &out);
+  });
+  EXPECT_NE(stalled.find("mud=-1e+06"), std::string::npos) << stalled;
+  EXPECT_NE(stalled.find("a move costs up to"), std::string::npos) << stalled;
+  EXPECT_EQ(stalled.find("base-cost"), std::string::npos) << stalled;
+
+  std::vector<std::string> rows(9, std::string(9, '.'));
+  for (int r = 1; r < 8; ++r)
+    for (int c = 1; c < 8; ++c) rows[r][c] = 'm';
+  rows[4][4] = '.';
+  const FeatureMap pocket = test::CharMap(rows);
+  const RobotModel pm(pocket, SolverOptions{});
+  for (int batch = 0; batch < 2; ++batch) {
+    const std::string range = test::ErrorOf([&] {
+      std::vector<SoftValues> out;
+      std::vector<std::vector<double>> ws = {{0, -1e8, 0}};
+      if (batch) ws.push_back({0, -1, 0});
+      pm.solver().SolveBatch(pm.Order(0), ws, &out);
+    });
+    EXPECT_NE(range.find("leaves the solver's range"), std::string::npos) << range;
+    EXPECT_NE(range.find("mud=-1e+08"), std::string::npos) << range;
+  }
+}
+
 }  // namespace rabrl
