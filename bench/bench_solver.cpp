@@ -117,6 +117,21 @@ void BM_SolveBatch(benchmark::State& state) {
 }
 BENCHMARK(BM_SolveBatch)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
 
+// Expected visitation from a start near a corner to the centre goal (the paper likelihood's and
+// MaxEnt IRL's mu_w): the flow sweeps after one full solve.
+void BM_ExpectedVisits(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  Fixture& f = Get(n, SweepSchedule::kForward);
+  const int goal = f.map.index(n / 2, n / 2);
+  int start = f.map.index(n / 16, n / 16);
+  while (f.map.is_obstacle(start)) ++start;
+  const SoftValues sv = f.model->Solve({-1.0, -2.0, 0.5}, goal);
+  Visitation vis;
+  for (auto _ : state) vis = f.model->ExpectedVisits(sv, start);
+  state.counters["sweeps"] = vis.sweeps;
+}
+BENCHMARK(BM_ExpectedVisits)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
+
 void BM_ExpKernel(benchmark::State& state) {
   std::vector<double> x(1 << 16), y(x.size());
   Rng rng(1);

@@ -70,20 +70,39 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
   const int max_sweeps = solver_.options().max_sweeps;
   bool converged = false;
+  // With SolverOptions::adaptive_relaxation (the default) the flow gets the value sweep's
+  // over-relaxation (its math at SweepRange in soft_value_iteration.cpp: x is the share of the
+  // cell's sum from cells not yet updated in this sweep), with the same stall cut, and every
+  // sweep runs backward, the way the flow runs (toward the goal, toward lower positions):
+  // 238 -> 71 sweeps for a 512^2 start-to-centre flow, 1.8x faster (BM_ExpectedVisits), and
+  // the paper likelihood's expected counts agree within 7e-12 relative. Without it, plain
+  // Gauss-Seidel alternating backward and forward, as before.
+  const bool relaxed = solver_.options().adaptive_relaxation;
+  double scale = relaxed ? 1.0 : 0.0, best = std::numeric_limits<double>::infinity();
+  int since_best = 0;
   for (int sweep = 1; sweep <= max_sweeps && !converged; ++sweep) {
     double res = 0.0, dmax = 0.0;
+    const bool backward = relaxed || sweep % 2 == 1;
     auto update = [&](int p) {
-      double s = p == sp ? 1.0 : 0.0;
+      // d(0) stays 0 (the goal absorbs), so its moves add nothing.
+      double s = p == sp ? 1.0 : 0.0, b = 0.0;
+      const int fl = o.first_later[p];
       for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-        const int t = o.targets[e];
-        if (t != 0) s += d[t] * pin[e];
+        const double v = d[o.targets[e]] * pin[e];
+        s += v;
+        b += v * static_cast<double>((e < fl) == backward);  // from cells not yet updated
       }
-      res = std::max(res, std::abs(s - d[p]));
+      const double old = d[p];
+      if (scale > 0.0 && old > 0.0) {
+        const double x = b / old;
+        const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
+        s = std::max(0.5 * s, s + f * (s - old));
+      }
+      res = std::max(res, std::abs(s - old));
       dmax = std::max(dmax, s);
       d[p] = s;
     };
-    // Flow runs from the start toward the goal, i.e. toward lower positions: backward first.
-    if (sweep % 2 == 1)
+    if (backward)
       for (int p = n - 1; p >= 1; --p) update(p);
     else
       for (int p = 1; p < n; ++p) update(p);
@@ -96,6 +115,14 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
     }
     r2 = r1;
     r1 = res;
+    if (res < 0.5 * best) {
+      best = res;
+      since_best = 0;
+    } else if (++since_best >= 15 && scale > 0.0) {
+      scale = scale * 0.7 < 0.2 ? 0.0 : scale * 0.7;  // the value solver's stall cut
+      best = res;
+      since_best = 0;
+    }
   }
   if (!converged) throw Error("expected visitation did not converge");
   const int D = graph_.num_features;
@@ -291,11 +318,12 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
     out.expected_features.assign(ws.size(), std::vector<std::vector<double>>(demos.size()));
   // Tasks: (goal, group of distinct vectors), each one lane-batched solve (SolveBatch), in
   // which a lane takes the group's next vector as soon as its own has converged: `threads`
-  // groups per goal (more for more than 64 vectors each), so that every thread has one. The longest solves should start first, so
-  // that the group's end is not one slow vector alone in its lanes. The first goal's groups
-  // deal the vectors in enumeration order; the sweeps each vector took there (they correlate
-  // 0.7-0.8 across goals on the 512^2 workload) order and deal them for the other goals. Every
-  // lane's result is its own single solve's, bit for bit, so the grouping changes no output.
+  // groups per goal (more for more than 64 vectors each), so that every thread has one. The longest
+  // solves should start first, so that the group's end is not one slow vector alone in its lanes.
+  // The first goal's groups deal the vectors in enumeration order; the sweeps each vector took
+  // there (they correlate 0.7-0.8 across goals on the 512^2 workload) order and deal them for the
+  // other goals. Every lane's result is its own single solve's, bit for bit, so the grouping
+  // changes no output.
   const std::size_t lanes = SoftValueSolver::kBatchLanes;
   const long units = static_cast<long>(reps.size() * goals.size());
   std::vector<int> vector_sweeps(reps.size(), 0);

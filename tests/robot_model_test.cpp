@@ -229,4 +229,33 @@ TEST(RobotModel, EquivalentVectorsShareOneSolve) {
     }
 }
 
+TEST(RobotModel, RelaxedFlowMatchesPlainGaussSeidelInFewerSweeps) {
+  // 128^2 blocks of terrain, a start far from the goal: the over-relaxed backward flow sweeps
+  // (the default) and plain alternating Gauss-Seidel reach the same expected visits and
+  // counts, the relaxed ones in fewer sweeps.
+  Rng rng(5);
+  std::vector<std::string> rows = test::BlockTerrain(128, 0.15, rng);
+  rows[120][5] = rows[10][110] = '.';
+  const FeatureMap m = test::CharMap(rows);
+  SolverOptions plain;
+  plain.adaptive_relaxation = false;
+  const RobotModel relaxed_model(m, SolverOptions{}), plain_model(m, plain);
+  const std::vector<double> w = {-1, -2, 0.5};
+  const int start = m.index(5, 120), goal = m.index(110, 10);
+  const SoftValues sv = relaxed_model.Solve(w, goal);
+  const Visitation a = relaxed_model.ExpectedVisits(sv, start);
+  const Visitation b = plain_model.ExpectedVisits(sv, start);
+  EXPECT_LT(a.sweeps * 2, b.sweeps) << a.sweeps << " vs " << b.sweeps;
+  double dmax = 0.0;
+  for (double v : b.visits) dmax = std::max(dmax, v);
+  ASSERT_EQ(a.visits.size(), b.visits.size());
+  for (std::size_t p = 0; p < a.visits.size(); ++p)
+    EXPECT_NEAR(a.visits[p], b.visits[p], 1e-9 * dmax) << p;
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(a.expected_features[k], b.expected_features[k],
+                1e-9 * std::abs(b.expected_features[k]))
+        << k;
+  EXPECT_NEAR(a.arrival, 1.0, 1e-9);
+}
+
 }  // namespace rabrl
