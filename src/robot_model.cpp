@@ -286,27 +286,13 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   }
   if (!error.empty()) throw Error(error);
 
-  // The cost field of w is fixed by the costs of the distinct feature rows, kappa - w . phi: the
-  // same arithmetic the solver does per cell, so equal keys mean bit-identical solves.
-  const MotionGraph& graph = model.graph();
-  const int D = graph.num_features;
-  const std::size_t rows = graph.distinct_rows.size() / D;
+  // The cost field of w is fixed by the costs of the distinct feature rows (the solver's own
+  // RowCosts), so equal keys mean bit-identical solves.
   std::map<std::vector<double>, std::size_t> first_with_key;
   std::vector<std::size_t> reps, rep_of(ws.size());
   for (std::size_t i = 0; i < ws.size(); ++i) {
-    if (static_cast<int>(ws[i].size()) != D)
-      throw Error("expected " + std::to_string(D) + " weights, got " +
-                  std::to_string(ws[i].size()));
-    std::vector<double> key(rows);
-    double r_max = -INFINITY;
-    for (std::size_t k = 0; k < rows; ++k) {
-      double s = 0.0;
-      for (int j = 0; j < D; ++j) s += ws[i][j] * graph.distinct_rows[k * D + j];
-      key[k] = s;
-      r_max = std::max(r_max, s);
-    }
-    const double kappa = r_max + model.options().base_cost;
-    for (auto& c : key) c = kappa - c;
+    double kappa;
+    std::vector<double> key = model.solver().RowCosts(ws[i], &kappa);
     const auto [it, inserted] = first_with_key.emplace(std::move(key), i);
     if (inserted) reps.push_back(i);
     rep_of[i] = it->second;

@@ -20,13 +20,13 @@ constexpr std::int32_t kMoveExpLimit = 1000;
 // The move weight of edge e from p to t (soft_value_iteration.cpp has the math) is
 //   g(p, e) = m(k) 2^clamp(E(k) + J(p) - J(t)),   k = kinds[e] (2 x target's row + diagonal),
 // m, E the mantissa in [1, 2) and binary exponent of exp(-len uc) per kind and lane, J the
-// reference's binary exponent per position and lane (V0 = J ln 2); it is built on the fly, so
-// the sweep streams no per-edge, per-lane array. s = sum of g(p, e) u(t) over all moves of p,
-// b the same over the moves to cells not yet updated in this sweep (t > p forward, t < p
-// backward; edges [offsets[p], first_later[p]) go to t < p), u(t) read from `own` when
-// lo <= t < hi or `split` is false, else from `other`; the new u(p) (written to dst) is s, or
-// with `relax` (L per-lane scales of f, or null) the adaptively over-relaxed value. Lanes whose
-// `active` is 0 keep their value.
+// reference's binary exponent per position and lane (V0 = J ln 2); with 8 lanes it is built on
+// the fly, so the sweep streams no per-edge, per-lane array (one lane reads it stored: `g`). s =
+// sum of g(p, e) u(t) over all moves of p, b the same over the moves to cells not yet updated in
+// this sweep (t > p forward, t < p backward; edges [offsets[p], first_later[p]) go to t < p), u(t)
+// read from `own` when lo <= t < hi or `split` is false, else from `other`; the new u(p) (written
+// to dst) is s, or with `relax` (L per-lane scales of f, or null) the adaptively over-relaxed
+// value. Lanes whose `active` is 0 keep their value.
 struct SweepArgs {
   const int* offsets = nullptr;
   const int* first_later = nullptr;

@@ -209,6 +209,25 @@ TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
   EXPECT_LT(batch.sweeps, full_sweeps);  // it did stop early
 }
 
+TEST(RobotModel, LikelihoodOnlyBatchesNameAnInvalidDemonstration) {
+  // Two demonstrations toward one goal, so the batch solves at their starts: the second starts
+  // in a walled-off pocket (its start is no position of the goal's order) and jumps the wall.
+  // The batch must refuse it by name, as a single evaluation does.
+  const FeatureMap m = test::CharMap({"...#.", "...#.", "...##", "....."});
+  const RobotModel model(m, SolverOptions{});
+  const Demonstration ok = Demo(m, {{2, 0}, {1, 1}, {0, 2}, {0, 3}});
+  Demonstration bad = Demo(m, {{4, 1}, {2, 1}, {1, 2}, {0, 3}});
+  bad.name = "jumper";
+  const std::string batch = test::ErrorOf([&] {
+    EvaluateBatch(model, {{-1, -1, 0}, {0, -1, 0}}, {ok, bad}, false, 2);
+  });
+  EXPECT_NE(batch.find("'jumper' is not a valid 8-connected path"), std::string::npos) << batch;
+  EXPECT_NE(test::ErrorOf([&] {
+              model.Evaluate({-1, -1, 0}, bad);
+            }).find("jumper"),
+            std::string::npos);
+}
+
 TEST(RobotModel, EquivalentVectorsShareOneSolve) {
   // No mud on the map: vectors equal up to a shift, or differing only in mud, are one model.
   const FeatureMap m = test::CharMap({"..g...", ".##g..", "g..g..", "...#.."});

@@ -151,6 +151,10 @@ class SoftValueSolver {
   const SolverOptions& options() const { return options_; }
   // kappa_w = max over the map's free cells of r_w + b.
   double Kappa(const std::vector<double>& node_rewards) const;
+  // The cost of entering a cell of each distinct feature row (MotionGraph::distinct_rows) per
+  // unit length, kappa_w - w . phi, and kappa_w: the solver's own arithmetic, so vectors with
+  // equal row costs have bit-identical solves. Throws Error when w has the wrong size.
+  std::vector<double> RowCosts(const std::vector<double>& w, double* kappa) const;
   // Solves toward order->goal_node. Throws Error naming w on divergence or non-convergence.
   // With target_positions (positions of `order`), the solve may stop as soon as V is accurate
   // at those cells (summary.targets_only); the values elsewhere are then upper bounds that
