@@ -45,6 +45,7 @@ add_library(rabrl
   src/maxent_irl.cpp
   src/reward_space.cpp
   src/prior.cpp
+  src/rationality.cpp
   src/posterior.cpp
   src/risk.cpp
   src/statistics.cpp

@@ -1,4 +1,5 @@
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -19,8 +20,9 @@ std::string PosteriorCsv(const Posterior& p) {
   o << "log_prior,log_likelihood,log_posterior,posterior\n";
   for (std::size_t i = 0; i < p.vectors.size(); ++i) {
     for (double w : p.vectors[i]) o << w << ",";
-    o << p.log_prior[i] << "," << p.log_likelihood[i] << "," << p.log_posterior[i] << ","
-      << p.posterior[i] << "\n";
+    o << p.log_prior[i] << ",";
+    if (!std::isnan(p.log_likelihood[i])) o << p.log_likelihood[i];  // empty: not computed
+    o << "," << p.log_posterior[i] << "," << p.posterior[i] << "\n";
   }
   return o.str();
 }
@@ -34,6 +36,8 @@ void AddLearn(CLI::App& root) {
                                            values = "-2,-1,0,1", likelihood = "maxent", features,
                                            out, init;
   static double beta = 0.3, epsilon = 0.01, base = 2.0, max_vectors = 1e6, l2 = 0.0;
+  static double tau_min = 1.0, tau_max = 64.0, tau_fixed = 0.0;
+  static std::string gauge = "auto";
   static int iterations = 200;
   app->add_option("--map", map_path, "Training map")->required();
   app->add_option("--demos", demos_path, "Demonstrations CSV")->required();
@@ -60,6 +64,20 @@ void AddLearn(CLI::App& root) {
       ->check(CLI::PositiveNumber);
   app->add_option("--max-vectors", max_vectors, "Largest reward space accepted")
       ->capture_default_str();
+  app->add_option("--gauge", gauge,
+                  "seen-max (one vector per shift class: the best seen feature at max W), none "
+                  "(the paper's W^D) or auto (seen-max on label maps)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "seen-max", "none"}));
+  app->add_option("--tau-min", tau_min,
+                  "Lower end of the demonstrator rationality's log-uniform prior")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app->add_option("--tau-max", tau_max, "Upper end of that prior")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app->add_option("--tau", tau_fixed, "Fix the rationality tau instead (1: the model without tau)")
+      ->check(CLI::PositiveNumber);
   app->add_option("--init", init, "MaxEnt initial weights name=value,... (default 0)");
   app->add_option("--l2", l2, "MaxEnt ridge toward the initial weights")->capture_default_str();
   app->add_option("--iterations", iterations, "MaxEnt iteration limit")->capture_default_str();
@@ -98,17 +116,34 @@ void AddLearn(CLI::App& root) {
                           {"base_cost", base},
                           {"demonstrations", demos.size()},
                           {"threads", globals().threads}};
+         RationalityOptions ro;
+         ro.tau_min = tau_fixed > 0 ? tau_fixed : tau_min;
+         ro.tau_max = tau_fixed > 0 ? tau_fixed : tau_max;
+         {
+           std::string err;
+           if (!ro.Validate(base, &err)) throw Error("--tau-min/--tau-max/--tau: " + err);
+         }
+         j["settings"]["tau_prior"] = {{"kind", ro.fixed() ? "fixed" : "log-uniform"},
+                                       {"min", ro.tau_min},
+                                       {"max", ro.tau_max}};
+         const std::vector<bool> seen = FeaturesWithCells(map);
+         j["seen"] = seen;
          io::MakeDirs(out);
          if (method == "maxent") {
            MaxEntIrlOptions mo;
            mo.max_iterations = iterations;
            mo.l2 = l2;
            mo.threads = globals().threads;
+           mo.learn_tau = !ro.fixed();
+           mo.tau_min = ro.tau_min;
+           mo.tau_max = ro.tau_max;
+           mo.initial_tau = ro.tau_min;
            if (!init.empty())
              mo.initial_weights = io::ParseNamedValues(init, map.feature_names(), "--init");
            const auto r = FitMaxEntIrl(model, demos, mo);
            j["weights"] = r.weights;
            j["selected"] = r.weights;
+           j["tau"] = {{"fitted", r.tau}, {"at_bound", r.summary.tau_at_bound}};
            j["settings"]["l2"] = l2;
            j["settings"]["initial_weights"] = mo.initial_weights.empty()
                                                   ? std::vector<double>(map.num_features(), 0.0)
@@ -134,6 +169,12 @@ void AddLearn(CLI::App& root) {
            po.epsilon = epsilon;
            po.max_vectors = max_vectors;
            po.threads = globals().threads;
+           po.rationality = ro;
+           if (gauge != "auto") {
+             Gauge g;
+             StringToGauge(gauge, &g);
+             po.gauge = g;
+           }
            Progress bar("posterior");
            const Posterior p = ComputePosterior(model, demos, po, std::ref(bar));
            j["settings"].update({{"prior", prior},
@@ -142,12 +183,28 @@ void AddLearn(CLI::App& root) {
                                  {"beta", beta},
                                  {"epsilon", epsilon}});
            j["W"] = p.values;
+           j["gauge"] = GaugeToString(p.gauge);
+           j["tau"] = {{"marginalised", p.tau.marginalised},
+                       {"median", p.tau.median},
+                       {"mean", p.tau.mean},
+                       {"mode", p.tau.mode},
+                       {"q05", p.tau.q05},
+                       {"q95", p.tau.q95},
+                       {"at_lower_end", p.tau.at_lower_end},
+                       {"at_upper_end", p.tau.at_upper_end},
+                       {"quadrature",
+                        {{"evaluations", p.tau_evaluations},
+                         {"refinements", p.quadrature_levels},
+                         {"last_change", p.quadrature_change},
+                         {"classes_bounded_negligible", p.pruned_classes}}}};
            for (const auto& u : p.uncertainty)
-             j["per_feature"][u.name] = {{"marginal", u.marginal},
-                                         {"entropy", u.entropy},
-                                         {"mean", u.mean},
-                                         {"selected", u.selected},
-                                         {"rule", u.rule}};
+             j["per_feature"][u.name] = {
+                 {"seen", static_cast<bool>(seen[&u - p.uncertainty.data()])},
+                 {"marginal", u.marginal},
+                 {"entropy", u.entropy},
+                 {"mean", u.mean},
+                 {"selected", u.selected},
+                 {"rule", u.rule}};
            j["weights"] = p.selected;
            j["selected"] = p.selected;
            j["map_vector"] = p.map_vector;

@@ -10,7 +10,7 @@ void AddLikelihood(CLI::App& root) {
   auto* app = root.add_subcommand(
       "likelihood", "Log-likelihood of demonstrations under weights (JSON on stdout)");
   static std::string map_path, demos_path, weights;
-  static double beta = 1.0, base = 2.0;
+  static double beta = 1.0, base = 2.0, tau = 1.0;
   app->add_option("--map", map_path, "Map file")->required();
   app->add_option("--demos", demos_path, "Demonstrations CSV")->required();
   app->add_option("--weights", weights, "Weights name=value,...")->required();
@@ -20,22 +20,31 @@ void AddLikelihood(CLI::App& root) {
   app->add_option("--base-cost", base, "Base cost b")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  app->add_option("--tau", tau,
+                  "The demonstrator's rationality: P(xi) proportional to exp(-tau C_w(xi))")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   commands().push_back(
       {app, [] {
          const FeatureMap map = io::ReadMap(map_path);
          const auto demos = io::ReadDemonstrations(demos_path, map);
          const auto w = io::ParseNamedValues(weights, map.feature_names(), "--weights");
+         // tau (kappa_w - r_w) is the cost field of weights tau w with base cost tau b.
          SolverOptions so;
-         so.base_cost = base;
+         so.base_cost = tau * base;
          const RobotModel model(map, so);
+         std::vector<double> tw = w;
+         for (double& x : tw) x *= tau;
          nlohmann::json out;
          out["features"] = map.feature_names();
          out["weights"] = w;
          out["beta"] = beta;
          out["base_cost"] = base;
+         out["tau"] = tau;
+         out["units"] = "nats; path_cost is tau C_w(xi), C_w in costmap units per cell length";
          double total = 0.0;
          for (const auto& d : demos) {
-           const auto ev = model.Evaluate(w, d);
+           const auto ev = model.Evaluate(tw, d);
            total += ev.log_likelihood;
            out["demonstrations"].push_back({{"demo", d.name},
                                             {"cells", d.cells.size()},
@@ -44,7 +53,7 @@ void AddLikelihood(CLI::App& root) {
                                             {"path_cost", ev.cost},
                                             {"feature_counts", ev.feature_counts},
                                             {"expected_feature_counts", ev.expected_feature_counts},
-                                            {"gradient", ev.gradient}});
+                                            {"gradient_wrt_tau_w", ev.gradient}});
          }
          out["sum_log_likelihood"] = total;
          out["total"] = beta * total;

@@ -166,12 +166,18 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
   so.base_cost = o.base_cost;
   const RobotModel model(res.observed_training, so);
   t0 = std::chrono::steady_clock::now();
-  say("likelihood of 64 reward vectors");
-  const RewardSpace space(res.observed_training.feature_names(), o.values);
-  const BatchEvaluation batch = EvaluateBatch(model, space.all(), res.demos, false, o.threads);
-  std::vector<double> log_lik(space.size(), 0.0);
-  for (long i = 0; i < space.size(); ++i)
-    for (double v : batch.log_likelihood[i]) log_lik[i] += o.beta * v;
+  PosteriorOptions po;
+  po.values = o.values;
+  po.beta = o.beta;
+  po.epsilon = o.epsilon;
+  po.threads = o.threads;
+  po.gauge = o.gauge;
+  po.rationality = o.rationality;
+  const RewardSpace space = MakeRewardSpace(res.observed_training, po);
+  say("likelihood of " + std::to_string(space.size()) + " reward vectors");
+  const std::vector<std::vector<double>> priors = {
+      LogPrior(space, PriorKind::kUniform), LogPrior(space, PriorKind::kDirichlet, opt.alpha)};
+  const LikelihoodTable table = ComputeLikelihoodTable(model, space, res.demos, po, priors);
   res.seconds_likelihood = Since(t0);
   for (int which = 0; which < 2; ++which) {
     const auto t1 = std::chrono::steady_clock::now();
@@ -179,12 +185,7 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     m.bayesian = true;
     m.name = which == 0 ? "(i) RABRL w/ Uniform" : "(ii) RABRL w/ Dirichlet";
     m.key = which == 0 ? "rabrl_uniform" : "rabrl_dirichlet";
-    const auto lp =
-        LogPrior(space, which == 0 ? PriorKind::kUniform : PriorKind::kDirichlet, opt.alpha);
-    m.posterior = PosteriorFromLogTerms(space, lp, log_lik, o.epsilon);
-    m.posterior.solves = batch.solves;
-    m.posterior.sweeps = batch.sweeps;
-    m.posterior.distinct_vectors = batch.distinct_vectors;
+    m.posterior = PosteriorFromTable(space, priors[which], table, o.epsilon);
     m.weights = m.posterior.selected;
     m.seconds = res.seconds_likelihood + Since(t1);
     res.models.push_back(m);
@@ -198,8 +199,13 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     MaxEntIrlOptions mo;
     mo.max_iterations = o.maxent_iterations;
     mo.threads = o.threads;
+    mo.learn_tau = !o.rationality.fixed();
+    mo.tau_min = o.rationality.tau_min;
+    mo.tau_max = o.rationality.tau_max;
+    mo.initial_tau = o.rationality.tau_min;
     const auto fit = FitMaxEntIrl(model, res.demos, mo);
     m.weights = fit.weights;
+    m.tau = fit.tau;
     m.maxent = fit.summary;
     m.seconds = Since(t1);
     res.models.push_back(m);

@@ -29,13 +29,18 @@ bool MaxEntIrlOptions::Validate(std::string* error) const {
   if (memory < 1) return fail("memory must be >= 1");
   for (double v : initial_weights)
     if (!std::isfinite(v)) return fail("initial weights must be finite");
+  if (!(tau_min > 0) || !(tau_max >= tau_min) || !std::isfinite(tau_max))
+    return fail("tau range must satisfy 0 < tau_min <= tau_max < inf");
+  if (!(initial_tau >= tau_min && initial_tau <= tau_max))
+    return fail("initial tau must lie in [tau_min, tau_max]");
   return true;
 }
 
 std::string MaxEntIrlSummary::BriefReport() const {
   std::ostringstream o;
   o << "MaxEnt IRL: " << termination << " after " << iterations << " iterations, log-likelihood "
-    << log_likelihood << ", |grad| " << gradient_norm;
+    << log_likelihood << " nats, |grad| " << gradient_norm << ", tau " << tau
+    << (tau_at_bound ? " (at a bound of its range)" : "");
   return o.str();
 }
 
@@ -47,19 +52,33 @@ std::string MaxEntIrlSummary::FullReport() const {
 }
 
 double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>& demos,
-                       const std::vector<double>& w, std::vector<double>* gradient, int threads) {
+                       const std::vector<double>& w, std::vector<double>* gradient, int threads,
+                       double tau, bool tau_gradient) {
   std::vector<int> goals;
   for (const auto& d : demos)
     if (std::find(goals.begin(), goals.end(), d.goal()) == goals.end()) goals.push_back(d.goal());
+  // The cost field tau (kappa_w - r_w): weights tau w with base tau b (rationality.h).
+  std::vector<double> ws = w;
+  for (double& x : ws) x *= tau;
+  const std::vector<double> base{tau * model.options().base_cost};
   std::vector<DemoEvaluation> evals(demos.size());
+  std::vector<double> expected_cost(demos.size(), 0.0);
   std::string error;
   if (threads <= 0) threads = omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
   for (std::size_t gi = 0; gi < goals.size(); ++gi) {
     try {
-      const SoftValues sv = model.Solve(w, goals[gi]);
+      std::vector<SoftValues> sv;
+      model.solver().SolveBatch(model.Order(goals[gi]), {ws}, &sv, nullptr, &base);
       for (std::size_t j = 0; j < demos.size(); ++j)
-        if (demos[j].goal() == goals[gi]) evals[j] = model.Evaluate(sv, demos[j]);
+        if (demos[j].goal() == goals[gi]) {
+          evals[j] = model.Evaluate(sv[0], demos[j]);
+          // E[tau C_w] = E[L] tau kappa_w - tau w . mu
+          double e = evals[j].expected_length * sv[0].kappa;
+          for (std::size_t k = 0; k < w.size(); ++k)
+            e -= ws[k] * evals[j].expected_feature_counts[k];
+          expected_cost[j] = e;
+        }
     } catch (const std::exception& e) {
 #pragma omp critical
       if (error.empty()) error = e.what();
@@ -67,11 +86,14 @@ double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>
   }
   if (!error.empty()) throw Error(error);
   double f = 0.0;
-  if (gradient) gradient->assign(w.size(), 0.0);
-  for (const auto& e : evals) {
+  if (gradient) gradient->assign(w.size() + (tau_gradient ? 1 : 0), 0.0);
+  for (std::size_t j = 0; j < evals.size(); ++j) {
+    const auto& e = evals[j];
     f += e.log_likelihood;
-    if (gradient)
-      for (std::size_t k = 0; k < w.size(); ++k) (*gradient)[k] += e.gradient[k];
+    if (!gradient) continue;
+    // e.gradient is d/d(tau w); the chain rule gives tau times it for d/dw.
+    for (std::size_t k = 0; k < w.size(); ++k) (*gradient)[k] += tau * e.gradient[k];
+    if (tau_gradient) (*gradient)[w.size()] += expected_cost[j] - e.cost;
   }
   return f;
 }
@@ -88,18 +110,36 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
 
   MaxEntIrlResult res;
   MaxEntIrlSummary& s = res.summary;
-  // Minimise F(w) = -L(w) + l2/2 |w - w0|^2.
-  auto eval = [&](const std::vector<double>& w, std::vector<double>& grad) {
+  // Parameters x = (w, y), ln tau = lo + (hi - lo) s(y) when tau is learned (s logistic).
+  const bool learn = options.learn_tau && options.tau_max > options.tau_min;
+  const double lo = std::log(options.tau_min), hi = std::log(options.tau_max);
+  auto logistic = [](double y) { return 1.0 / (1.0 + std::exp(-y)); };
+  auto tau_of = [&](const std::vector<double>& x) {
+    return learn ? std::exp(lo + (hi - lo) * logistic(x[D])) : options.initial_tau;
+  };
+  // Minimise F(x) = -L(w, tau) + l2/2 |w - w0|^2.
+  auto eval = [&](const std::vector<double>& x, std::vector<double>& grad) {
     ++s.evaluations;
-    const double ll = MaxEntObjective(model, demos, w, &grad, options.threads);
+    const std::vector<double> w(x.begin(), x.begin() + D);
+    const double ll = MaxEntObjective(model, demos, w, &grad, options.threads, tau_of(x), learn);
     double f = -ll;
     for (int k = 0; k < D; ++k) {
       grad[k] = -grad[k] + options.l2 * (w[k] - w0[k]);
       f += 0.5 * options.l2 * (w[k] - w0[k]) * (w[k] - w0[k]);
     }
+    if (learn) {
+      const double sy = logistic(x[D]);
+      grad[D] = -grad[D] * (hi - lo) * sy * (1.0 - sy);
+    }
     return std::make_pair(f, ll);
   };
-  std::vector<double> w = w0, g(D), gn(D), wn(D);
+  const int P = D + (learn ? 1 : 0);
+  std::vector<double> w = w0, g(P), gn(P), wn(P);
+  if (learn) {
+    // y0 with tau(y0) = initial_tau (kept off the exact bounds, where s' = 0)
+    const double f0 = std::clamp((std::log(options.initial_tau) - lo) / (hi - lo), 1e-3, 1 - 1e-3);
+    w.push_back(std::log(f0 / (1.0 - f0)));
+  }
   auto [f, ll] = eval(w, g);
   std::deque<std::pair<std::vector<double>, std::vector<double>>> hist;  // (s, y)
   const double gtol = options.gradient_tolerance * static_cast<double>(demos.size());
@@ -115,7 +155,7 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
     std::vector<double> alpha(hist.size());
     for (int i = static_cast<int>(hist.size()) - 1; i >= 0; --i) {
       alpha[i] = Dot(hist[i].first, q) / Dot(hist[i].second, hist[i].first);
-      for (int k = 0; k < D; ++k) q[k] -= alpha[i] * hist[i].second[k];
+      for (int k = 0; k < P; ++k) q[k] -= alpha[i] * hist[i].second[k];
     }
     double gamma = 1.0;
     if (!hist.empty())
@@ -126,21 +166,21 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
     for (auto& v : q) v *= gamma;
     for (std::size_t i = 0; i < hist.size(); ++i) {
       const double beta = Dot(hist[i].second, q) / Dot(hist[i].second, hist[i].first);
-      for (int k = 0; k < D; ++k) q[k] += hist[i].first[k] * (alpha[i] - beta);
+      for (int k = 0; k < P; ++k) q[k] += hist[i].first[k] * (alpha[i] - beta);
     }
-    std::vector<double> p(D);
-    for (int k = 0; k < D; ++k) p[k] = -q[k];
+    std::vector<double> p(P);
+    for (int k = 0; k < P; ++k) p[k] = -q[k];
     double slope = Dot(p, g);
     if (!(slope < 0)) {  // not a descent direction: restart with steepest descent
       hist.clear();
       const double gn2 = std::sqrt(Dot(g, g));
-      for (int k = 0; k < D; ++k) p[k] = -g[k] / std::max(1.0, gn2);
+      for (int k = 0; k < P; ++k) p[k] = -g[k] / std::max(1.0, gn2);
       slope = Dot(p, g);
     }
     double step = 1.0, fn = 0.0, lln = 0.0;
     bool accepted = false;
     for (int ls = 0; ls < 40; ++ls) {
-      for (int k = 0; k < D; ++k) wn[k] = w[k] + step * p[k];
+      for (int k = 0; k < P; ++k) wn[k] = w[k] + step * p[k];
       try {
         std::tie(fn, lln) = eval(wn, gn);
       } catch (const Error&) {
@@ -157,8 +197,8 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
       s.termination = "line search made no progress (optimum to numerical precision)";
       break;
     }
-    std::vector<double> sv(D), yv(D);
-    for (int k = 0; k < D; ++k) {
+    std::vector<double> sv(P), yv(P);
+    for (int k = 0; k < P; ++k) {
       sv[k] = wn[k] - w[k];
       yv[k] = gn[k] - g[k];
     }
@@ -178,7 +218,11 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
       break;
     }
   }
-  res.weights = w;
+  res.tau = tau_of(w);
+  res.weights.assign(w.begin(), w.begin() + D);
+  s.tau = res.tau;
+  s.tau_at_bound = learn && (std::log(res.tau) - lo < 0.01 * (hi - lo) ||
+                             hi - std::log(res.tau) < 0.01 * (hi - lo));
   s.log_likelihood = ll;
   s.gradient_norm = std::sqrt(Dot(g, g));
   return res;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <sstream>
 
 #include "rabrl/error.h"
@@ -52,13 +53,16 @@ Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> lo
     throw Error("posterior: term count does not match the reward space");
   Posterior post;
   post.features = space.features();
+  post.seen = space.seen();
+  post.gauge = space.gauge();
   post.values = space.values();
   post.vectors = space.all();
   post.log_prior = std::move(log_prior);
   post.log_likelihood = std::move(log_likelihood);
   std::vector<double> joint(n);
   for (long i = 0; i < n; ++i) {
-    if (std::isnan(post.log_likelihood[i]) || post.log_likelihood[i] == INFINITY)
+    if (post.log_prior[i] != -INFINITY &&
+        (std::isnan(post.log_likelihood[i]) || post.log_likelihood[i] == INFINITY))
       throw Error("posterior: log likelihood of w = " +
                   FormatWeights(post.features, post.vectors[i]) + " is not a number");
     // Zero prior means zero posterior whatever the likelihood says.
@@ -108,6 +112,232 @@ Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> lo
   return post;
 }
 
+RewardSpace MakeRewardSpace(const FeatureMap& map, const PosteriorOptions& options) {
+  const bool invariant = IsShiftInvariant(map);
+  const Gauge gauge = options.gauge ? *options.gauge : (invariant ? Gauge::kSeenMax : Gauge::kNone);
+  if (gauge == Gauge::kSeenMax && !invariant)
+    throw Error(
+        "the gauge seen-max needs a label map (every free cell's features summing to one "
+        "value, so that a common shift of the weights changes no cost); use --gauge none");
+  return RewardSpace(map.feature_names(), options.values, FeaturesWithCells(map), gauge,
+                     options.max_vectors);
+}
+
+namespace {
+double LogSumExpOf(double a, double b) {
+  const double m = std::max(a, b);
+  return m == -INFINITY ? m : m + std::log(std::exp(a - m) + std::exp(b - m));
+}
+
+// Every marginal of every prior from per-class log likelihoods, flattened (prior, feature,
+// value), for the quadrature's refinement test.
+std::vector<double> AllMarginals(const RewardSpace& space,
+                                 const std::vector<std::vector<double>>& log_priors,
+                                 const std::vector<long>& class_of,
+                                 const std::vector<double>& class_ll) {
+  const int D = space.dimension(), K = space.num_values();
+  std::vector<double> out;
+  for (const auto& lp : log_priors) {
+    std::vector<double> lm(static_cast<std::size_t>(D) * K, -INFINITY);
+    double z = -INFINITY;
+    for (long i = 0; i < space.size(); ++i) {
+      if (lp[i] == -INFINITY) continue;
+      const double x = lp[i] + class_ll[class_of[i]];
+      z = LogSumExpOf(z, x);
+      for (int k = 0; k < D; ++k) {
+        double& m = lm[static_cast<std::size_t>(k) * K + space.digit(i, k)];
+        m = LogSumExpOf(m, x);
+      }
+    }
+    for (double m : lm) out.push_back(std::exp(m - z));
+  }
+  return out;
+}
+}  // namespace
+
+LikelihoodTable ComputeLikelihoodTable(
+    const RobotModel& model, const RewardSpace& space, const std::vector<Demonstration>& demos,
+    const PosteriorOptions& options, const std::vector<std::vector<double>>& log_priors,
+    const std::function<void(std::size_t, std::size_t)>& progress) {
+  std::string err;
+  if (!options.Validate(&err)) throw Error("posterior options: " + err);
+  if (demos.empty()) throw Error("posterior: no demonstrations");
+  const long n = space.size();
+  for (const auto& lp : log_priors)
+    if (static_cast<long>(lp.size()) != n) throw Error("posterior: prior size mismatch");
+  const bool paper = options.likelihood == LikelihoodKind::kPaper;
+  const RationalityOptions& ro = options.rationality;
+  const double b = model.options().base_cost;
+  if (!paper && !ro.Validate(b, &err)) throw Error("rationality: " + err);
+  const bool fixed = paper || ro.fixed();
+  LikelihoodTable t;
+  t.tau_min = paper ? 1.0 : ro.tau_min;
+  t.tau_max = paper ? 1.0 : ro.tau_max;
+
+  // Likelihood classes: vectors of equal training cost field (the maxent likelihood is a
+  // function of it). The paper's Eq. 10 is not (w . mu changes under a shift): one class per
+  // vector there; EvaluateBatch still solves each cost field once.
+  t.class_of.assign(n, -1);
+  std::vector<long> rep;
+  std::map<std::vector<double>, long> class_of_key;
+  for (long i = 0; i < n; ++i) {
+    bool admitted = false;
+    for (const auto& lp : log_priors) admitted |= lp[i] != -INFINITY;
+    if (!admitted) continue;
+    if (paper) {
+      t.class_of[i] = static_cast<long>(rep.size());
+      rep.push_back(i);
+      continue;
+    }
+    double kappa;
+    auto key = model.solver().RowCosts(space.vector(i), &kappa);
+    const auto [it, inserted] = class_of_key.emplace(std::move(key), static_cast<long>(rep.size()));
+    if (inserted) rep.push_back(i);
+    t.class_of[i] = it->second;
+  }
+  if (rep.empty()) throw Error("posterior: every reward vector has prior probability zero");
+  const std::size_t C = rep.size();
+  t.curves.assign(C, TauCurve{});
+  // log prior mass of each class under each prior
+  std::vector<std::vector<double>> lpc(log_priors.size(), std::vector<double>(C, -INFINITY));
+  for (std::size_t p = 0; p < log_priors.size(); ++p)
+    for (long i = 0; i < n; ++i)
+      if (t.class_of[i] >= 0)
+        lpc[p][t.class_of[i]] = LogSumExpOf(lpc[p][t.class_of[i]], log_priors[p][i]);
+
+  // One EvaluateBatch for a list of (class, u) pairs: weights tau w, base tau b.
+  auto evaluate = [&](const std::vector<std::pair<long, double>>& pairs, bool with_progress) {
+    std::vector<std::vector<double>> ws;
+    std::vector<double> bases;
+    for (const auto& [c, u] : pairs) {
+      const double tau = std::exp(u);
+      std::vector<double> w = space.vector(rep[c]);
+      if (!fixed || tau != 1.0)
+        for (double& x : w) x *= tau;
+      ws.push_back(std::move(w));
+      bases.push_back(tau * b);
+    }
+    const BatchEvaluation batch = EvaluateBatch(
+        model, ws, demos, paper, options.threads,
+        with_progress ? progress : std::function<void(std::size_t, std::size_t)>{}, bases);
+    t.solves += batch.solves;
+    t.sweeps += batch.sweeps;
+    t.evaluations += static_cast<long>(pairs.size());
+    for (std::size_t q = 0; q < pairs.size(); ++q) {
+      double sum = 0.0;
+      for (std::size_t j = 0; j < demos.size(); ++j) {
+        if (paper) {
+          const auto& mu = batch.expected_features[q][j];
+          for (int k = 0; k < space.dimension(); ++k) sum += ws[q][k] * mu[k];
+        } else {
+          sum += batch.log_likelihood[q][j];
+        }
+      }
+      t.curves[pairs[q].first].Add(pairs[q].second, options.beta * sum);
+    }
+  };
+
+  const double a = std::log(t.tau_min), c = std::log(t.tau_max);
+  const int K0 = fixed ? 1 : ro.initial_nodes;
+  const double h0 = fixed ? 0.0 : (c - a) / (K0 - 1);
+  {
+    std::vector<std::pair<long, double>> pairs;
+    for (std::size_t k = 0; k < C; ++k)
+      for (int j = 0; j < K0; ++j)
+        pairs.emplace_back(static_cast<long>(k), j == K0 - 1 ? c : a + j * h0);
+    evaluate(pairs, true);
+  }
+  std::vector<double> class_ll(C);
+  std::vector<bool> pruned(C, false);
+  std::vector<double> previous;
+  for (int level = 0;; ++level) {
+    for (std::size_t k = 0; k < C; ++k) class_ll[k] = t.curves[k].LogAverage();
+    std::vector<double> marg = AllMarginals(space, log_priors, t.class_of, class_ll);
+    // tau's median per prior joins the test (relative change)
+    if (!fixed)
+      for (std::size_t p = 0; p < log_priors.size(); ++p) {
+        std::vector<double> lw(C, -INFINITY);
+        double top = -INFINITY;
+        for (std::size_t k = 0; k < C; ++k) top = std::max(top, lpc[p][k] + class_ll[k]);
+        for (std::size_t k = 0; k < C; ++k)
+          if (lpc[p][k] + class_ll[k] > top - 50.0) lw[k] = lpc[p][k];
+        marg.push_back(std::log(MakeTauPosterior(t.curves, lw, t.tau_min, t.tau_max).median));
+      }
+    if (level > 0) {
+      double change = 0.0;
+      // Marginals absolutely, tau's median relatively (its entries are ln median).
+      for (std::size_t q = 0; q < marg.size(); ++q)
+        change = std::max(change, std::abs(marg[q] - previous[q]));
+      t.change = change;
+      if (change <= ro.marginal_tolerance) break;
+    }
+    previous = marg;
+    if (fixed || level >= ro.max_levels) break;
+    // Prune by concavity: a class whose upper bound cannot reach e^-margin of the total.
+    for (std::size_t p = 0; p < log_priors.size(); ++p) {
+      double z_low = -INFINITY;
+      for (std::size_t k = 0; k < C; ++k)
+        z_low = LogSumExpOf(z_low, lpc[p][k] + t.curves[k].LogAverageLowerBound());
+      for (std::size_t k = 0; k < C; ++k) {
+        const bool negligible = lpc[p][k] + t.curves[k].UpperBound() < z_low - ro.prune_margin;
+        // pruned only if negligible under every prior: start true at p = 0
+        if (p == 0)
+          pruned[k] = negligible;
+        else
+          pruned[k] = pruned[k] && negligible;
+      }
+    }
+    // Refine where a class still carries > 1e-4 of its average: the first time each such
+    // interval is split in 8 (level 0's three nodes say little more than where the mass is,
+    // and every level costs a round of solves), then halved level by level.
+    const double h_min = h0 / std::ldexp(1.0, ro.max_levels) * 0.999;
+    const int parts = level == 0 ? 8 : 2;
+    std::vector<std::pair<long, double>> pairs;
+    for (std::size_t k = 0; k < C; ++k) {
+      if (pruned[k]) continue;
+      const auto& u = t.curves[k].u();
+      const auto share = t.curves[k].IntervalShares();
+      for (std::size_t j = 0; j < share.size(); ++j)
+        if (share[j] > 1e-4 && u[j + 1] - u[j] > h_min)
+          for (int q = 1; q < parts; ++q)
+            pairs.emplace_back(static_cast<long>(k), u[j] + (u[j + 1] - u[j]) * q / parts);
+    }
+    if (pairs.empty()) break;
+    evaluate(pairs, false);
+    t.levels = level + 1;
+  }
+  t.pruned = static_cast<long>(std::count(pruned.begin(), pruned.end(), true));
+  t.log_likelihood.assign(n, NAN);
+  for (long i = 0; i < n; ++i)
+    if (t.class_of[i] >= 0) t.log_likelihood[i] = class_ll[t.class_of[i]];
+  return t;
+}
+
+Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>& log_prior,
+                             const LikelihoodTable& table, double epsilon) {
+  Posterior post = PosteriorFromLogTerms(space, log_prior, table.log_likelihood, epsilon);
+  std::vector<double> lw(table.curves.size(), -INFINITY);
+  for (long i = 0; i < space.size(); ++i)
+    if (table.class_of[i] >= 0 && log_prior[i] != -INFINITY)
+      lw[table.class_of[i]] = LogSumExpOf(lw[table.class_of[i]], log_prior[i]);
+  // Classes far below the best add nothing to tau's posterior; skip them (speed only).
+  double top = -INFINITY;
+  std::vector<double> lt(lw.size(), -INFINITY);
+  for (std::size_t k = 0; k < lw.size(); ++k)
+    if (lw[k] != -INFINITY) top = std::max(top, lt[k] = lw[k] + table.curves[k].LogAverage());
+  for (std::size_t k = 0; k < lw.size(); ++k)
+    if (lt[k] < top - 50.0) lw[k] = -INFINITY;
+  post.tau = MakeTauPosterior(table.curves, lw, table.tau_min, table.tau_max);
+  post.distinct_vectors = static_cast<long>(table.curves.size());
+  post.solves = table.solves;
+  post.sweeps = table.sweeps;
+  post.tau_evaluations = table.evaluations;
+  post.pruned_classes = table.pruned;
+  post.quadrature_levels = table.levels;
+  post.quadrature_change = table.change;
+  return post;
+}
+
 Posterior ComputePosterior(const RobotModel& model, const std::vector<Demonstration>& demos,
                            const PosteriorOptions& options,
                            const std::function<void(std::size_t, std::size_t)>& progress) {
@@ -115,38 +345,12 @@ Posterior ComputePosterior(const RobotModel& model, const std::vector<Demonstrat
   std::string err;
   if (!options.Validate(&err)) throw Error("posterior options: " + err);
   if (demos.empty()) throw Error("posterior: no demonstrations");
-  const RewardSpace space(model.map().feature_names(), options.values, options.max_vectors);
-  std::vector<double> log_prior = LogPrior(space, options.prior, options.alpha);
-  const auto ws = space.all();
-  // Vectors of zero prior need no solve; they get zero posterior.
-  std::vector<std::vector<double>> todo;
-  std::vector<long> index;
-  for (long i = 0; i < space.size(); ++i)
-    if (log_prior[i] != -INFINITY) {
-      todo.push_back(ws[i]);
-      index.push_back(i);
-    }
-  const bool paper = options.likelihood == LikelihoodKind::kPaper;
-  const BatchEvaluation batch = EvaluateBatch(model, todo, demos, paper, options.threads, progress);
-  std::vector<double> log_lik(space.size(), 0.0);
-  for (std::size_t t = 0; t < todo.size(); ++t) {
-    double s = 0.0;
-    for (std::size_t j = 0; j < demos.size(); ++j) {
-      if (paper) {
-        const auto& mu = batch.expected_features[t][j];
-        for (int k = 0; k < space.dimension(); ++k) s += todo[t][k] * mu[k];
-      } else {
-        s += batch.log_likelihood[t][j];
-      }
-    }
-    log_lik[index[t]] = options.beta * s;
-  }
+  const RewardSpace space = MakeRewardSpace(model.map(), options);
+  const std::vector<double> log_prior = LogPrior(space, options.prior, options.alpha);
+  const LikelihoodTable table =
+      ComputeLikelihoodTable(model, space, demos, options, {log_prior}, progress);
   const auto t1 = std::chrono::steady_clock::now();
-  Posterior post =
-      PosteriorFromLogTerms(space, std::move(log_prior), std::move(log_lik), options.epsilon);
-  post.solves = batch.solves;
-  post.distinct_vectors = batch.distinct_vectors;
-  post.sweeps = batch.sweeps;
+  Posterior post = PosteriorFromTable(space, log_prior, table, options.epsilon);
   post.seconds_likelihood = std::chrono::duration<double>(t1 - t0).count();
   post.seconds_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return post;
@@ -154,8 +358,8 @@ Posterior ComputePosterior(const RobotModel& model, const std::vector<Demonstrat
 
 std::string Posterior::BriefReport() const {
   std::ostringstream o;
-  o << "RABRL: " << vectors.size() << " vectors, selected " << FormatWeights(features, selected)
-    << " in " << seconds_total << " s";
+  o << "RABRL: " << vectors.size() << " vectors (gauge " << GaugeToString(gauge) << "), selected "
+    << FormatWeights(features, selected) << " in " << seconds_total << " s";
   return o.str();
 }
 
@@ -163,8 +367,8 @@ std::string Posterior::FullReport() const {
   std::ostringstream o;
   o << BriefReport() << "\n";
   char buf[256];
-  std::snprintf(buf, sizeof buf, "  %-12s %-10s %-10s %-10s %-7s %s\n", "feature", "entropy",
-                "mean", "selected", "rule", "marginal over W");
+  std::snprintf(buf, sizeof buf, "  %-12s %-5s %-10s %-10s %-10s %-7s %s\n", "feature", "seen",
+                "entropy", "mean", "selected", "rule", "marginal over W");
   o << buf;
   for (const auto& u : uncertainty) {
     std::string m;
@@ -173,14 +377,22 @@ std::string Posterior::FullReport() const {
       std::snprintf(b, sizeof b, "%s%.4f", m.empty() ? "" : " ", p);
       m += b;
     }
-    std::snprintf(buf, sizeof buf, "  %-12s %-10.4g %-10.4f %-10.4f %-7s %s\n", u.name.c_str(),
-                  u.entropy, u.mean, u.selected, u.rule.c_str(), m.c_str());
+    const std::size_t k = &u - uncertainty.data();
+    std::snprintf(buf, sizeof buf, "  %-12s %-5s %-10.4g %-10.4f %-10.4f %-7s %s\n", u.name.c_str(),
+                  k < seen.size() && seen[k] ? "yes" : "no", u.entropy, u.mean, u.selected,
+                  u.rule.c_str(), m.c_str());
     o << buf;
   }
   o << "  MAP vector  " << FormatWeights(features, map_vector) << "\n";
   o << "  mean vector " << FormatWeights(features, mean_vector) << "\n";
-  o << "  " << distinct_vectors << " distinct cost fields, " << solves << " solves, " << sweeps
-    << " sweeps, likelihood " << seconds_likelihood << " s\n";
+  o << "  " << tau.BriefReport() << "\n";
+  o << "  " << distinct_vectors << " likelihood classes (distinct training cost fields), "
+    << tau_evaluations << " (class, tau) evaluations";
+  if (tau.marginalised)
+    o << " over " << quadrature_levels << " refinements (last changed a marginal by "
+      << quadrature_change << "), " << pruned_classes << " classes bounded negligible";
+  o << "; " << solves << " solves, " << sweeps << " sweeps, likelihood " << seconds_likelihood
+    << " s\n";
   return o.str();
 }
 

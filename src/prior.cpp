@@ -49,16 +49,31 @@ std::vector<double> LogPrior(const RewardSpace& space, PriorKind kind,
       std::fill(lp.begin(), lp.end(), -std::log(static_cast<double>(n)));
       return lp;
     case PriorKind::kUniform: {
-      const long nonequal = n - space.num_values();
-      if (nonequal <= 0)
+      // Eq. 11 excludes the vectors whose weights are all equal. Under the gauge seen-max the
+      // rule applies to the seen block (unseen weights never change the training costs): with
+      // two or more seen features, those whose seen weights are all equal (all at max W, a
+      // flat training costmap) are excluded; with one seen feature nothing is. The unseen block
+      // is a product factor, so an unseen feature's prior marginal stays exactly uniform.
+      const bool gauged = space.gauge() == Gauge::kSeenMax;
+      std::vector<int> block;
+      for (int k = 0; k < space.dimension(); ++k)
+        if (!gauged || space.seen()[k]) block.push_back(k);
+      if (!gauged && space.dimension() < 2)
         throw Error(
             "the uniform prior needs at least two features (every vector of a "
             "one-feature space has all weights equal)");
+      std::vector<bool> excluded(n, false);
+      long kept = 0;
       for (long i = 0; i < n; ++i) {
-        bool equal = true;
-        for (int k = 1; k < space.dimension(); ++k) equal &= space.digit(i, k) == space.digit(i, 0);
-        lp[i] = equal ? ninf : -std::log(static_cast<double>(nonequal));
+        bool equal = block.size() >= 2;
+        for (std::size_t j = 1; j < block.size() && equal; ++j)
+          equal = space.digit(i, block[j]) == space.digit(i, block[0]);
+        excluded[i] = equal;
+        kept += !equal;
       }
+      if (kept == 0) throw Error("the uniform prior excludes every vector of this space");
+      for (long i = 0; i < n; ++i)
+        lp[i] = excluded[i] ? ninf : -std::log(static_cast<double>(kept));
       return lp;
     }
     case PriorKind::kDirichlet: {

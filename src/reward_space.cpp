@@ -5,43 +5,118 @@
 #include <sstream>
 
 #include "rabrl/error.h"
+#include "rabrl/feature_map.h"
 
 namespace rabrl {
 
+const char* GaugeToString(Gauge g) { return g == Gauge::kSeenMax ? "seen-max" : "none"; }
+
+bool StringToGauge(const std::string& text, Gauge* g) {
+  if (text == "seen-max")
+    *g = Gauge::kSeenMax;
+  else if (text == "none")
+    *g = Gauge::kNone;
+  else
+    return false;
+  return true;
+}
+
+std::vector<bool> FeaturesWithCells(const FeatureMap& map) {
+  std::vector<bool> seen(map.num_features(), false);
+  for (int i = 0; i < map.num_cells(); ++i) {
+    if (map.is_obstacle(i)) continue;
+    for (int k = 0; k < map.num_features(); ++k)
+      if (map.feature(k, i) != 0.0) seen[k] = true;
+  }
+  return seen;
+}
+
+bool IsShiftInvariant(const FeatureMap& map) {
+  bool first = true;
+  double total = 0.0;
+  for (int i = 0; i < map.num_cells(); ++i) {
+    if (map.is_obstacle(i)) continue;
+    double s = 0.0;
+    for (int k = 0; k < map.num_features(); ++k) s += map.feature(k, i);
+    if (first) {
+      total = s;
+      first = false;
+    } else if (std::abs(s - total) > 1e-12 * std::max(1.0, std::abs(total))) {
+      return false;
+    }
+  }
+  return !first && total != 0.0;
+}
+
 RewardSpace::RewardSpace(std::vector<std::string> features, std::vector<double> values,
                          double max_vectors)
-    : features_(std::move(features)), values_(std::move(values)) {
+    : RewardSpace(features, std::move(values), std::vector<bool>(features.size(), true),
+                  Gauge::kNone, max_vectors) {}
+
+RewardSpace::RewardSpace(std::vector<std::string> features, std::vector<double> values,
+                         std::vector<bool> seen, Gauge gauge, double max_vectors)
+    : features_(std::move(features)),
+      values_(std::move(values)),
+      seen_(std::move(seen)),
+      gauge_(gauge) {
   if (features_.empty()) throw Error("reward space: no features");
+  if (seen_.size() != features_.size()) throw Error("reward space: one seen flag per feature");
   if (values_.empty()) throw Error("reward space: W is empty");
+  if (values_.size() > 65535) throw Error("reward space: W has more than 65535 values");
   for (double v : values_)
     if (!std::isfinite(v)) throw Error("reward space: W has a non-finite value");
   std::sort(values_.begin(), values_.end());
   if (std::adjacent_find(values_.begin(), values_.end()) != values_.end())
     throw Error("reward space: W has a repeated value");
-  const double n = std::pow(static_cast<double>(values_.size()), features_.size());
+  if (gauge_ == Gauge::kSeenMax && num_seen() == 0)
+    throw Error("reward space: the gauge 'seen-max' needs a feature with cells on the map");
+  Enumerate(max_vectors);
+}
+
+int RewardSpace::num_seen() const {
+  return static_cast<int>(std::count(seen_.begin(), seen_.end(), true));
+}
+
+void RewardSpace::Enumerate(double max_vectors) {
+  const double K = static_cast<double>(values_.size());
+  const int D = dimension();
+  // Gauge kSeenMax: |W|^U (|W|^S - (|W| - 1)^S) vectors (some seen weight at max W).
+  const int S = num_seen();
+  const double n = gauge_ == Gauge::kNone
+                       ? std::pow(K, D)
+                       : std::pow(K, D - S) * (std::pow(K, S) - std::pow(K - 1.0, S));
   if (n > max_vectors) {
     std::ostringstream o;
     o.setf(std::ios::fixed);
     o.precision(0);
-    o << "reward space too large: |W|^D = " << values_.size() << "^" << features_.size() << " = "
-      << n << " vectors, over the limit of " << max_vectors << " (--max-vectors)";
+    o << "reward space too large: " << n << " vectors ";
+    if (gauge_ == Gauge::kNone)
+      o << "(|W|^D = " << values_.size() << "^" << D << ")";
+    else
+      o << "(|W| = " << values_.size() << ", " << D << " features of which " << S << " seen)";
+    o << ", over the limit of " << max_vectors << " (--max-vectors)";
     throw Error(o.str());
   }
   size_ = static_cast<long>(n);
-}
-
-int RewardSpace::digit(long i, int k) const {
-  const long base = num_values();
-  for (int j = dimension() - 1; j > k; --j) i /= base;
-  return static_cast<int>(i % base);
+  digits_.reserve(static_cast<std::size_t>(size_) * D);
+  const int top = static_cast<int>(values_.size()) - 1;
+  std::vector<std::uint16_t> d(D, 0);
+  for (;;) {
+    bool keep = gauge_ == Gauge::kNone;
+    for (int k = 0; k < D && !keep; ++k) keep = seen_[k] && d[k] == top;
+    if (keep) digits_.insert(digits_.end(), d.begin(), d.end());
+    int k = D - 1;  // increment, the last feature the least significant digit
+    while (k >= 0 && d[k] == top) d[k--] = 0;
+    if (k < 0) break;
+    ++d[k];
+  }
+  if (static_cast<long>(digits_.size() / D) != size_)
+    throw Error("reward space: enumeration count mismatch");
 }
 
 std::vector<double> RewardSpace::vector(long i) const {
   std::vector<double> w(dimension());
-  for (int k = dimension() - 1; k >= 0; --k) {
-    w[k] = values_[i % num_values()];
-    i /= num_values();
-  }
+  for (int k = 0; k < dimension(); ++k) w[k] = values_[digit(i, k)];
   return w;
 }
 

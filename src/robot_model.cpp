@@ -239,7 +239,13 @@ std::vector<int> RobotModel::SamplePath(const SoftValues& sv, int start_cell, Rn
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
                               const std::vector<Demonstration>& demos, bool expected_counts,
                               int threads,
-                              const std::function<void(std::size_t, std::size_t)>& progress) {
+                              const std::function<void(std::size_t, std::size_t)>& progress,
+                              const std::vector<double>& base_costs) {
+  if (!base_costs.empty() && base_costs.size() != ws.size())
+    throw Error("EvaluateBatch: one base cost per vector expected");
+  auto base_of = [&](std::size_t i) {
+    return base_costs.empty() ? model.options().base_cost : base_costs[i];
+  };
   // Group demonstrations by goal: one solve per (vector, goal).
   std::vector<int> goals;
   std::vector<std::vector<int>> by_goal;
@@ -292,7 +298,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
   std::vector<std::size_t> reps, rep_of(ws.size());
   for (std::size_t i = 0; i < ws.size(); ++i) {
     double kappa;
-    std::vector<double> key = model.solver().RowCosts(ws[i], &kappa);
+    std::vector<double> key = model.solver().RowCosts(ws[i], &kappa, base_of(i));
     const auto [it, inserted] = first_with_key.emplace(std::move(key), i);
     if (inserted) reps.push_back(i);
     rep_of[i] = it->second;
@@ -324,6 +330,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
       std::vector<SoftValues> svs;
       std::vector<TargetValues> tvs;
       std::vector<std::vector<double>> chunk_ws;
+      std::vector<double> chunk_bases;
 #pragma omp for schedule(dynamic, 1)
       for (std::size_t t = 0; t < tasks.size(); ++t) {
         const std::size_t gi = tasks[t].goal;
@@ -338,15 +345,19 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
         }
         try {
           chunk_ws.clear();
-          for (std::size_t k : chunk) chunk_ws.push_back(ws[reps[k]]);
+          chunk_bases.clear();
+          for (std::size_t k : chunk) {
+            chunk_ws.push_back(ws[reps[k]]);
+            chunk_bases.push_back(base_of(reps[k]));
+          }
           const std::vector<int>& targets = starts[gi];
           // The likelihood needs V at the starts only; expected counts need full solves.
           const bool at_targets = !expected_counts && !targets.empty();
           if (at_targets)
-            model.solver().SolveBatchAtTargets(orders[gi], chunk_ws, targets, &tvs);
+            model.solver().SolveBatchAtTargets(orders[gi], chunk_ws, targets, &tvs, &chunk_bases);
           else
             model.solver().SolveBatch(orders[gi], chunk_ws, &svs,
-                                      targets.empty() ? nullptr : &targets);
+                                      targets.empty() ? nullptr : &targets, &chunk_bases);
           for (std::size_t c = 0; c < chunk.size(); ++c) {
             const std::size_t i = reps[chunk[c]];
             const SolveSummary& summary = at_targets ? tvs[c].summary : svs[c].summary;

@@ -293,8 +293,9 @@ std::vector<double> RowCostsOf(const MotionGraph& graph, const std::vector<doubl
 }
 }  // namespace
 
-std::vector<double> SoftValueSolver::RowCosts(const std::vector<double>& w, double* kappa) const {
-  return RowCostsOf(graph_, w, options_.base_cost, kappa);
+std::vector<double> SoftValueSolver::RowCosts(const std::vector<double>& w, double* kappa,
+                                              double base_cost) const {
+  return RowCostsOf(graph_, w, base_cost > 0.0 ? base_cost : options_.base_cost, kappa);
 }
 
 namespace {
@@ -395,12 +396,20 @@ template <int L>
 void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
                 const std::shared_ptr<const GoalOrder>& order_ptr,
                 const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs,
-                const std::vector<int>* targets, TargetValues* target_outs = nullptr) {
+                const std::vector<int>* targets, TargetValues* target_outs = nullptr,
+                const std::vector<double>* base_costs = nullptr) {
   const GoalOrder& o = *order_ptr;
   const int n = o.size();
   const int m = static_cast<int>(o.targets.size());
   const int count = static_cast<int>(ws.size());
-  const double b = options.base_cost;
+  // Each vector's base cost b: the options' one, or its own (a rationality tau scales the whole
+  // cost field, tau (kappa - r) = (tau kappa) - tau r, i.e. weights tau w with base tau b).
+  auto base_of = [&](int i) { return base_costs ? (*base_costs)[i] : options.base_cost; };
+  if (base_costs && static_cast<int>(base_costs->size()) != count)
+    throw Error("solver: one base cost per vector expected");
+  for (int i = 0; i < count; ++i)
+    if (!(base_of(i) > 0.0) || !std::isfinite(base_of(i)))
+      throw Error("solver: base cost must be > 0, got " + std::to_string(base_of(i)));
   const std::size_t nl = static_cast<std::size_t>(n) * L;
   const bool jacobi = options.schedule == SweepSchedule::kJacobi;
   const bool refill = options.schedule != SweepSchedule::kAlternating;
@@ -512,7 +521,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
     vec[l] = i;
     sweeps[l] = 0;
     sum[l] = SolveSummary{};
-    sum[l].row_sum_bound = 4.0 * std::exp(-b) + 4.0 * std::exp(-kSqrt2 * b);
+    sum[l].row_sum_bound = 4.0 * std::exp(-base_of(i)) + 4.0 * std::exp(-kSqrt2 * base_of(i));
     r1[l] = r2[l] = kInf;
     relax_scale[l] = !jacobi && options.adaptive_relaxation ? 1.0 : 0.0;
     sum[l].relaxation = relax_scale[l];
@@ -591,7 +600,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   };
 
   // The first L vectors go straight into the lanes; the rest are staged L at a time.
-  for (int i = 0; i < count; ++i) uc_rows[i] = RowCostsOf(graph, *ws[i], b, &kappa[i]);
+  for (int i = 0; i < count; ++i) uc_rows[i] = RowCostsOf(graph, *ws[i], base_of(i), &kappa[i]);
   int next = 0;
   {
     std::vector<int> first;
@@ -704,6 +713,7 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
       const int sweep = ++sweeps[l];
       sl.sweeps = sweep;
       sl.residual = res[l];
+      const double b = base_of(vec[l]);
       if (!std::isfinite(res[l]) || !std::isfinite(umax[l])) ThrowDiverged(graph, w, b, "");
       bool done = false;
       if (res[l] == 0.0) {
@@ -745,7 +755,20 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
                 detail + ": a move costs up to " + std::to_string(cost_max) +
                 " nats, beyond the ~700 a solve can weigh against the others; lower "
                 "the weights' spread, or mark impassable terrain as an obstacle");
-          ThrowDiverged(graph, w, b, detail);
+          if (relax_scale[l] > 0.0) {
+            // A stall of the over-relaxed sweep is not divergence: plain Gauss-Seidel contracts
+            // whenever Z is finite, so fall back to it and look again.
+            relax_scale[l] = 0.0;
+            sl.relaxation = 0.0;
+            stalled[l] = 0;
+          } else if (sl.row_sum_bound < 1.0) {
+            // Every move costs at least b per unit length and 4 e^-b + 4 e^-(sqrt2 b) < 1: the
+            // spectral radius is below 1, Z is finite and plain Gauss-Seidel converges (slowly
+            // here); max_sweeps bounds it.
+            stalled[l] = 0;
+          } else {
+            ThrowDiverged(graph, w, b, detail);
+          }
         }
       }
       if (done) {
@@ -824,7 +847,8 @@ void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order,
 void SoftValueSolver::SolveBatch(const std::shared_ptr<const GoalOrder>& order,
                                  const std::vector<std::vector<double>>& weights,
                                  std::vector<SoftValues>* out,
-                                 const std::vector<int>* target_positions) const {
+                                 const std::vector<int>* target_positions,
+                                 const std::vector<double>* base_costs) const {
   out->resize(weights.size());
   std::vector<const std::vector<double>*> ws;
   std::vector<SoftValues*> outs;
@@ -833,22 +857,25 @@ void SoftValueSolver::SolveBatch(const std::shared_ptr<const GoalOrder>& order,
     outs.push_back(&(*out)[k]);
   }
   if (weights.size() == 1)
-    SolveLanes<1>(graph_, options_, order, ws, outs.data(), target_positions);
+    SolveLanes<1>(graph_, options_, order, ws, outs.data(), target_positions, nullptr, base_costs);
   else if (!weights.empty())
-    SolveLanes<kBatchLanes>(graph_, options_, order, ws, outs.data(), target_positions);
+    SolveLanes<kBatchLanes>(graph_, options_, order, ws, outs.data(), target_positions, nullptr,
+                            base_costs);
 }
 
 void SoftValueSolver::SolveBatchAtTargets(const std::shared_ptr<const GoalOrder>& order,
                                           const std::vector<std::vector<double>>& weights,
                                           const std::vector<int>& target_positions,
-                                          std::vector<TargetValues>* out) const {
+                                          std::vector<TargetValues>* out,
+                                          const std::vector<double>* base_costs) const {
   out->resize(weights.size());
   std::vector<const std::vector<double>*> ws;
   for (const auto& w : weights) ws.push_back(&w);
   if (weights.size() == 1)
-    SolveLanes<1>(graph_, options_, order, ws, nullptr, &target_positions, out->data());
+    SolveLanes<1>(graph_, options_, order, ws, nullptr, &target_positions, out->data(), base_costs);
   else if (!weights.empty())
-    SolveLanes<kBatchLanes>(graph_, options_, order, ws, nullptr, &target_positions, out->data());
+    SolveLanes<kBatchLanes>(graph_, options_, order, ws, nullptr, &target_positions, out->data(),
+                            base_costs);
 }
 
 }  // namespace rabrl

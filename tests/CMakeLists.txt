@@ -12,6 +12,7 @@ set(RABRL_TESTS
   reward_space_test
   prior_test
   posterior_test
+  rationality_test
   cli_test
   risk_test
   experiment_test

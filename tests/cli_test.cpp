@@ -45,7 +45,8 @@ TEST(Cli, LearnPlanEvaluate) {
   std::ifstream csv(dir + "/m/posterior.csv");
   int lines = 0;
   for (std::string l; std::getline(csv, l);) ++lines;
-  EXPECT_EQ(lines, 65);
+  // Gauge seen-max, three seen features: 4^3 - 3^3 vectors have a seen weight at max W.
+  EXPECT_EQ(lines, 1 + 64 - 27);
   ASSERT_EQ(Rabrl("costmap --map " + kMap + " --model " + dir + "/m/model.json --out " + dir + "/c",
                   &out),
             0)
@@ -67,10 +68,11 @@ TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {
   // The posterior of `learn` (flat prior) equals one computed from `rabrl likelihood` per vector.
   const std::string dir = test::TempDir("cli_post");
   std::string out;
-  ASSERT_EQ(Rabrl("learn --quiet --prior flat --beta 0.5 --weights -1,1 --map " + kMap +
-                      " --demos " + kDemos + " --out " + dir,
-                  &out),
-            0)
+  ASSERT_EQ(
+      Rabrl("learn --quiet --prior flat --beta 0.5 --gauge none --tau 1 --weights -1,1 --map " +
+                kMap + " --demos " + kDemos + " --out " + dir,
+            &out),
+      0)
       << out;
   std::vector<double> ll;
   for (double g : {-1, 1})
@@ -144,8 +146,7 @@ TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {
                          " --prior dirichlet --alpha grass=2,mud=1,asphalt=3 --out " + dir + "/m",
                      "alpha");
   ExpectOneLineError("learn --map " + kMap + " --demos " + kDemos +
-                         " --weights -2,-1,0,1,2,3,4,5,6,7,8 --max-vectors 1000 --out " + dir +
-                         "/m",
+                         " --weights -2,-1,0,1,2,3,4,5,6,7,8 --max-vectors 300 --out " + dir + "/m",
                      "too large");
   ExpectOneLineError("likelihood --map " + kMap + " --demos " + kDemos +
                          " --weights grass=0,mud=0,asphalt=0 --base-cost 0.05",

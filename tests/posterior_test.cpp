@@ -79,8 +79,10 @@ TEST(Posterior, MatchesAnIndependentComputation) {
   const FeatureMap m = test::CharMap(kTrain);
   const RobotModel model(m, SolverOptions{});
   const auto demos = RoadDemos(m);
-  PosteriorOptions o;
+  PosteriorOptions o;  // the paper's form: W^D, tau fixed at 1
   o.beta = 0.3;
+  o.gauge = Gauge::kNone;
+  o.rationality.tau_min = o.rationality.tau_max = 1.0;
   const Posterior p = ComputePosterior(model, demos, o);
   const RewardSpace space(m.feature_names(), o.values);
   std::vector<double> joint(space.size());
@@ -183,6 +185,7 @@ TEST(Posterior, PaperLikelihoodIsEq10) {
   PosteriorOptions o;
   o.likelihood = LikelihoodKind::kPaper;
   o.prior = PriorKind::kFlat;
+  o.gauge = Gauge::kNone;
   const Posterior p = ComputePosterior(model, demos, o);
   const RewardSpace space(m.feature_names(), o.values);
   for (long i : {5L, 22L, 47L}) {

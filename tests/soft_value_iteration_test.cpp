@@ -18,59 +18,6 @@
 namespace rabrl {
 namespace {
 
-struct Edge {
-  int to;
-  double cost;
-};
-
-// The model's moves and costs, written out independently of MotionGraph.
-std::vector<std::vector<Edge>> Moves(const FeatureMap& m, const std::vector<double>& w, double b) {
-  auto reward = [&](int cell) {
-    double r = 0;
-    for (int k = 0; k < m.num_features(); ++k) r += w[k] * m.feature(k, cell);
-    return r;
-  };
-  double rmax = -INFINITY;
-  for (int i = 0; i < m.num_cells(); ++i)
-    if (!m.is_obstacle(i)) rmax = std::max(rmax, reward(i));
-  const double kappa = rmax + b;
-  std::vector<std::vector<Edge>> out(m.num_cells());
-  for (int i = 0; i < m.num_cells(); ++i) {
-    if (m.is_obstacle(i)) continue;
-    const Cell c = m.cell(i);
-    for (int dr = -1; dr <= 1; ++dr)
-      for (int dc = -1; dc <= 1; ++dc) {
-        if (!dc && !dr) continue;
-        if (!m.is_free(c.col + dc, c.row + dr)) continue;
-        if (dc && dr && (!m.is_free(c.col + dc, c.row) || !m.is_free(c.col, c.row + dr))) continue;
-        const int t = m.index(c.col + dc, c.row + dr);
-        const double l = (dc && dr) ? std::sqrt(2.0) : 1.0;
-        out[i].push_back({t, l * (kappa - reward(t))});
-      }
-  }
-  return out;
-}
-
-// log Z(s, goal) for every cell from (I - M) z = b, z(goal) = 1.
-std::vector<double> DenseLogZ(const FeatureMap& m, const std::vector<double>& w, double b,
-                              int goal) {
-  const auto moves = Moves(m, w, b);
-  const int n = m.num_cells();
-  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n);
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
-  for (int s = 0; s < n; ++s) {
-    if (s == goal || m.is_obstacle(s)) {
-      rhs[s] = s == goal ? 1.0 : 0.0;
-      continue;
-    }
-    for (const Edge& e : moves[s]) A(s, e.to) -= std::exp(-e.cost);
-  }
-  const Eigen::VectorXd z = A.partialPivLu().solve(rhs);
-  std::vector<double> out(n);
-  for (int s = 0; s < n; ++s) out[s] = std::log(z[s]);
-  return out;
-}
-
 FeatureMap RandomMap(int w, int h, double obstacles, std::uint64_t seed) {
   Rng rng(seed);
   std::vector<std::string> rows(h, std::string(w, '.'));
@@ -102,7 +49,7 @@ TEST(SoftValueIteration, MatchesDenseLinearSolve) {
             o.adaptive_relaxation = relax;
             const RobotModel model(m, o);
             const int goal = m.num_cells() - 1;
-            const auto oracle = DenseLogZ(m, w, b, goal);
+            const auto oracle = test::DenseLogZ(m, w, b, goal);
             const SoftValues sv = model.Solve(w, goal);
             EXPECT_TRUE(sv.summary.converged);
             for (int s = 0; s < m.num_cells(); ++s) {
@@ -126,7 +73,7 @@ TEST(SoftValueIteration, MatchesBruteForcePathEnumeration) {
   const FeatureMap m = test::CharMap({"g.m", ".#.", "..g"});
   const std::vector<double> w = {-0.5, -1.0, 0.3};
   const double b = 6.0;
-  const auto moves = Moves(m, w, b);
+  const auto moves = test::Moves(m, w, b);
   const int start = m.index(0, 0), goal = m.index(2, 2);
   // Sum exp(-C) over all paths of at most K moves that first reach the goal at their end;
   // S_K = mass of the K-move prefixes that have not reached it.
@@ -141,14 +88,14 @@ TEST(SoftValueIteration, MatchesBruteForcePathEnumeration) {
       open_mass += std::exp(-cost);
       return;
     }
-    for (const Edge& e : moves[s]) walk(e.to, depth + 1, cost + e.cost);
+    for (const test::Edge& e : moves[s]) walk(e.to, depth + 1, cost + e.cost);
   };
   walk(start, 0, 0.0);
   // Every row of M sums to at most rho; z(s) <= 1 / (1 - rho) bounds what an open prefix adds.
   double rho = 0.0;
   for (int s = 0; s < m.num_cells(); ++s) {
     double r = 0.0;
-    for (const Edge& e : moves[s]) r += std::exp(-e.cost);
+    for (const test::Edge& e : moves[s]) r += std::exp(-e.cost);
     rho = std::max(rho, r);
   }
   ASSERT_LT(rho, 1.0);
@@ -606,7 +553,7 @@ TEST(SoftValueIteration, VeryCostlyTerrainSolvesOrIsRefusedWithAClearError) {
   const std::vector<double> costly = {0, -1e4, 0};
   SoftValues sv;
   model.solver().Solve(order, costly, &sv);
-  const std::vector<double> log_z = DenseLogZ(m, costly, model.options().base_cost, 0);
+  const std::vector<double> log_z = test::DenseLogZ(m, costly, model.options().base_cost, 0);
   int compared = 0;
   for (int cell = 0; cell < m.num_cells(); ++cell) {
     if (m.is_obstacle(cell) || !std::isfinite(log_z[cell])) continue;

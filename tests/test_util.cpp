@@ -1,5 +1,6 @@
 #include "test_util.h"
 
+#include <Eigen/Dense>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -7,6 +8,53 @@
 #include "rabrl/error.h"
 
 namespace rabrl::test {
+
+std::vector<std::vector<Edge>> Moves(const FeatureMap& m, const std::vector<double>& w, double b) {
+  auto reward = [&](int cell) {
+    double r = 0;
+    for (int k = 0; k < m.num_features(); ++k) r += w[k] * m.feature(k, cell);
+    return r;
+  };
+  double rmax = -INFINITY;
+  for (int i = 0; i < m.num_cells(); ++i)
+    if (!m.is_obstacle(i)) rmax = std::max(rmax, reward(i));
+  const double kappa = rmax + b;
+  std::vector<std::vector<Edge>> out(m.num_cells());
+  for (int i = 0; i < m.num_cells(); ++i) {
+    if (m.is_obstacle(i)) continue;
+    const Cell c = m.cell(i);
+    for (int dr = -1; dr <= 1; ++dr)
+      for (int dc = -1; dc <= 1; ++dc) {
+        if (!dc && !dr) continue;
+        if (!m.is_free(c.col + dc, c.row + dr)) continue;
+        if (dc && dr && (!m.is_free(c.col + dc, c.row) || !m.is_free(c.col, c.row + dr))) continue;
+        const int t = m.index(c.col + dc, c.row + dr);
+        const double l = (dc && dr) ? std::sqrt(2.0) : 1.0;
+        out[i].push_back({t, l * (kappa - reward(t))});
+      }
+  }
+  return out;
+}
+
+// log Z(s, goal) for every cell from (I - M) z = b, z(goal) = 1.
+std::vector<double> DenseLogZ(const FeatureMap& m, const std::vector<double>& w, double b, int goal,
+                              double tau) {
+  const auto moves = Moves(m, w, b);
+  const int n = m.num_cells();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  for (int s = 0; s < n; ++s) {
+    if (s == goal || m.is_obstacle(s)) {
+      rhs[s] = s == goal ? 1.0 : 0.0;
+      continue;
+    }
+    for (const Edge& e : moves[s]) A(s, e.to) -= std::exp(-tau * e.cost);
+  }
+  const Eigen::VectorXd z = A.partialPivLu().solve(rhs);
+  std::vector<double> out(n);
+  for (int s = 0; s < n; ++s) out[s] = std::log(z[s]);
+  return out;
+}
 
 std::vector<std::string> BlockTerrain(int n, double obstacles, Rng& rng) {
   std::vector<char> block((n / 8 + 1) * (n / 8 + 1));

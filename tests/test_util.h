@@ -15,6 +15,17 @@ FeatureMap CharMap(const std::vector<std::string>& rows, double resolution = 1.0
 // cell an obstacle with probability `obstacles` (no draw when it is 0). Cheap asphalt pockets
 // enclosed by costlier terrain are where soft value iteration converges slowest.
 std::vector<std::string> BlockTerrain(int n, double obstacles, Rng& rng);
+struct Edge {
+  int to;
+  double cost;
+};
+// The model's moves and costs l (kappa_w - r_w(s')), written out independently of MotionGraph.
+std::vector<std::vector<Edge>> Moves(const FeatureMap& m, const std::vector<double>& w, double b);
+// log Z(s, goal) of the robot model for every cell, from a dense solve of (I - M) z = e_goal with
+// M[s, s'] = exp(-tau l (kappa_w - r_w(s'))) over the 8-connected moves (no corner cutting),
+// written out independently of MotionGraph and the solver (-inf where the goal is unreachable).
+std::vector<double> DenseLogZ(const FeatureMap& m, const std::vector<double>& w, double b, int goal,
+                              double tau = 1.0);
 // The message of the rabrl::Error that f throws, or "" when it throws none.
 std::string ErrorOf(const std::function<void()>& f);
 // A fresh empty temporary directory.

@@ -5,6 +5,7 @@
 // Core only: it returns numbers; `rabrl reproduce` writes the report, files and figures.
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,10 @@ struct ExperimentOptions {
   double boundary_flip = 0.15;  // imperfect mapping of the test world
   int blobs = -1;  // random blobs per perturbed map; -1 = one per 4000 cells (40 on the village)
   double base_cost = 2.0;
+  // The demonstrator's rationality (rationality.h) for RABRL and MaxEnt IRL alike, and the
+  // gauge of the reward space (reward_space.h; unset: seen-max on the label maps used here).
+  RationalityOptions rationality;
+  std::optional<Gauge> gauge;
   int maxent_iterations = 60;
   int threads = 0;
   std::uint64_t seed = 1;
@@ -41,6 +46,7 @@ struct LearnedModel {
   std::string name;  // "(i) RABRL w/ Uniform", ...
   std::string key;   // "rabrl_uniform", "rabrl_dirichlet", "maxent"
   std::vector<double> weights;
+  double tau = 1.0;  // MaxEnt IRL's fitted tau (RABRL: see posterior.tau)
   bool bayesian = false;
   Posterior posterior;      // bayesian models
   MaxEntIrlSummary maxent;  // the baseline

@@ -1,9 +1,16 @@
 #pragma once
-// The baseline (paper model iii; Ziebart 2008 as used by Wigness et al. 2018): maximise
-//   L(w) = sum_i log P(xi_i | w)  (- l2/2 |w - w0|^2, off by default)
-// over continuous w from w0 with L-BFGS and a backtracking (Armijo) line search, using the
-// exact gradient of robot_model.h. A feature with no cell in the map has f = mu = 0 and no
-// share in kappa, so its gradient is exactly zero and it keeps w0: the paper's mud.
+// The baseline (paper model iii; Ziebart 2008 as used by Wigness et al. 2018), on the same robot
+// model as RABRL (rationality.h): maximise
+//   L(w, tau) = sum_i log P(xi_i | w, tau)  (- l2/2 |w - w0|^2, off by default),
+//   P(xi | w, tau) = exp(-tau C_w(xi)) / Z,
+// over continuous w from w0 and tau in [tau_min, tau_max] (ln tau = lo + (hi - lo) s(y), s the
+// logistic function, so the bounds hold), with L-BFGS and a backtracking (Armijo) line search,
+// using the exact gradients
+//   dL/dw      = tau sum_i [(f_i - mu) - (L_i - E[L]) phi(s*)]      (robot_model.h, at tau w)
+//   dL/dln tau = sum_i (E[tau C_w] - tau C_w(xi_i)).
+// A feature with no cell in the map has f = mu = 0 and no share in kappa, so its gradient is
+// exactly zero and it keeps w0: the paper's mud. learn_tau = false fixes tau at initial_tau
+// (1: the model without tau).
 #include <string>
 #include <vector>
 
@@ -18,6 +25,9 @@ struct MaxEntIrlOptions {
   double gradient_tolerance = 1e-5;  // stop when |grad| / number of demos is below
   double l2 = 0.0;                   // optional ridge toward w0
   int memory = 8;                    // L-BFGS history
+  bool learn_tau = true;
+  double tau_min = 1.0, tau_max = 64.0;  // as RABRL's prior range (rationality.h)
+  double initial_tau = 1.0;
   int threads = 0;
   bool Validate(std::string* error) const;
 };
@@ -27,6 +37,8 @@ struct MaxEntIrlSummary {
   int evaluations = 0;
   double log_likelihood = 0.0;
   double gradient_norm = 0.0;
+  double tau = 1.0;
+  bool tau_at_bound = false;  // within 1% (in ln tau) of tau_min or tau_max
   bool converged = false;
   std::string termination;
   std::string BriefReport() const;
@@ -34,13 +46,16 @@ struct MaxEntIrlSummary {
 };
 
 struct MaxEntIrlResult {
-  std::vector<double> weights;
+  std::vector<double> weights;  // in costmap units (b the planning scale)
+  double tau = 1.0;
   MaxEntIrlSummary summary;
 };
 
-// The objective and its gradient at w (sum over demonstrations).
+// The objective and its gradient at (w, tau) (sum over demonstrations); gradient has D + 1
+// entries, the last d/d ln tau, when tau_gradient is set.
 double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>& demos,
-                       const std::vector<double>& w, std::vector<double>* gradient, int threads);
+                       const std::vector<double>& w, std::vector<double>* gradient, int threads,
+                       double tau = 1.0, bool tau_gradient = false);
 
 MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstration>& demos,
                              const MaxEntIrlOptions& options);

@@ -9,11 +9,13 @@
 // Eq. 15 as printed divides by log2 |R|; then H could not reach 1 as the paper says it does, and
 // its Table I only fits log2 |W|. We divide by log2 |W| (docs/model.md).
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "rabrl/demonstration.h"
 #include "rabrl/prior.h"
+#include "rabrl/rationality.h"
 #include "rabrl/reward_space.h"
 #include "rabrl/robot_model.h"
 
@@ -32,8 +34,14 @@ struct PosteriorOptions {
   PriorKind prior = PriorKind::kUniform;
   std::vector<double> alpha;  // dirichlet only, one per feature
   LikelihoodKind likelihood = LikelihoodKind::kMaxEnt;
-  double beta = 0.3;      // confidence in the demonstrator, [0, 1]
+  double beta = 0.3;      // confidence in the demonstrator, [0, 1] (tempers the likelihood)
   double epsilon = 0.01;  // risk threshold, [0, 1]
+  // The gauge (reward_space.h); unset = seen-max on a label map, none where a common shift of
+  // the weights changes costs (feature layers that do not sum to a constant).
+  std::optional<Gauge> gauge;
+  // The demonstrator's rationality tau (rationality.h): log-uniform on [1, 64] and
+  // marginalised by default. The paper likelihood has no tau (it is fixed at 1 there).
+  RationalityOptions rationality;
   double max_vectors = 1e6;
   int threads = 0;  // 0 = all cores
   bool Validate(std::string* error) const;
@@ -50,22 +58,64 @@ struct FeatureUncertainty {
 
 struct Posterior {
   std::vector<std::string> features;
+  std::vector<bool> seen;      // features with cells on the training map
+  Gauge gauge = Gauge::kNone;  // of the space the vectors come from
   std::vector<double> values;  // W ascending
   std::vector<std::vector<double>> vectors;
+  // log_likelihood: tau-marginalised, beta applied; NaN for vectors no prior in use admits
+  // (never solved). log_prior -inf there.
   std::vector<double> log_prior, log_likelihood, log_posterior, posterior;
   std::vector<FeatureUncertainty> uncertainty;
   std::vector<double> selected, map_vector, mean_vector;
+  TauPosterior tau;
   double seconds_likelihood = 0.0, seconds_total = 0.0;
-  long distinct_vectors = 0;  // distinct cost fields actually solved (robot_model.h)
+  long distinct_vectors = 0;  // likelihood classes (distinct training cost fields)
   long solves = 0, sweeps = 0;
+  long tau_evaluations = 0;        // (class, tau node) pairs solved
+  long pruned_classes = 0;         // classes whose likelihood concavity proved negligible
+  int quadrature_levels = 0;       // refinements of the tau nodes
+  double quadrature_change = 0.0;  // the last refinement's largest marginal change
   std::string BriefReport() const;
   std::string FullReport() const;
 };
 
 // From per-vector log prior and log likelihood (already times beta): normalise, marginalise,
-// select. Pure arithmetic, exposed for tests and for other likelihoods.
+// select. Pure arithmetic, exposed for tests and for other likelihoods. A vector of zero prior
+// may have a NaN likelihood (not computed).
 Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> log_prior,
                                 std::vector<double> log_likelihood, double epsilon);
+
+// The likelihood of every vector of a space, tau marginalised (rationality.h), for one or more
+// priors at once (they share it; the tau quadrature is refined until no marginal of any of
+// them changes by more than the tolerance).
+//
+// Vectors with equal training cost fields (equal up to a shift, or differing only in unseen
+// features) form one likelihood class, solved once per tau node. Nodes: `initial_nodes`
+// equally spaced in ln tau over the prior's range, then midpoints where a class still carries
+// more than 1e-6 of its tau-averaged likelihood, level by level, until a level changes no
+// marginal (and no tau median by 1e-3 relative) by more than `marginal_tolerance`. A class
+// whose concavity upper bound plus log prior is `prune_margin` nats below the best class's
+// lower bound under every prior is not refined (its mass is below e^-30 of the best's).
+struct LikelihoodTable {
+  std::vector<double> log_likelihood;  // per vector; NaN where every prior is zero
+  std::vector<long> class_of;          // per vector; -1 where every prior is zero
+  std::vector<TauCurve> curves;        // per class: beta sum_i log P(xi_i | w, tau) over ln tau
+  double tau_min = 1, tau_max = 1;
+  long solves = 0, sweeps = 0, evaluations = 0, pruned = 0;
+  int levels = 0;
+  double change = 0.0;
+};
+LikelihoodTable ComputeLikelihoodTable(
+    const RobotModel& model, const RewardSpace& space, const std::vector<Demonstration>& demos,
+    const PosteriorOptions& options, const std::vector<std::vector<double>>& log_priors,
+    const std::function<void(std::size_t, std::size_t)>& progress = {});
+// The posterior of one prior from a table (tau's posterior included).
+Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>& log_prior,
+                             const LikelihoodTable& table, double epsilon);
+
+// The reward space ComputePosterior uses: W over the map's features, with the options' gauge
+// (or the automatic one) and the map's seen features.
+RewardSpace MakeRewardSpace(const FeatureMap& map, const PosteriorOptions& options);
 
 // The whole computation on a map and demonstrations; features are the model map's, in order.
 Posterior ComputePosterior(const RobotModel& model, const std::vector<Demonstration>& demos,

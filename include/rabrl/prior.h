@@ -1,8 +1,11 @@
 #pragma once
 // Priors over the reward space (paper Sec. III-D).
-//   uniform   (Eq. 11): P(w) = 0 if all weights are equal, else 1 / (|R| - |W|).
+//   uniform   (Eq. 11): P(w) = 0 if all weights are equal, else uniform. Under the gauge
+//             seen-max (reward_space.h) "all weights" are the seen ones, and only when there are
+//             two or more; over the paper's W^D it is 1 / (|R| - |W|) as printed.
 //   dirichlet (Eqs. 12-13): P(w) proportional to prod_i softmax(w)_i^(alpha_i - 1), every
-//             alpha_i > 1, normalised over R.
+//             alpha_i > 1, normalised over the space (softmax ignores a common shift, so
+//             the gauge changes only which vectors are summed).
 //   flat      : P(w) = 1 / |R| (all-equal vectors included; a reference point).
 #include <string>
 #include <vector>

@@ -80,6 +80,9 @@ class RobotModel {
 };
 
 // The posterior's workload: every demonstration under every reward vector, solving once per
+// (vector, distinct goal), vectors spread over threads. base_costs, when given, are one b per
+// vector (the cost field tau (kappa_w - r_w) is ws[i] = tau w with base tau b; rationality.h).
+//
 // (vector, distinct goal), vectors spread over threads. log_likelihood[i][j] = log P(xi_j | w_i);
 // with `expected_counts`, mu_w(start_j, goal_j) too (for the paper's Eq. 10).
 //
@@ -96,6 +99,7 @@ struct BatchEvaluation {
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
                               const std::vector<Demonstration>& demos, bool expected_counts,
                               int threads,
-                              const std::function<void(std::size_t, std::size_t)>& progress = {});
+                              const std::function<void(std::size_t, std::size_t)>& progress = {},
+                              const std::vector<double>& base_costs = {});
 
 }  // namespace rabrl

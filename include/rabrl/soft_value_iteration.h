@@ -31,7 +31,9 @@
 // estimate q = sqrt(r_k/r_{k-2}) bound the remaining error by r_k q / (1 - q); the solve stops when
 // that bound is below `tolerance` (default 1e-6 nats, far inside the 1e-4 absolute guarantee that
 // docs/model.md states). Divergence (an infinite partition function, spectral radius of M >= 1)
-// shows as q >= 1; it and a solve that does not converge in `max_sweeps` throw Error naming w.
+// shows as q >= 1: a stall of the over-relaxed sweep first falls back to plain Gauss-Seidel, and
+// divergence is reported only where the row-sum bound does not already prove Z finite; it and a
+// solve that does not converge in `max_sweeps` throw Error naming w.
 //
 // Target cells. Most cells converge long before the slowest (cheap pockets enclosed by costly
 // terrain, where MaxEnt paths loop). When only V at some cells is needed, a solve given those
@@ -154,7 +156,9 @@ class SoftValueSolver {
   // The cost of entering a cell of each distinct feature row (MotionGraph::distinct_rows) per
   // unit length, kappa_w - w . phi, and kappa_w: the solver's own arithmetic, so vectors with
   // equal row costs have bit-identical solves. Throws Error when w has the wrong size.
-  std::vector<double> RowCosts(const std::vector<double>& w, double* kappa) const;
+  // base_cost > 0 replaces the options' b (a vector with its own base, as in SolveBatch).
+  std::vector<double> RowCosts(const std::vector<double>& w, double* kappa,
+                               double base_cost = 0.0) const;
   // Solves toward order->goal_node. Throws Error naming w on divergence or non-convergence.
   // With target_positions (positions of `order`), the solve may stop as soon as V is accurate
   // at those cells (summary.targets_only); the values elsewhere are then upper bounds that
@@ -167,16 +171,19 @@ class SoftValueSolver {
   // taking the next vector when its own converges (docs/benchmarks.md has the throughput against
   // one-by-one solves). (*out)[i] is bit for bit what Solve gives for weights[i].
   static constexpr int kBatchLanes = 8;
+  // base_costs (one per vector) replace the options' b vector by vector: the cost field
+  // tau (kappa_w - r_w) of a rationality tau is the weights tau w with base tau b.
   void SolveBatch(const std::shared_ptr<const GoalOrder>& order,
                   const std::vector<std::vector<double>>& weights, std::vector<SoftValues>* out,
-                  const std::vector<int>* target_positions = nullptr) const;
+                  const std::vector<int>* target_positions = nullptr,
+                  const std::vector<double>* base_costs = nullptr) const;
   // V at target_positions only, for many vectors: what the likelihood of demonstrations needs,
   // without the per-position arrays of a SoftValues (at 512^2, 3.4 MB per vector to allocate
   // and fill). (*out)[i].values[k] is bit for bit SolveBatch's value(target_positions[k]).
   void SolveBatchAtTargets(const std::shared_ptr<const GoalOrder>& order,
                            const std::vector<std::vector<double>>& weights,
-                           const std::vector<int>& target_positions,
-                           std::vector<TargetValues>* out) const;
+                           const std::vector<int>& target_positions, std::vector<TargetValues>* out,
+                           const std::vector<double>* base_costs = nullptr) const;
 
  private:
   const MotionGraph& graph_;

@@ -1,0 +1,289 @@
+#include "rabrl/rationality.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "rabrl/error.h"
+
+namespace rabrl {
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr int kSimpson = 16;  // sub-intervals per piece (even)
+
+// log of sum exp(x_i) w_i over a Simpson grid of f on [a, b], f given at n + 1 points.
+double LogSimpson(const std::vector<double>& f, double h) {
+  double m = -kInf;
+  for (double v : f) m = std::max(m, v);
+  if (m == -kInf) return -kInf;
+  double s = 0.0;
+  const int n = static_cast<int>(f.size()) - 1;
+  for (int i = 0; i <= n; ++i) {
+    const double w = (i == 0 || i == n) ? 1.0 : (i % 2 ? 4.0 : 2.0);
+    s += w * std::exp(f[i] - m);
+  }
+  return m + std::log(s * h / 3.0);
+}
+}  // namespace
+
+bool RationalityOptions::Validate(double base_cost, std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (!std::isfinite(tau_min) || !std::isfinite(tau_max) || !(tau_min > 0) || tau_max < tau_min)
+    return fail("tau range must satisfy 0 < tau_min <= tau_max < inf");
+  if (tau_min < MinimumFiniteTau(base_cost) * (1 - 1e-12)) {
+    std::ostringstream o;
+    o << "tau_min " << tau_min << " is below " << MinimumFiniteTau(base_cost)
+      << ", where Z is not finite on every map at base cost " << base_cost;
+    return fail(o.str());
+  }
+  if (initial_nodes < 3) return fail("initial_nodes must be >= 3");
+  if (!(marginal_tolerance > 0)) return fail("marginal_tolerance must be > 0");
+  if (max_levels < 0) return fail("max_levels must be >= 0");
+  if (!(prune_margin >= 0)) return fail("prune_margin must be >= 0");
+  return true;
+}
+
+double MinimumFiniteTau(double base_cost) {
+  // 4 e^-x + 4 e^-(sqrt2 x) = 1 by bisection (decreasing in x).
+  double lo = 1.0, hi = 3.0;
+  for (int i = 0; i < 200; ++i) {
+    const double x = 0.5 * (lo + hi);
+    (4 * std::exp(-x) + 4 * std::exp(-std::sqrt(2.0) * x) > 1 ? lo : hi) = x;
+  }
+  return hi / base_cost;
+}
+
+void TauCurve::Add(double u, double ell) {
+  if (!std::isfinite(u) || std::isnan(ell)) throw Error("tau curve: a node is not a number");
+  const auto it = std::lower_bound(u_.begin(), u_.end(), u);
+  const std::size_t j = it - u_.begin();
+  if (it != u_.end() && *it == u) {
+    ell_[j] = ell;
+    return;
+  }
+  u_.insert(it, u);
+  ell_.insert(ell_.begin() + j, ell);
+}
+
+bool TauCurve::Has(double u) const { return std::binary_search(u_.begin(), u_.end(), u); }
+
+double TauCurve::Slope(std::size_t j) const {
+  // d ell / d tau by the three-point formula on the non-uniform grid in tau (one-sided at the
+  // ends): ell is smooth and concave in tau and nearly linear at large tau (slope minus beta
+  // times the demonstrations' excess cost over the cheapest paths), where a parabola in tau
+  // fits it far better than one in ln tau.
+  const std::size_t n = u_.size();
+  auto t = [&](std::size_t i) { return std::exp(u_[i]); };
+  if (n == 2) return (ell_[1] - ell_[0]) / (t(1) - t(0));
+  const std::size_t a = j == 0 ? 0 : (j == n - 1 ? n - 3 : j - 1);
+  const double x0 = t(a), x1 = t(a + 1), x2 = t(a + 2);
+  const double y0 = ell_[a], y1 = ell_[a + 1], y2 = ell_[a + 2];
+  const double x = t(j);
+  return y0 * (2 * x - x1 - x2) / ((x0 - x1) * (x0 - x2)) +
+         y1 * (2 * x - x0 - x2) / ((x1 - x0) * (x1 - x2)) +
+         y2 * (2 * x - x0 - x1) / ((x2 - x0) * (x2 - x1));
+}
+
+double TauCurve::operator()(double u) const {
+  // Cubic Hermite in tau, clamped between concavity's bounds on the piece: above the chord,
+  // below the neighbouring chords extended (and ell <= 0).
+  const std::size_t n = u_.size();
+  if (n == 0) throw Error("tau curve: no nodes");
+  if (n == 1) return ell_[0];
+  std::size_t j = std::upper_bound(u_.begin(), u_.end(), u) - u_.begin();
+  j = std::clamp<std::size_t>(j, 1, n - 1) - 1;
+  auto t = [&](std::size_t i) { return std::exp(u_[i]); };
+  const double x = std::exp(u), t0 = t(j), t1 = t(j + 1), h = t1 - t0, s = (x - t0) / h;
+  const double h00 = (1 + 2 * s) * (1 - s) * (1 - s), h10 = s * (1 - s) * (1 - s);
+  const double h01 = s * s * (3 - 2 * s), h11 = s * s * (s - 1);
+  double v = h00 * ell_[j] + h10 * h * Slope(j) + h01 * ell_[j + 1] + h11 * h * Slope(j + 1);
+  auto line = [&](std::size_t a, double xx) {
+    return ell_[a] + (ell_[a + 1] - ell_[a]) * (xx - t(a)) / (t(a + 1) - t(a));
+  };
+  double upper = 0.0;
+  if (j >= 1) upper = std::min(upper, line(j - 1, x));
+  if (j + 2 < n) upper = std::min(upper, line(j + 1, x));
+  const double lower = line(j, x);
+  return std::max(lower, std::min(v, std::max(upper, lower)));
+}
+
+namespace {
+template <class F>
+double LogAverageOf(const std::vector<double>& u, const F& f) {
+  if (u.size() == 1) return f(u[0]);
+  double total = -kInf;
+  for (std::size_t j = 0; j + 1 < u.size(); ++j) {
+    const double h = (u[j + 1] - u[j]) / kSimpson;
+    std::vector<double> v(kSimpson + 1);
+    for (int i = 0; i <= kSimpson; ++i) v[i] = f(u[j] + i * h, j);
+    const double piece = LogSimpson(v, h);
+    const double m = std::max(total, piece);
+    if (m > -kInf) total = m + std::log(std::exp(total - m) + std::exp(piece - m));
+  }
+  return total - std::log(u.back() - u.front());
+}
+}  // namespace
+
+double TauCurve::LogAverage() const {
+  if (u_.size() == 1) return ell_[0];
+  return LogAverageOf(u_, [&](double x, std::size_t = 0) { return (*this)(x); });
+}
+
+double TauCurve::LogAverageLowerBound() const {
+  if (u_.size() == 1) return ell_[0];
+  return LogAverageOf(u_, [&](double x, std::size_t j = 0) {
+    // The chord in tau between nodes j and j + 1 (ell is concave in tau).
+    j = std::min(j, u_.size() - 2);
+    const double t0 = std::exp(u_[j]), t1 = std::exp(u_[j + 1]), t = std::exp(x);
+    return ell_[j] + (ell_[j + 1] - ell_[j]) * (t - t0) / (t1 - t0);
+  });
+}
+
+double TauCurve::UpperBound() const {
+  const std::size_t n = u_.size();
+  if (n == 1) return ell_[0];
+  if (n < 3) return 0.0;
+  std::vector<double> t(n);
+  for (std::size_t j = 0; j < n; ++j) t[j] = std::exp(u_[j]);
+  auto line = [&](std::size_t a, double x) {  // the chord through nodes a and a + 1, at x
+    return ell_[a] + (ell_[a + 1] - ell_[a]) * (x - t[a]) / (t[a + 1] - t[a]);
+  };
+  double ub = -kInf;
+  for (std::size_t j = 0; j + 1 < n; ++j) {
+    const bool left = j >= 1, right = j + 2 < n;
+    auto bound = [&](double x) {
+      double b = kInf;
+      if (left) b = std::min(b, line(j - 1, x));
+      if (right) b = std::min(b, line(j + 1, x));
+      return b;
+    };
+    std::vector<double> xs{t[j], t[j + 1]};
+    if (left && right) {
+      // Where the two lines cross, if inside the interval.
+      const double s1 = (ell_[j] - ell_[j - 1]) / (t[j] - t[j - 1]);
+      const double s2 = (ell_[j + 2] - ell_[j + 1]) / (t[j + 2] - t[j + 1]);
+      if (s1 != s2) {
+        const double x = (line(j + 1, 0.0) - line(j - 1, 0.0)) / (s1 - s2);
+        if (x > t[j] && x < t[j + 1]) xs.push_back(x);
+      }
+    }
+    for (double x : xs) ub = std::max(ub, bound(x));
+  }
+  return std::min(ub, 0.0);
+}
+
+std::vector<double> TauCurve::IntervalShares() const {
+  const std::size_t n = u_.size();
+  std::vector<double> share(n > 1 ? n - 1 : 0, 0.0);
+  if (n < 2) return share;
+  std::vector<double> logs(n - 1);
+  double m = -kInf;
+  for (std::size_t j = 0; j + 1 < n; ++j) {
+    const double h = (u_[j + 1] - u_[j]) / kSimpson;
+    std::vector<double> v(kSimpson + 1);
+    for (int i = 0; i <= kSimpson; ++i) v[i] = (*this)(u_[j] + i * h);
+    logs[j] = LogSimpson(v, h);
+    m = std::max(m, logs[j]);
+  }
+  if (m == -kInf) return share;
+  double s = 0.0;
+  for (std::size_t j = 0; j + 1 < n; ++j) s += (share[j] = std::exp(logs[j] - m));
+  for (auto& x : share) x /= s;
+  return share;
+}
+
+TauPosterior MakeTauPosterior(const std::vector<TauCurve>& curves,
+                              const std::vector<double>& log_weight, double tau_min,
+                              double tau_max) {
+  TauPosterior tp;
+  tp.tau_min = tau_min;
+  tp.tau_max = tau_max;
+  if (tau_min == tau_max) {
+    tp.mean = tp.median = tp.mode = tp.q05 = tp.q95 = tau_min;
+    tp.tau = {tau_min};
+    tp.density = {1.0};
+    return tp;
+  }
+  tp.marginalised = true;
+  const int G = 400;
+  const double a = std::log(tau_min), b = std::log(tau_max), h = (b - a) / G;
+  std::vector<double> lf(G + 1, -kInf);
+  for (int i = 0; i <= G; ++i) {
+    const double x = a + i * h;
+    double m = -kInf;
+    std::vector<double> terms;
+    for (std::size_t c = 0; c < curves.size(); ++c) {
+      if (log_weight[c] == -kInf || curves[c].u().empty()) continue;
+      terms.push_back(log_weight[c] + curves[c](x));
+      m = std::max(m, terms.back());
+    }
+    if (m == -kInf) continue;
+    double s = 0.0;
+    for (double t : terms) s += std::exp(t - m);
+    lf[i] = m + std::log(s);
+  }
+  const double m = *std::max_element(lf.begin(), lf.end());
+  if (m == -kInf) throw Error("tau posterior: no mass");
+  tp.tau.resize(G + 1);
+  tp.density.resize(G + 1);
+  double z = 0.0;
+  for (int i = 0; i <= G; ++i) {
+    tp.tau[i] = std::exp(a + i * h);
+    tp.density[i] = std::exp(lf[i] - m);
+    z += (i == 0 || i == G ? 0.5 : 1.0) * tp.density[i] * h;
+  }
+  for (auto& d : tp.density) d /= z;
+  // Moments and quantiles by the trapezoid rule in u.
+  double mean = 0.0, cdf = 0.0;
+  bool got05 = false, got50 = false, got95 = false;
+  int best = 0;
+  for (int i = 0; i <= G; ++i) {
+    if (tp.density[i] > tp.density[best]) best = i;
+    mean += (i == 0 || i == G ? 0.5 : 1.0) * tp.density[i] * h * tp.tau[i];
+    if (i > 0) {
+      const double add = 0.5 * (tp.density[i] + tp.density[i - 1]) * h;
+      auto cross = [&](double q, bool* got, double* out) {
+        if (!*got && cdf + add >= q) {
+          const double f = add > 0 ? (q - cdf) / add : 0.0;
+          *out = std::exp(a + (i - 1 + f) * h);
+          *got = true;
+        }
+      };
+      cross(0.05, &got05, &tp.q05);
+      cross(0.5, &got50, &tp.median);
+      cross(0.95, &got95, &tp.q95);
+      cdf += add;
+    }
+  }
+  if (!got05) tp.q05 = tau_max;
+  if (!got50) tp.median = tau_max;
+  if (!got95) tp.q95 = tau_max;
+  tp.mean = mean;
+  tp.mode = tp.tau[best];
+  const double dmax = tp.density[best];
+  tp.at_lower_end = tp.density.front() >= 0.1 * dmax;
+  tp.at_upper_end = tp.density.back() >= 0.1 * dmax;
+  return tp;
+}
+
+std::string TauPosterior::BriefReport() const {
+  std::ostringstream o;
+  o.precision(4);
+  if (!marginalised) {
+    o << "tau fixed at " << mean;
+    return o.str();
+  }
+  o << "tau posterior: median " << median << ", 90% in [" << q05 << ", " << q95 << "], mean "
+    << mean << " (prior log-uniform on [" << tau_min << ", " << tau_max << "])";
+  if (at_upper_end)
+    o << "; it sits at the upper end of its range: the demonstrations are more deterministic "
+         "than tau_max allows (raise --tau-max)";
+  if (at_lower_end) o << "; it sits at the lower end of its range";
+  return o.str();
+}
+
+}  // namespace rabrl

@@ -1,0 +1,229 @@
+// The demonstrator's rationality tau: the likelihood against a dense solve, the quadrature's
+// bounds and interpolant against closed forms, and the posterior against brute force over
+// (w, tau).
+#include "rabrl/rationality.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rabrl/error.h"
+#include "rabrl/maxent_irl.h"
+#include "rabrl/posterior.h"
+#include "rabrl/robot_model.h"
+#include "test_util.h"
+
+namespace rabrl {
+namespace {
+
+const std::vector<std::string> kRows = {"..g.m.", ".##gm.", "g..g..", "mm.#..", "..g..."};
+// A training map with mud beside the road: drives stay on the road.
+const std::vector<std::string> kTrain = {"gggmmgg", "g.....g", "g.gmm.g", "g.....g", "gggmmgg"};
+
+Demonstration Path(const FeatureMap& m, const std::string& name, std::vector<Cell> cells) {
+  Demonstration d{name, {}};
+  for (Cell c : cells) d.cells.push_back(m.index(c));
+  return d;
+}
+
+std::vector<Demonstration> RoadDemos(const FeatureMap& m) {
+  return {Path(m, "a", {{1, 1}, {2, 1}, {3, 1}, {4, 1}, {5, 1}, {5, 2}, {5, 3}}),
+          Path(m, "b", {{1, 3}, {1, 2}, {1, 1}, {2, 1}, {3, 1}, {4, 1}, {5, 1}})};
+}
+
+// sum over moves of l (kappa - r(s')), by hand
+double PathCost(const FeatureMap& m, const std::vector<double>& w, double b,
+                const std::vector<int>& cells) {
+  double rmax = -INFINITY;
+  auto r = [&](int i) {
+    double s = 0;
+    for (int k = 0; k < m.num_features(); ++k) s += w[k] * m.feature(k, i);
+    return s;
+  };
+  for (int i = 0; i < m.num_cells(); ++i)
+    if (!m.is_obstacle(i)) rmax = std::max(rmax, r(i));
+  double c = 0;
+  for (std::size_t k = 1; k < cells.size(); ++k) {
+    const Cell a = m.cell(cells[k - 1]), z = m.cell(cells[k]);
+    const double l = (a.col != z.col && a.row != z.row) ? std::sqrt(2.0) : 1.0;
+    c += l * (rmax + b - r(cells[k]));
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST(Rationality, LikelihoodWithTauMatchesTheDenseSolve) {
+  const FeatureMap m = test::CharMap(kRows);
+  const RobotModel model(m, SolverOptions{});
+  const Demonstration d = Path(m, "d", {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {4, 1}, {5, 0}});
+  const std::vector<double> w = {-0.5, -1.5, 0.7};
+  for (double tau : {1.0, 1.7, 6.0, 30.0}) {
+    std::vector<double> tw = w;
+    for (double& x : tw) x *= tau;
+    const BatchEvaluation b = EvaluateBatch(model, {tw}, {d}, false, 1, {}, {tau * 2.0});
+    const auto logz = test::DenseLogZ(m, w, 2.0, d.goal(), tau);
+    const double expected = -tau * PathCost(m, w, 2.0, d.cells) - logz[d.start()];
+    EXPECT_NEAR(b.log_likelihood[0][0], expected, 1e-6 * std::max(1.0, std::abs(expected))) << tau;
+  }
+}
+
+TEST(Rationality, MinimumFiniteTauIsWhereTheRowSumBoundIsOne) {
+  for (double b : {0.5, 2.0, 7.0}) {
+    const double x = MinimumFiniteTau(b) * b;
+    EXPECT_NEAR(4 * std::exp(-x) + 4 * std::exp(-std::sqrt(2.0) * x), 1.0, 1e-12);
+  }
+  RationalityOptions o;
+  std::string e;
+  EXPECT_TRUE(o.Validate(2.0, &e));
+  o.tau_min = 0.5;  // 0.5 * 2 < 1.7627: Z may be infinite
+  EXPECT_FALSE(o.Validate(2.0, &e));
+  EXPECT_NE(e.find("finite"), std::string::npos) << e;
+  o.tau_min = 3;
+  o.tau_max = 2;
+  EXPECT_FALSE(o.Validate(2.0, &e));
+}
+
+TEST(Rationality, CurveBoundsAndInterpolantOnAConcaveFunction) {
+  // ell(tau) = -a tau + c ln tau - d is concave in tau, peaked at tau = c / a.
+  const double a = 3.0, c = 12.0, d = 5.0;
+  auto f = [&](double u) { return -a * std::exp(u) + c * u - d; };
+  const double lo = 0.0, hi = std::log(64.0);
+  // The exact log-average over [lo, hi] in u, by a very fine Simpson rule.
+  const int N = 200000;
+  double m = -INFINITY;
+  for (int i = 0; i <= N; ++i) m = std::max(m, f(lo + (hi - lo) * i / N));
+  double s = 0;
+  for (int i = 0; i <= N; ++i)
+    s += (i == 0 || i == N ? 1 : (i % 2 ? 4 : 2)) * std::exp(f(lo + (hi - lo) * i / N) - m);
+  const double exact = m + std::log(s * (hi - lo) / N / 3) - std::log(hi - lo);
+  double previous_error = INFINITY;
+  for (int nodes : {3, 9, 33, 129}) {
+    TauCurve curve;
+    for (int j = 0; j < nodes; ++j)
+      curve.Add(lo + (hi - lo) * j / (nodes - 1), f(lo + (hi - lo) * j / (nodes - 1)));
+    EXPECT_GE(curve.UpperBound(), m - 1e-12) << nodes;  // the true maximum is bounded
+    EXPECT_LE(curve.LogAverageLowerBound(), exact + 1e-9) << nodes;
+    const double error = std::abs(curve.LogAverage() - exact);
+    EXPECT_LT(error, previous_error + 1e-12) << nodes;
+    previous_error = error;
+  }
+  EXPECT_LT(previous_error, 1e-5);
+}
+
+TEST(Rationality, PosteriorMatchesBruteForceOverWAndTau) {
+  const FeatureMap m = test::CharMap(kTrain);
+  const RobotModel model(m, SolverOptions{});
+  const auto demos = RoadDemos(m);
+  PosteriorOptions o;
+  o.rationality.tau_max = 16.0;
+  const RewardSpace space = MakeRewardSpace(m, o);
+  ASSERT_EQ(space.size(), 64 - 27);
+  // Brute force: ell(w, tau) on 801 points of ln tau from fresh solves at base tau b, each
+  // vector's likelihood the Simpson average of exp(ell) over the prior.
+  const int N = 800;
+  const double lo = 0.0, hi = std::log(16.0);
+  std::vector<std::vector<double>> ell(space.size(), std::vector<double>(N + 1));
+  for (int q = 0; q <= N; ++q) {
+    const double tau = std::exp(lo + (hi - lo) * q / N);
+    SolverOptions so;
+    so.base_cost = tau * 2.0;
+    const RobotModel scaled(m, so);
+    for (long i = 0; i < space.size(); ++i) {
+      std::vector<double> tw = space.vector(i);
+      for (double& x : tw) x *= tau;
+      double s = 0;
+      for (const auto& d : demos) s += scaled.Evaluate(tw, d).log_likelihood;
+      ell[i][q] = 0.3 * s;
+    }
+  }
+  std::vector<double> brute(space.size());
+  for (long i = 0; i < space.size(); ++i) {
+    double mx = -INFINITY, s = 0;
+    for (double v : ell[i]) mx = std::max(mx, v);
+    for (int q = 0; q <= N; ++q)
+      s += (q == 0 || q == N ? 1 : (q % 2 ? 4 : 2)) * std::exp(ell[i][q] - mx);
+    brute[i] = mx + std::log(s / N / 3);
+  }
+  for (PriorKind kind : {PriorKind::kUniform, PriorKind::kDirichlet}) {
+    o.prior = kind;
+    o.alpha = {2.0, 1.2, 4.0};
+    const Posterior p = ComputePosterior(model, demos, o);
+    const auto lp = LogPrior(space, kind, o.alpha);
+    const Posterior b = PosteriorFromLogTerms(space, lp, brute, o.epsilon);
+    for (int k = 0; k < 3; ++k) {
+      for (int j = 0; j < 4; ++j)
+        EXPECT_NEAR(p.uncertainty[k].marginal[j], b.uncertainty[k].marginal[j], 1e-3)
+            << PriorKindToString(kind) << " " << k << " " << j;
+      EXPECT_NEAR(p.uncertainty[k].entropy, b.uncertainty[k].entropy, 5e-3);
+      EXPECT_EQ(p.uncertainty[k].rule, b.uncertainty[k].rule);
+    }
+    EXPECT_EQ(p.map_vector, b.map_vector);
+    // Refining further (a 100x tighter tolerance) changes no marginal by more than 1e-3.
+    PosteriorOptions fine = o;
+    fine.rationality.marginal_tolerance = 1e-5;
+    const Posterior f = ComputePosterior(model, demos, fine);
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 4; ++j)
+        EXPECT_NEAR(p.uncertainty[k].marginal[j], f.uncertainty[k].marginal[j], 1e-3);
+  }
+}
+
+TEST(Rationality, RoadDrivesRankMudBelowTheRoad) {
+  // Mud lies on the training map beside the road and the drives avoid it: with tau learned
+  // the road is the best terrain, certain, and mud is ranked no higher.
+  const FeatureMap m = test::CharMap(kTrain);
+  const RobotModel model(m, SolverOptions{});
+  const Posterior p = ComputePosterior(model, RoadDemos(m), PosteriorOptions{});
+  EXPECT_LE(p.map_vector[1], p.map_vector[2]);
+  EXPECT_LE(p.selected[1], p.selected[2]);
+  EXPECT_EQ(p.map_vector[2], 1.0);
+  EXPECT_TRUE(p.tau.marginalised);
+}
+
+TEST(Rationality, MaxEntTauGradientMatchesFiniteDifferences) {
+  const FeatureMap m = test::CharMap(kRows);
+  SolverOptions so;
+  so.tolerance = 1e-11;
+  const RobotModel model(m, so);
+  const std::vector<Demonstration> demos = {
+      Path(m, "d", {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {4, 1}, {5, 0}})};
+  const std::vector<double> w = {-0.4, -1.2, 0.5};
+  const double tau = 2.5;
+  std::vector<double> g;
+  MaxEntObjective(model, demos, w, &g, 1, tau, true);
+  ASSERT_EQ(g.size(), 4u);
+  const double h = 1e-5;
+  for (int k = 0; k < 3; ++k) {
+    auto wp = w, wm = w;
+    wp[k] += h;
+    wm[k] -= h;
+    const double fd = (MaxEntObjective(model, demos, wp, nullptr, 1, tau) -
+                       MaxEntObjective(model, demos, wm, nullptr, 1, tau)) /
+                      (2 * h);
+    EXPECT_NEAR(g[k], fd, 1e-5 * std::max(1.0, std::abs(fd))) << k;
+  }
+  const double fd = (MaxEntObjective(model, demos, w, nullptr, 1, tau * std::exp(h)) -
+                     MaxEntObjective(model, demos, w, nullptr, 1, tau * std::exp(-h))) /
+                    (2 * h);
+  EXPECT_NEAR(g[3], fd, 1e-5 * std::max(1.0, std::abs(fd)));
+}
+
+TEST(Rationality, MaxEntLearnsTauAndLeavesAFeatureWithoutCellsAtItsInitialWeight) {
+  // kTrain without mud: mud has no cell, so its weight stays exactly at w0.
+  std::vector<std::string> rows = kTrain;
+  for (auto& r : rows)
+    for (auto& c : r)
+      if (c == 'm') c = 'g';
+  const FeatureMap m = test::CharMap(rows);
+  const RobotModel model(m, SolverOptions{});
+  MaxEntIrlOptions o;
+  o.initial_weights = {0.0, -0.7, 0.0};
+  const auto r = FitMaxEntIrl(model, RoadDemos(m), o);
+  EXPECT_EQ(r.weights[1], -0.7);
+  EXPECT_GT(r.weights[2], r.weights[0]);  // asphalt above grass
+  EXPECT_GE(r.tau, o.tau_min);
+  EXPECT_LE(r.tau, o.tau_max);
+}
+
+}  // namespace rabrl
