@@ -297,10 +297,16 @@ LikelihoodTable ComputeLikelihoodTable(
       if (pruned[k]) continue;
       const auto& u = t.curves[k].u();
       const auto share = t.curves[k].IntervalShares();
-      for (std::size_t j = 0; j < share.size(); ++j)
-        if (share[j] > 1e-4 && u[j + 1] - u[j] > h_min)
+      // A piece is refined where the interpolant puts mass, or where concavity's upper bound
+      // says it could: the interpolant of a few nodes can miss a peak between them.
+      const auto ub = t.curves[k].IntervalUpperBounds();
+      const double low = t.curves[k].LogAverageLowerBound() + std::log(c - a);
+      for (std::size_t j = 0; j < share.size(); ++j) {
+        const bool could = ub[j] + std::log(u[j + 1] - u[j]) > low + std::log(1e-4);
+        if ((share[j] > 1e-4 || could) && u[j + 1] - u[j] > h_min)
           for (int q = 1; q < parts; ++q)
             pairs.emplace_back(static_cast<long>(k), u[j] + (u[j + 1] - u[j]) * q / parts);
+      }
     }
     if (pairs.empty()) break;
     evaluate(pairs, false);

@@ -146,14 +146,22 @@ double TauCurve::LogAverageLowerBound() const {
 double TauCurve::UpperBound() const {
   const std::size_t n = u_.size();
   if (n == 1) return ell_[0];
-  if (n < 3) return 0.0;
+  double ub = -kInf;
+  for (double b : IntervalUpperBounds()) ub = std::max(ub, b);
+  return ub;
+}
+
+std::vector<double> TauCurve::IntervalUpperBounds() const {
+  const std::size_t n = u_.size();
+  std::vector<double> out(n > 1 ? n - 1 : 0, 0.0);
+  if (n < 3) return out;
   std::vector<double> t(n);
   for (std::size_t j = 0; j < n; ++j) t[j] = std::exp(u_[j]);
   auto line = [&](std::size_t a, double x) {  // the chord through nodes a and a + 1, at x
     return ell_[a] + (ell_[a + 1] - ell_[a]) * (x - t[a]) / (t[a + 1] - t[a]);
   };
-  double ub = -kInf;
   for (std::size_t j = 0; j + 1 < n; ++j) {
+    double ub = -kInf;
     const bool left = j >= 1, right = j + 2 < n;
     auto bound = [&](double x) {
       double b = kInf;
@@ -172,8 +180,9 @@ double TauCurve::UpperBound() const {
       }
     }
     for (double x : xs) ub = std::max(ub, bound(x));
+    out[j] = std::min(ub, 0.0);
   }
-  return std::min(ub, 0.0);
+  return out;
 }
 
 std::vector<double> TauCurve::IntervalShares() const {

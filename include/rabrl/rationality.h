@@ -55,6 +55,8 @@ class TauCurve {
   // An upper bound of ell over the nodes' range from concavity in tau (and ell <= 0); +0 when
   // fewer than three nodes bound nothing.
   double UpperBound() const;
+  // The same per piece between nodes j and j + 1.
+  std::vector<double> IntervalUpperBounds() const;
   // The share of the average that falls between nodes j and j + 1.
   std::vector<double> IntervalShares() const;
 

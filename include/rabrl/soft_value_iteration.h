@@ -57,8 +57,11 @@ struct SolverOptions {
   double base_cost = 2.0;   // b: the most preferred terrain costs b per cell length
   double tolerance = 1e-6;  // error bound on V at every cell, in nats
   // Target-cell solves (Solve with target_positions) are held to max(tolerance,
-  // relative_tolerance |V|) at the targets: the guarantee docs/model.md states.
-  double relative_tolerance = 1e-6;
+  // relative_tolerance |V|) at the targets: the guarantee docs/model.md states. Small, because
+  // the likelihood is a difference, log P = -tau C(xi) + V(start), of two numbers of up to 1e5
+  // nats whose difference is tens: at 1e-6 the noise (0.06 nats at |V| = 6e4) swamped the
+  // tau quadrature's 1e-3; 1e-10 costs ~5% more sweeps on the 512^2 workload.
+  double relative_tolerance = 1e-10;
   int max_sweeps = 20000;
   // kForward: measured 1.3-1.5x fewer sweeps than kAlternating on random terrain
   // (docs/benchmarks.md).
