@@ -64,3 +64,26 @@ TEST(Prior, FlatAndNames) {
 }
 
 }  // namespace rabrl
+
+namespace rabrl {
+
+TEST(Prior, UniformUnderTheGaugeExcludesOnlyAFlatSeenBlock) {
+  const std::vector<double> W = {-2, -1, 0, 1};
+  // Two seen features (a, c), one unseen (b): excluded are a = c = max W, any b.
+  const RewardSpace s({"a", "b", "c"}, W, {true, false, true}, Gauge::kSeenMax);
+  const auto lp = LogPrior(s, PriorKind::kUniform);
+  long kept = 0;
+  for (long i = 0; i < s.size(); ++i) {
+    const auto w = s.vector(i);
+    const bool flat = w[0] == 1 && w[2] == 1;
+    EXPECT_EQ(lp[i] == -INFINITY, flat) << i;
+    kept += !flat;
+  }
+  for (long i = 0; i < s.size(); ++i)
+    if (lp[i] != -INFINITY) EXPECT_NEAR(lp[i], -std::log(static_cast<double>(kept)), 1e-15);
+  // One seen feature: nothing is excluded, the unseen block stays exactly uniform.
+  const RewardSpace one({"a", "b"}, W, {true, false}, Gauge::kSeenMax);
+  for (double v : LogPrior(one, PriorKind::kUniform)) EXPECT_EQ(v, -std::log(4.0));
+}
+
+}  // namespace rabrl

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "rabrl/error.h"
+#include "rabrl/io.h"
 #include "rabrl/maxent_irl.h"
 #include "rabrl/posterior.h"
 #include "rabrl/robot_model.h"
@@ -224,6 +225,129 @@ TEST(Rationality, MaxEntLearnsTauAndLeavesAFeatureWithoutCellsAtItsInitialWeight
   EXPECT_GT(r.weights[2], r.weights[0]);  // asphalt above grass
   EXPECT_GE(r.tau, o.tau_min);
   EXPECT_LE(r.tau, o.tau_max);
+}
+
+}  // namespace rabrl
+
+namespace rabrl {
+
+TEST(Rationality, SmallExampleRanksMudNoHigherThanAsphalt) {
+  // examples/small: three drives along the asphalt road past mud and grass. Without tau the MAP
+  // vector had mud = +1 (above asphalt) with H(mud) = 0.22.
+  const FeatureMap m = io::ReadMap(std::string(RABRL_SOURCE_DIR) + "/examples/small/map.yaml");
+  const auto demos =
+      io::ReadDemonstrations(std::string(RABRL_SOURCE_DIR) + "/examples/small/demos.csv", m);
+  const RobotModel model(m, SolverOptions{});
+  const int mud = m.feature_index("mud"), asphalt = m.feature_index("asphalt");
+  for (PriorKind kind : {PriorKind::kUniform, PriorKind::kFlat}) {
+    PosteriorOptions o;
+    o.prior = kind;
+    const Posterior p = ComputePosterior(model, demos, o);
+    EXPECT_LE(p.map_vector[mud], p.map_vector[asphalt]) << PriorKindToString(kind);
+    EXPECT_LE(p.selected[mud], p.selected[asphalt]) << PriorKindToString(kind);
+  }
+}
+
+TEST(Rationality, ASingleSeenClassIsCertainAndTheUnseenAreUnknown) {
+  // A ground-only training area: asphalt everywhere (and walls). Grass and mud have no cell.
+  const FeatureMap m = test::CharMap({"......", "..##..", "......", "......"});
+  const RobotModel model(m, SolverOptions{});
+  const std::vector<Demonstration> demos = {
+      Path(m, "a", {{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 1}, {5, 2}}),
+      Path(m, "b", {{0, 3}, {1, 2}, {2, 2}, {3, 2}, {4, 2}, {5, 3}})};
+  for (PriorKind kind : {PriorKind::kUniform, PriorKind::kFlat}) {
+    PosteriorOptions o;
+    o.prior = kind;
+    const Posterior p = ComputePosterior(model, demos, o);
+    EXPECT_LE(p.uncertainty[2].entropy, 0.05);
+    EXPECT_EQ(p.selected[2], 1.0);
+    for (int k : {0, 1}) {
+      EXPECT_EQ(p.uncertainty[k].entropy, 1.0) << k;
+      EXPECT_EQ(p.uncertainty[k].rule, "lowest");
+      EXPECT_EQ(p.selected[k], -2.0);
+    }
+  }
+}
+
+}  // namespace rabrl
+
+namespace rabrl {
+namespace {
+
+// One world in metres (24 m x 16 m): an asphalt road across it and one up its right side, a
+// mud patch and a building beside the road, grass elsewhere; drives along the road's centre
+// lines. Rasterized at `res` metres per cell (cell centres classified, poses sampled densely
+// along the polylines and binned into cells).
+struct Raster {
+  FeatureMap map;
+  std::vector<Demonstration> demos;
+};
+Raster RasterizeWorld(double res) {
+  const double W = 24, H = 16;
+  const int w = static_cast<int>(std::lround(W / res)), h = static_cast<int>(std::lround(H / res));
+  auto cls = [](double x, double y) {
+    if (x >= 2 && x < 6 && y >= 1 && y < 4) return 3;        // building
+    if ((y >= 6 && y < 9) || (x >= 16 && x < 19)) return 2;  // asphalt
+    if (x >= 4 && x < 12 && y >= 9 && y < 11) return 1;      // mud
+    return 0;                                                // grass
+  };
+  std::vector<int> labels(static_cast<std::size_t>(w) * h);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c) labels[r * w + c] = cls((c + 0.5) * res, H - (r + 0.5) * res);
+  Raster out{FeatureMap::FromLabels(w, h, res, Origin{},
+                                    {{"grass", {0, 128, 0}, false, 0},
+                                     {"mud", {139, 69, 19}, false, 1},
+                                     {"asphalt", {128, 128, 128}, false, 2},
+                                     {"building", {0, 0, 0}, true, -1}},
+                                    labels),
+             {}};
+  const std::vector<std::vector<std::pair<double, double>>> lines = {
+      {{0.5, 7.5}, {23.5, 7.5}},
+      {{17.5, 0.5}, {17.5, 7.5}, {0.5, 7.5}},
+      {{23.5, 7.5}, {17.5, 7.5}, {17.5, 15.5}}};
+  int k = 0;
+  for (const auto& line : lines) {
+    Demonstration d{"d" + std::to_string(++k), {}};
+    for (std::size_t s = 0; s + 1 < line.size(); ++s) {
+      const auto [x0, y0] = line[s];
+      const auto [x1, y1] = line[s + 1];
+      const int steps = static_cast<int>(std::ceil(std::hypot(x1 - x0, y1 - y0) / (res / 4)));
+      for (int i = 0; i <= steps; ++i) {
+        const double x = x0 + (x1 - x0) * i / steps, y = y0 + (y1 - y0) * i / steps;
+        const int cell = out.map.index(static_cast<int>(x / res), static_cast<int>((H - y) / res));
+        if (d.cells.empty() || d.cells.back() != cell) d.cells.push_back(cell);
+      }
+    }
+    out.demos.push_back(d);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Rationality, ConclusionsDoNotDependOnTheGridResolution) {
+  // The same world and drives at 0.25, 0.5 and 1 m per cell: the same ordering of the selected
+  // weights and the same set of features at H >= 1 - epsilon.
+  std::vector<std::vector<double>> selected;
+  std::vector<std::vector<bool>> uncertain;
+  for (double res : {0.25, 0.5, 1.0}) {
+    const Raster r = RasterizeWorld(res);
+    const RobotModel model(r.map, SolverOptions{});
+    PosteriorOptions o;
+    const Posterior p = ComputePosterior(model, r.demos, o);
+    selected.push_back(p.selected);
+    std::vector<bool> u;
+    for (const auto& f : p.uncertainty) u.push_back(f.entropy >= 1 - o.epsilon);
+    uncertain.push_back(u);
+    EXPECT_GT(p.selected[2], std::max(p.selected[0], p.selected[1])) << res;  // the road
+  }
+  for (std::size_t i = 1; i < selected.size(); ++i) {
+    EXPECT_EQ(uncertain[i], uncertain[0]) << i;
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        EXPECT_EQ(selected[i][a] < selected[i][b], selected[0][a] < selected[0][b])
+            << i << " " << a << " " << b;
+  }
 }
 
 }  // namespace rabrl

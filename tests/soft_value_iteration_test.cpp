@@ -233,6 +233,58 @@ TEST(SoftValueIteration, DivergenceIsReportedWithTheWeights) {
   }
 }
 
+TEST(SoftValueIteration, DivergenceOnlyWhereZIsInfinite) {
+  // An open 8 x 8 map of one terrain, every move costing b per unit length. M's spectral radius
+  // is below the grid's 4 e^-b cos(pi/9) + 4 e^-(sqrt2 b) cos^2(pi/9) (the absorbing goal only
+  // lowers it): 0.983 at b = 1.72, where the row-sum bound (1.07) proves nothing, and 1.26 at
+  // b = 1.5, where Z is infinite.
+  const FeatureMap m = test::CharMap(std::vector<std::string>(8, std::string(8, '.')));
+  const int goal = m.index(3, 4);
+  {
+    SolverOptions o;
+    o.base_cost = 1.72;
+    const RobotModel model(m, o);
+    const SoftValues sv = model.Solve({0, 0, 0}, goal);
+    EXPECT_GE(sv.summary.row_sum_bound, 1.0);
+    const auto exact = test::DenseLogZ(m, {0, 0, 0}, 1.72, goal);
+    for (int i = 0; i < m.num_cells(); ++i)
+      EXPECT_NEAR(-sv.ValueAtNode(model.graph().node_of_cell[i]), exact[i],
+                  1e-4 * std::max(1.0, std::abs(exact[i])))
+          << i;
+  }
+  SolverOptions o;
+  o.base_cost = 1.5;
+  const RobotModel model(m, o);
+  EXPECT_NE(test::ErrorOf([&] {
+              model.Solve({0, 0, 0}, goal);
+            }).find("diverged"),
+            std::string::npos);
+}
+
+TEST(SoftValueIteration, NoDivergenceReportedWhenTheRowSumBoundHolds) {
+  // Costly terrain with cheap pockets (road 1, grass -3, gravel -6, mud 0 on a block map, b = 2):
+  // every move costs at least b, the row-sum bound is 0.78 < 1 and Z is finite, so whatever
+  // the relaxed sweep does the solve must converge and agree with the dense solve.
+  Rng rng(11);
+  for (int trial = 0; trial < 4; ++trial) {
+    const FeatureMap m = test::CharMap(test::BlockTerrain(40, 0.1, rng));
+    const RobotModel model(m, SolverOptions{});
+    int goal = 0;
+    while (m.is_obstacle(goal)) ++goal;
+    for (const std::vector<double>& w :
+         {std::vector<double>{-3, 0, 1}, std::vector<double>{-6, -3, 1}, {-5, 0, 1}}) {
+      SoftValues sv;
+      ASSERT_EQ(test::ErrorOf([&] { sv = model.Solve(w, goal); }), "");
+      EXPECT_LT(sv.summary.row_sum_bound, 1.0);
+      const auto exact = test::DenseLogZ(m, w, 2.0, goal);
+      for (int i = 0; i < m.num_cells(); i += 37)
+        if (std::isfinite(exact[i]) && !m.is_obstacle(i))
+          EXPECT_NEAR(-sv.ValueAtNode(model.graph().node_of_cell[i]), exact[i],
+                      1e-4 * std::max(1.0, std::abs(exact[i])));
+    }
+  }
+}
+
 TEST(SoftValueIteration, BatchedSolvesEqualSingleSolvesBitForBit) {
   // 11 vectors: one full batch of lanes and a partial one. The vectors converge after different
   // numbers of sweeps, so lanes freeze at different times; each lane must still be exactly its
