@@ -80,7 +80,9 @@ TEST(Prior, UniformUnderTheGaugeExcludesOnlyAFlatSeenBlock) {
     kept += !flat;
   }
   for (long i = 0; i < s.size(); ++i)
-    if (lp[i] != -INFINITY) EXPECT_NEAR(lp[i], -std::log(static_cast<double>(kept)), 1e-15);
+    if (lp[i] != -INFINITY) {
+      EXPECT_NEAR(lp[i], -std::log(static_cast<double>(kept)), 1e-15);
+    }
   // One seen feature: nothing is excluded, the unseen block stays exactly uniform.
   const RewardSpace one({"a", "b"}, W, {true, false}, Gauge::kSeenMax);
   for (double v : LogPrior(one, PriorKind::kUniform)) EXPECT_EQ(v, -std::log(4.0));

@@ -305,9 +305,10 @@ Raster RasterizeWorld(double res) {
       {{0.5, 7.5}, {23.5, 7.5}},
       {{17.5, 0.5}, {17.5, 7.5}, {0.5, 7.5}},
       {{23.5, 7.5}, {17.5, 7.5}, {17.5, 15.5}}};
-  int k = 0;
-  for (const auto& line : lines) {
-    Demonstration d{"d" + std::to_string(++k), {}};
+  const char* names[] = {"d1", "d2", "d3"};
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    const auto& line = lines[k];
+    Demonstration d{names[k], {}};
     for (std::size_t s = 0; s + 1 < line.size(); ++s) {
       const auto [x0, y0] = line[s];
       const auto [x1, y1] = line[s + 1];

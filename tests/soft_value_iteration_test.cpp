@@ -278,9 +278,10 @@ TEST(SoftValueIteration, NoDivergenceReportedWhenTheRowSumBoundHolds) {
       EXPECT_LT(sv.summary.row_sum_bound, 1.0);
       const auto exact = test::DenseLogZ(m, w, 2.0, goal);
       for (int i = 0; i < m.num_cells(); i += 37)
-        if (std::isfinite(exact[i]) && !m.is_obstacle(i))
+        if (std::isfinite(exact[i]) && !m.is_obstacle(i)) {
           EXPECT_NEAR(-sv.ValueAtNode(model.graph().node_of_cell[i]), exact[i],
                       1e-4 * std::max(1.0, std::abs(exact[i])));
+        }
     }
   }
 }
