@@ -97,6 +97,14 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
      << "\n"
      << "- scenarios where RABRL's mean risk is exactly 0: " << f.zero_risk_scenarios << " of "
      << r.world.scenarios.size() << "\n";
+  md << "\n## The demonstrator's rationality tau\n\n"
+     << "Prior log-uniform on [" << r.options.rationality.tau_min << ", "
+     << r.options.rationality.tau_max
+     << "] (per cell length), marginalised (docs/model.md). Gauge: "
+     << GaugeToString(r.models[0].posterior.gauge) << ".\n\n";
+  for (int m = 0; m < 2; ++m)
+    md << "- " << r.models[m].name << ": " << r.models[m].posterior.tau.BriefReport() << "\n";
+  md << "- " << r.models[2].name << ": fitted tau " << Fmt(r.models[2].tau, "%.3f") << "\n";
   md << "\n## MaxEnt IRL optimiser\n\n" << r.models[2].maxent.BriefReport() << "\n";
   md << "\n## Timings (s)\n\n| stage | seconds |\n|---|---|\n"
      << "| world | " << Fmt(r.seconds_world, "%.2f") << " |\n"
@@ -164,7 +172,14 @@ nlohmann::json Results(const ExperimentResult& r) {
                                      {"rule", u.rule}};
       mj["map_vector"] = m.posterior.map_vector;
       mj["mean_vector"] = m.posterior.mean_vector;
+      mj["gauge"] = GaugeToString(m.posterior.gauge);
+      mj["tau"] = {{"median", m.posterior.tau.median},
+                   {"q05", m.posterior.tau.q05},
+                   {"q95", m.posterior.tau.q95},
+                   {"at_upper_end", m.posterior.tau.at_upper_end},
+                   {"at_lower_end", m.posterior.tau.at_lower_end}};
     } else {
+      mj["tau"] = m.tau;
       mj["optimizer"] = {{"iterations", m.maxent.iterations},
                          {"log_likelihood", m.maxent.log_likelihood},
                          {"gradient_norm", m.maxent.gradient_norm},

@@ -9,3 +9,7 @@ endforeach()
 
 add_executable(solve_map solve_map.cpp)
 target_link_libraries(solve_map PRIVATE rabrl_io)
+
+# The model issue's study on Warcraft III maps (bench/wc3_study.sh runs it).
+add_executable(wc3_study wc3_study.cpp)
+target_link_libraries(wc3_study PRIVATE rabrl_io)
