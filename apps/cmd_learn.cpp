@@ -48,7 +48,11 @@ void AddLearn(CLI::App& root) {
       ->capture_default_str()
       ->check(CLI::IsMember({"uniform", "dirichlet", "flat"}));
   app->add_option("--alpha", alpha, "Dirichlet alpha per feature, e.g. grass=2,mud=1.2,asphalt=4");
-  app->add_option("--weights", values, "The value set W")->capture_default_str();
+  app->add_option("--values", values, "The value set W (each weight takes one of these)")
+      ->capture_default_str();
+  static std::string values_alias;
+  app->add_option("--weights", values_alias,
+                  "Deprecated name of --values (in costmap and plan --weights are the weights)");
   app->add_option("--features", features, "Features to learn, in order (default: the map's)");
   app->add_option("--likelihood", likelihood, "maxent or paper (Eq. 10 as printed)")
       ->capture_default_str()
@@ -158,7 +162,11 @@ void AddLearn(CLI::App& root) {
            std::printf("weights: %s\n", FormatWeights(map.feature_names(), r.weights).c_str());
          } else {
            PosteriorOptions po;
-           po.values = io::ParseNumberList(values, "--weights");
+           if (!values_alias.empty()) {
+             Note("learn --weights is deprecated: the value set is --values");
+             values = values_alias;
+           }
+           po.values = io::ParseNumberList(values, "--values");
            StringToPriorKind(prior, &po.prior);
            StringToLikelihoodKind(likelihood, &po.likelihood);
            if (po.prior == PriorKind::kDirichlet) {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# `rabrl learn` end to end on a 512 x 512 map: 64 reward vectors (W = {-2,-1,0,1}^3, flat prior
-# so that every vector is evaluated) x 5 demonstrations, on 2 threads (docs/benchmarks.md).
+# `rabrl learn` end to end on a 512 x 512 map: W = {-2,-1,0,1} over 3 features (flat prior so
+# that every vector is evaluated) x 5 demonstrations, on 2 threads (docs/benchmarks.md).
 #   bench/learn_512.sh [BUILD] [OUT]
 # The map is random terrain like bench_solver's (8 x 8-cell blocks of grass, mud and asphalt,
 # 20% single-cell obstacles, seeded); the 5 demonstrations are `rabrl plan` paths between seeded
@@ -51,9 +51,18 @@ while read -r start goal; do
   tail -n +2 "$OUT/plan$k.csv" | awk -F, -v d="d$k" '{print d "," $5 "," $6}' >> "$OUT/demos.csv"
   k=$((k + 1))
 done < "$OUT/pairs.txt"
-start=$(date +%s%N)
-"$BUILD/rabrl" --quiet --threads 2 learn --map "$OUT/map.yaml" --demos "$OUT/demos.csv" \
-  --method rabrl --prior flat --out "$OUT/model"
-end=$(date +%s%N)
-echo "rabrl learn, 64 vectors x 5 demonstrations, 512^2, 2 threads: $(((end - start) / 1000000)) ms"
-grep -o '"posterior_s": *[0-9.e+-]*' "$OUT/model/model.json" || true
+# The model without tau (the paper's W^D, tau fixed at 1) and the default model (gauge seen-max,
+# tau marginalised over [1, 64]), in the same script so that the ratio is on one machine state.
+time_learn() {
+  local start end
+  start=$(date +%s%N)
+  "$BUILD/rabrl" --quiet --threads 2 learn --map "$OUT/map.yaml" --demos "$OUT/demos.csv" \
+    --method rabrl --prior flat "$@" > /dev/null
+  end=$(date +%s%N)
+  echo $(((end - start) / 1000000))
+}
+base=$(time_learn --gauge none --tau 1 --out "$OUT/model-tau1")
+full=$(time_learn --out "$OUT/model")
+echo "rabrl learn, 512^2, 5 demonstrations, 2 threads: tau fixed at 1 and W^D (64 vectors): $base ms"
+echo "rabrl learn, the same with tau marginalised (37 gauge vectors): $full ms ($(awk "BEGIN {printf \"%.2f\", $full / $base}")x)"
+grep -o '"evaluations": *[0-9]*' "$OUT/model/model.json" || true

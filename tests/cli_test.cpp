@@ -69,7 +69,7 @@ TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {
   const std::string dir = test::TempDir("cli_post");
   std::string out;
   ASSERT_EQ(
-      Rabrl("learn --quiet --prior flat --beta 0.5 --gauge none --tau 1 --weights -1,1 --map " +
+      Rabrl("learn --quiet --prior flat --beta 0.5 --gauge none --tau 1 --values -1,1 --map " +
                 kMap + " --demos " + kDemos + " --out " + dir,
             &out),
       0)
