@@ -249,37 +249,49 @@ LikelihoodTable ComputeLikelihoodTable(
   }
   std::vector<double> class_ll(C);
   std::vector<bool> pruned(C, false);
-  std::vector<double> previous;
-  for (int level = 0;; ++level) {
-    for (std::size_t k = 0; k < C; ++k) class_ll[k] = t.curves[k].LogAverage();
-    std::vector<double> marg = AllMarginals(space, log_priors, t.class_of, class_ll);
-    // tau's median per prior joins the test (relative change)
+  // Every marginal of every prior and tau's ln median per prior, from a set of curves.
+  auto summary = [&](const std::vector<TauCurve>& curves, std::vector<double>* ll) {
+    for (std::size_t k = 0; k < C; ++k) (*ll)[k] = curves[k].LogAverage();
+    std::vector<double> marg = AllMarginals(space, log_priors, t.class_of, *ll);
     if (!fixed)
       for (std::size_t p = 0; p < log_priors.size(); ++p) {
         std::vector<double> lw(C, -INFINITY);
         double top = -INFINITY;
-        for (std::size_t k = 0; k < C; ++k) top = std::max(top, lpc[p][k] + class_ll[k]);
+        for (std::size_t k = 0; k < C; ++k) top = std::max(top, lpc[p][k] + (*ll)[k]);
         for (std::size_t k = 0; k < C; ++k)
-          if (lpc[p][k] + class_ll[k] > top - 50.0) lw[k] = lpc[p][k];
-        marg.push_back(std::log(MakeTauPosterior(t.curves, lw, t.tau_min, t.tau_max).median));
+          if (lpc[p][k] + (*ll)[k] > top - 50.0) lw[k] = lpc[p][k];
+        marg.push_back(std::log(MakeTauPosterior(curves, lw, t.tau_min, t.tau_max).median));
       }
+    return marg;
+  };
+  // The nodes of the last round at odd positions of their piece's split: without them the
+  // refined pieces have twice the spacing, so the change they make is the last halving's.
+  std::vector<std::vector<double>> last_odd(C);
+  for (int level = 0;; ++level) {
+    const std::vector<double> marg = summary(t.curves, &class_ll);
     if (level > 0) {
+      std::vector<TauCurve> coarse(C);
+      for (std::size_t k = 0; k < C; ++k)
+        for (std::size_t j = 0; j < t.curves[k].u().size(); ++j)
+          if (!std::binary_search(last_odd[k].begin(), last_odd[k].end(), t.curves[k].u()[j]))
+            coarse[k].Add(t.curves[k].u()[j], t.curves[k].ell()[j]);
+      std::vector<double> coarse_ll(C);
+      const std::vector<double> before = summary(coarse, &coarse_ll);
       double change = 0.0;
       // Marginals absolutely, tau's median relatively (its entries are ln median).
       for (std::size_t q = 0; q < marg.size(); ++q)
-        change = std::max(change, std::abs(marg[q] - previous[q]));
+        change = std::max(change, std::abs(marg[q] - before[q]));
       t.change = change;
       if (change <= ro.marginal_tolerance) break;
     }
-    previous = marg;
     if (fixed || level >= ro.max_levels) break;
     // Prune by concavity: a class whose upper bound cannot reach e^-margin of the total.
+    std::vector<double> z_low(log_priors.size(), -INFINITY);
     for (std::size_t p = 0; p < log_priors.size(); ++p) {
-      double z_low = -INFINITY;
       for (std::size_t k = 0; k < C; ++k)
-        z_low = LogSumExpOf(z_low, lpc[p][k] + t.curves[k].LogAverageLowerBound());
+        z_low[p] = LogSumExpOf(z_low[p], lpc[p][k] + t.curves[k].LogAverageLowerBound());
       for (std::size_t k = 0; k < C; ++k) {
-        const bool negligible = lpc[p][k] + t.curves[k].UpperBound() < z_low - ro.prune_margin;
+        const bool negligible = lpc[p][k] + t.curves[k].UpperBound() < z_low[p] - ro.prune_margin;
         // pruned only if negligible under every prior: start true at p = 0
         if (p == 0)
           pruned[k] = negligible;
@@ -287,29 +299,40 @@ LikelihoodTable ComputeLikelihoodTable(
           pruned[k] = pruned[k] && negligible;
       }
     }
-    // Refine where a class still carries > 1e-4 of its average: the first time each such
-    // interval is split in 8 (level 0's three nodes say little more than where the mass is,
-    // and every level costs a round of solves), then halved level by level.
+    // Refine the pieces that carry, or by concavity's bound could carry, more than 1e-6 of the
+    // posterior under some prior (a piece below that moves no marginal by more than 1e-6,
+    // however wrong its interpolant): the first time each such piece is split in 8 (level 0's
+    // three nodes say little more than where the mass is, and every level costs a round of
+    // solves), then halved level by level.
+    const double relevant = std::log(1e-6);
     const double h_min = h0 / std::ldexp(1.0, ro.max_levels) * 0.999;
     const int parts = level == 0 ? 8 : 2;
     std::vector<std::pair<long, double>> pairs;
+    std::vector<std::vector<double>> odd(C);
     for (std::size_t k = 0; k < C; ++k) {
       if (pruned[k]) continue;
       const auto& u = t.curves[k].u();
       const auto share = t.curves[k].IntervalShares();
-      // A piece is refined where the interpolant puts mass, or where concavity's upper bound
-      // says it could: the interpolant of a few nodes can miss a peak between them.
+      // The interpolant of a few nodes can miss a peak between them; the bound cannot.
       const auto ub = t.curves[k].IntervalUpperBounds();
-      const double low = t.curves[k].LogAverageLowerBound() + std::log(c - a);
       for (std::size_t j = 0; j < share.size(); ++j) {
-        const bool could = ub[j] + std::log(u[j + 1] - u[j]) > low + std::log(1e-4);
-        if ((share[j] > 1e-4 || could) && u[j + 1] - u[j] > h_min)
-          for (int q = 1; q < parts; ++q)
+        bool refine = false;
+        for (std::size_t p = 0; p < log_priors.size() && !refine; ++p) {
+          const double has = lpc[p][k] + class_ll[k] + std::log(share[j]);
+          const double could = lpc[p][k] + ub[j] + std::log((u[j + 1] - u[j]) / (c - a));
+          refine = std::max(has, could) > z_low[p] + relevant;
+        }
+        if (refine && u[j + 1] - u[j] > h_min)
+          for (int q = 1; q < parts; ++q) {
             pairs.emplace_back(static_cast<long>(k), u[j] + (u[j + 1] - u[j]) * q / parts);
+            if (q % 2) odd[k].push_back(pairs.back().second);
+          }
       }
     }
     if (pairs.empty()) break;
     evaluate(pairs, false);
+    for (auto& o : odd) std::sort(o.begin(), o.end());
+    last_odd = std::move(odd);
     t.levels = level + 1;
   }
   t.pruned = static_cast<long>(std::count(pruned.begin(), pruned.end(), true));

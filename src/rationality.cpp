@@ -61,6 +61,7 @@ void TauCurve::Add(double u, double ell) {
   if (!std::isfinite(u) || std::isnan(ell)) throw Error("tau curve: a node is not a number");
   const auto it = std::lower_bound(u_.begin(), u_.end(), u);
   const std::size_t j = it - u_.begin();
+  fitted_ = false;
   if (it != u_.end() && *it == u) {
     ell_[j] = ell;
     return;
@@ -71,36 +72,75 @@ void TauCurve::Add(double u, double ell) {
 
 bool TauCurve::Has(double u) const { return std::binary_search(u_.begin(), u_.end(), u); }
 
-double TauCurve::Slope(std::size_t j) const {
-  // d ell / d tau by the three-point formula on the non-uniform grid in tau (one-sided at the
-  // ends): ell is smooth and concave in tau and nearly linear at large tau (slope minus beta
-  // times the demonstrations' excess cost over the cheapest paths), where a parabola in tau
-  // fits it far better than one in ln tau.
+void TauCurve::Fit() const {
+  // Not-a-knot cubic spline in u through the nodes: second derivatives M from
+  //   h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1} = 6 (d_i - d_{i-1}),  d_i the slopes,
+  // with a continuous third derivative at the second and the last but one node. ell is nearly
+  // quadratic in u around tau's posterior mode, where an O(h^4) interpolant needs far fewer
+  // nodes than three-point slopes did (fewer refinement rounds, each a round of solves).
   const std::size_t n = u_.size();
-  auto t = [&](std::size_t i) { return std::exp(u_[i]); };
-  if (n == 2) return (ell_[1] - ell_[0]) / (t(1) - t(0));
-  const std::size_t a = j == 0 ? 0 : (j == n - 1 ? n - 3 : j - 1);
-  const double x0 = t(a), x1 = t(a + 1), x2 = t(a + 2);
-  const double y0 = ell_[a], y1 = ell_[a + 1], y2 = ell_[a + 2];
-  const double x = t(j);
-  return y0 * (2 * x - x1 - x2) / ((x0 - x1) * (x0 - x2)) +
-         y1 * (2 * x - x0 - x2) / ((x1 - x0) * (x1 - x2)) +
-         y2 * (2 * x - x0 - x1) / ((x2 - x0) * (x2 - x1));
+  m_.assign(n, 0.0);
+  fitted_ = true;
+  if (n < 3) return;
+  if (n == 3) {  // the parabola through the three nodes
+    const double d0 = (ell_[1] - ell_[0]) / (u_[1] - u_[0]),
+                 d1 = (ell_[2] - ell_[1]) / (u_[2] - u_[1]);
+    const double c = 2 * (d1 - d0) / (u_[2] - u_[0]);
+    m_.assign(3, c);
+    return;
+  }
+  std::vector<double> a(n * n, 0.0), r(n, 0.0);
+  auto A = [&](std::size_t i, std::size_t j) -> double& { return a[i * n + j]; };
+  auto h = [&](std::size_t i) { return u_[i + 1] - u_[i]; };
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    A(i, i - 1) = h(i - 1);
+    A(i, i) = 2 * (h(i - 1) + h(i));
+    A(i, i + 1) = h(i);
+    r[i] = 6 * ((ell_[i + 1] - ell_[i]) / h(i) - (ell_[i] - ell_[i - 1]) / h(i - 1));
+  }
+  A(0, 0) = h(1);
+  A(0, 1) = -(h(0) + h(1));
+  A(0, 2) = h(0);
+  A(n - 1, n - 3) = h(n - 2);
+  A(n - 1, n - 2) = -(h(n - 3) + h(n - 2));
+  A(n - 1, n - 1) = h(n - 3);
+  // Gaussian elimination with partial pivoting (n is at most a few hundred).
+  for (std::size_t k = 0; k < n; ++k) {
+    std::size_t p = k;
+    for (std::size_t i = k + 1; i < n; ++i)
+      if (std::abs(A(i, k)) > std::abs(A(p, k))) p = i;
+    if (p != k) {
+      for (std::size_t j = 0; j < n; ++j) std::swap(A(k, j), A(p, j));
+      std::swap(r[k], r[p]);
+    }
+    for (std::size_t i = k + 1; i < n; ++i) {
+      const double f = A(i, k) / A(k, k);
+      if (f == 0.0) continue;
+      for (std::size_t j = k; j < n; ++j) A(i, j) -= f * A(k, j);
+      r[i] -= f * r[k];
+    }
+  }
+  for (std::size_t k = n; k-- > 0;) {
+    double v = r[k];
+    for (std::size_t j = k + 1; j < n; ++j) v -= A(k, j) * m_[j];
+    m_[k] = v / A(k, k);
+  }
 }
 
 double TauCurve::operator()(double u) const {
-  // Cubic Hermite in tau, clamped between concavity's bounds on the piece: above the chord,
+  // The spline, clamped between concavity's bounds on the piece (in tau): above the chord,
   // below the neighbouring chords extended (and ell <= 0).
   const std::size_t n = u_.size();
   if (n == 0) throw Error("tau curve: no nodes");
   if (n == 1) return ell_[0];
+  if (!fitted_) Fit();
   std::size_t j = std::upper_bound(u_.begin(), u_.end(), u) - u_.begin();
   j = std::clamp<std::size_t>(j, 1, n - 1) - 1;
+  const double h = u_[j + 1] - u_[j], p = u_[j + 1] - u, q = u - u_[j];
+  double v = m_[j] * p * p * p / (6 * h) + m_[j + 1] * q * q * q / (6 * h) +
+             (ell_[j] / h - m_[j] * h / 6) * p + (ell_[j + 1] / h - m_[j + 1] * h / 6) * q;
   auto t = [&](std::size_t i) { return std::exp(u_[i]); };
-  const double x = std::exp(u), t0 = t(j), t1 = t(j + 1), h = t1 - t0, s = (x - t0) / h;
-  const double h00 = (1 + 2 * s) * (1 - s) * (1 - s), h10 = s * (1 - s) * (1 - s);
-  const double h01 = s * s * (3 - 2 * s), h11 = s * s * (s - 1);
-  double v = h00 * ell_[j] + h10 * h * Slope(j) + h01 * ell_[j + 1] + h11 * h * Slope(j + 1);
+  const double x = std::exp(u);
   auto line = [&](std::size_t a, double xx) {
     return ell_[a] + (ell_[a + 1] - ell_[a]) * (xx - t(a)) / (t(a + 1) - t(a));
   };

@@ -12,10 +12,10 @@
 //
 // Quadrature. ell_w is smooth and concave in tau (-tau C(xi) is linear in tau and log Z a
 // log-sum-exp of affine functions of tau, hence convex). It is evaluated at nodes in u and
-// interpolated between them by cubic Hermite pieces (three-point derivatives); the integral
-// of exp(ell) is taken by Simpson's rule on 16 sub-intervals of each piece. Concavity bounds
-// ell between nodes from above (the neighbouring chords, extended) and from below (the chord),
-// which lets the posterior skip vectors that cannot carry mass (posterior.h).
+// interpolated between them by a not-a-knot cubic spline in u, clamped to concavity's bounds;
+// the integral of exp(ell) is taken by Simpson's rule on 16 sub-intervals of each piece. Concavity
+// bounds ell between nodes from above (the neighbouring chords, extended) and from below (the
+// chord), which lets the posterior skip vectors that cannot carry mass (posterior.h).
 #include <string>
 #include <vector>
 
@@ -61,8 +61,10 @@ class TauCurve {
   std::vector<double> IntervalShares() const;
 
  private:
-  double Slope(std::size_t j) const;
+  void Fit() const;  // the spline's second derivatives, cached until a node is added
   std::vector<double> u_, ell_;
+  mutable std::vector<double> m_;
+  mutable bool fitted_ = false;
 };
 
 // tau's posterior on a grid of u, given the log weight of each curve (log prior + nothing else).
