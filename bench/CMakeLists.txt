@@ -3,7 +3,7 @@ foreach(b bench_planner bench_solver)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${b}.cpp)
     add_executable(${b} ${b}.cpp)
     target_link_libraries(${b} PRIVATE rabrl_io benchmark::benchmark)
-    target_compile_definitions(${b} PRIVATE RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared/data")
+    target_compile_definitions(${b} PRIVATE RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../tests/data")
   endif()
 endforeach()
 

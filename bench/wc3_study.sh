@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # The model issue's study on Warcraft III maps with swamp (docs/experiment.md):
 #   bench/wc3_study.sh [BUILD] [WC3_DIR] [SEEDS]
-# WC3_DIR holds MovingAI .map files (default: ../shared/data/movingai/wc3 beside the
-# repository, the Moving AI Lab's Warcraft III set); the maps that contain swamp ('S') are used.
+# WC3_DIR holds MovingAI .map files (default: tests/data/movingai/wc3, the Moving AI Lab's
+# Warcraft III maps with swamp; tests/data/README.md); the maps that contain swamp ('S') are used.
 set -euo pipefail
 BUILD=${1:-build}
-DIR=${2:-$(dirname "$0")/../../shared/data/movingai/wc3}
+DIR=${2:-$(dirname "$0")/../tests/data/movingai/wc3}
 SEEDS=${3:-"1 2 3"}
 maps=()
 for f in "$DIR"/*.map; do

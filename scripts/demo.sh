@@ -7,5 +7,5 @@ mkdir -p "$OUT"
 "$BUILD/rabrl" reproduce --out "$OUT"
 echo
 echo "Report:  $OUT/report.md"
-echo "Figures: $OUT/fig_village.png $OUT/fig_trajectories_T1.png (T2, T3) $OUT/fig_scatter.png $OUT/fig_marginals.png"
+echo "Figures: $OUT/fig_world.png $OUT/fig_trajectories_T1.png (T2, T3) $OUT/fig_scatter.png $OUT/fig_marginals.png"
 echo "Maps and demonstrations the other commands can read: $OUT/world/"

@@ -23,7 +23,7 @@ foreach(t ${RABRL_TESTS})
     target_link_libraries(${t} PRIVATE rabrl_io Eigen3::Eigen GTest::gtest_main)
     add_dependencies(${t} rabrl_cli)
     target_compile_definitions(${t} PRIVATE
-      RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared/data"
+      RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
       RABRL_BINARY="$<TARGET_FILE:rabrl_cli>"
       RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/.."
       RABRL_PYTHON="${Python3_EXECUTABLE}")

@@ -1,13 +1,13 @@
 #!/usr/bin/python3
 """Plain Gauss-Seidel against the adaptive over-relaxation (SolverOptions::adaptive_relaxation)
-on every shared MovingAI and Warcraft III map: two seeded random goals and weight vectors per
+on every MovingAI and Warcraft III map of tests/data (or DATA): two seeded random goals and weight vectors per
 map, one solve each with `solve_map` (tolerance 1e-6), sweeps, seconds and the largest
 |V difference| at 200 sampled free cells (docs/model.md).
     /usr/bin/python3 bench/reference/relaxation_maps.py [BUILD] [DATA]"""
 import glob, os, random, subprocess, sys
 
 build = sys.argv[1] if len(sys.argv) > 1 else 'build'
-data = sys.argv[2] if len(sys.argv) > 2 else os.path.join('..', 'shared', 'data')
+data = sys.argv[2] if len(sys.argv) > 2 else os.path.join('tests', 'data')
 maps = sorted(glob.glob(os.path.join(data, 'movingai', '*.map')) +
               glob.glob(os.path.join(data, 'movingai', 'wc3', '*.map')))
 rng = random.Random(3)
