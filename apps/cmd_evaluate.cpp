@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <sstream>
 
 #include "cli_common.h"
 #include "rabrl/error.h"
@@ -10,20 +11,44 @@ namespace rabrl::cli {
 void AddEvaluate(CLI::App& root) {
   auto* app = root.add_subcommand(
       "evaluate", "Risk (fraction of path cells on a dangerous class) and length of a path");
-  static std::string map_path, path, danger = "mud";
+  static std::string map_path, path, danger, model;
   app->add_option("--map", map_path, "Map file")->required();
   app->add_option("--path", path, "Path CSV (x,y columns; as written by `rabrl plan`)")->required();
-  app->add_option("--danger", danger, "The dangerous class")->capture_default_str();
-  commands().push_back({app, [] {
-                          const FeatureMap map = io::ReadMap(map_path);
-                          const auto paths = io::ReadPaths(path, map);
-                          for (const auto& p : paths) {
-                            std::printf("path: %s\nrisk: %.6f\nlength_m: %.6f\ncells: %zu\n",
-                                        p.name.c_str(), Risk(map, p.cells, danger),
-                                        PathLength(map, p.cells), p.cells.size());
-                          }
-                          return 0;
-                        }});
+  app->add_option("--danger", danger,
+                  "Dangerous classes, comma-separated (default: the uncertain classes of --model)");
+  app->add_option("--model", model,
+                  "model.json from `rabrl learn`: its uncertain classes (H >= 1 - epsilon) are "
+                  "the dangerous ones unless --danger names them");
+  commands().push_back(
+      {app, [] {
+         const FeatureMap map = io::ReadMap(map_path);
+         std::vector<std::string> classes;
+         if (!danger.empty()) {
+           std::stringstream ss(danger);
+           for (std::string c; std::getline(ss, c, ',');)
+             if (!c.empty()) classes.push_back(c);
+         } else if (!model.empty()) {
+           classes = io::ReadModelWeights(model).uncertain;
+           if (classes.empty())
+             throw Error(model + ": the model has no uncertain class; name one with --danger");
+         } else {
+           throw Error("evaluate needs --danger CLASS[,CLASS...] or --model model.json");
+         }
+         for (const auto& c : classes)
+           if ((map.has_labels() ? map.class_index(c) : map.feature_index(c)) < 0)
+             throw Error("--danger: the map " + map_path + " has no class '" + c + "'");
+         const auto paths = io::ReadPaths(path, map);
+         for (const auto& p : paths) {
+           // risk: the fraction of the path's cells on any dangerous class (Eq. 16); per class too.
+           double total = 0.0;
+           for (const auto& c : classes) total += Risk(map, p.cells, c);
+           std::printf("path: %s\nrisk: %.6f\n", p.name.c_str(), total);
+           for (const auto& c : classes)
+             std::printf("risk_%s: %.6f\n", c.c_str(), Risk(map, p.cells, c));
+           std::printf("length_m: %.6f\ncells: %zu\n", PathLength(map, p.cells), p.cells.size());
+         }
+         return 0;
+       }});
 }
 
 }  // namespace rabrl::cli

@@ -10,7 +10,7 @@ namespace rabrl::cli {
 
 void AddPlan(CLI::App& root) {
   auto* app = root.add_subcommand("plan", "Plan an A* path on a costmap");
-  static std::string map_path, weights, costmap, model, start, goal, out;
+  static std::string map_path, weights, costmap, model, start, goal, out, name = "plan";
   static double base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights name=value,...");
@@ -23,6 +23,7 @@ void AddPlan(CLI::App& root) {
   app->add_option("--start", start, "Start x,y in world metres")->required();
   app->add_option("--goal", goal, "Goal x,y in world metres")->required();
   app->add_option("--out", out, "Path CSV to write");
+  app->add_option("--name", name, "The path's name in the CSV")->capture_default_str();
   commands().push_back(
       {app, [] {
          const FeatureMap map = io::ReadMap(map_path);
@@ -40,7 +41,7 @@ void AddPlan(CLI::App& root) {
          const PlanResult plan = PlanPath(cm, s, g);
          if (!out.empty()) {
            io::MakeDirs(io::DirName(out));
-           io::WritePaths(out, map, {Demonstration{"plan", plan.cells}});
+           io::WritePaths(out, map, {Demonstration{name, plan.cells}});
          }
          std::printf("length_m: %.6f\ncost: %.6f\ncells: %zu\nexpansions: %ld\n", plan.length,
                      plan.cost, plan.cells.size(), plan.expansions);

@@ -62,6 +62,33 @@ TEST(Cli, LearnPlanEvaluate) {
   ASSERT_EQ(Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv --danger mud", &out), 0)
       << out;
   EXPECT_NE(out.find("risk:"), std::string::npos);
+  // Several classes; and the model's uncertain classes by default (mud: H = 1 in this model).
+  ASSERT_EQ(Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv --danger mud,grass", &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("risk_mud:"), std::string::npos) << out;
+  EXPECT_NE(out.find("risk_grass:"), std::string::npos) << out;
+  ASSERT_EQ(
+      Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv --model " + dir + "/m/model.json",
+            &out),
+      0)
+      << out;
+  EXPECT_NE(out.find("risk_mud:"), std::string::npos) << out;
+  EXPECT_EQ(out.find("risk_asphalt:"), std::string::npos) << out;
+  EXPECT_NE(Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv", &out), 0);
+  EXPECT_NE(out.find("--danger"), std::string::npos) << out;
+  EXPECT_NE(Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv --danger swamp", &out), 0);
+  EXPECT_NE(out.find("swamp"), std::string::npos) << out;
+  // plan --name names the path in the CSV.
+  ASSERT_EQ(Rabrl("plan --map " + kMap + " --start 1,1 --goal 19,14 --name route7 --out " + dir +
+                      "/q.csv",
+                  &out),
+            0);
+  std::ifstream q(dir + "/q.csv");
+  std::string header, row;
+  std::getline(q, header);
+  std::getline(q, row);
+  EXPECT_EQ(row.substr(0, 7), "route7,") << row;
 }
 
 TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {

@@ -77,6 +77,9 @@ struct ModelWeights {
   std::vector<std::string> features;
   std::vector<double> weights;
   double base_cost = 2.0;
+  // RABRL models: the features whose weight took the lowest value because H >= 1 - epsilon
+  // (per_feature.<name>.rule == "lowest"); empty for MaxEnt.
+  std::vector<std::string> uncertain;
 };
 ModelWeights ReadModelWeights(const std::string& path);
 // Weights of `model` reordered for `map`'s features; every map feature must be in the model.

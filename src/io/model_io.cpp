@@ -16,6 +16,10 @@ ModelWeights ReadModelWeights(const std::string& path) {
     m.weights = j.at("weights").get<std::vector<double>>();
     if (j.contains("settings") && j["settings"].contains("base_cost"))
       m.base_cost = j["settings"]["base_cost"].get<double>();
+    if (j.contains("per_feature"))
+      for (const auto& f : m.features)
+        if (j["per_feature"].contains(f) && j["per_feature"][f].value("rule", "") == "lowest")
+          m.uncertain.push_back(f);
   } catch (const nlohmann::json::exception& e) {
     throw Error(path + ": expected 'features' and 'weights' arrays (" + e.what() + ")");
   }
