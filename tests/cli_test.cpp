@@ -180,7 +180,8 @@ TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {
                      "diverged");
   ExpectOneLineError("plan --map " + kMap + " --start 1,1 --goal 3,12", "obstacle");
   ExpectOneLineError("plan --map " + kMap + " --start 1,1 --goal 99,1", "outside");
-  ExpectOneLineError("evaluate --map " + kMap + " --path " + dir + "/none.csv", "cannot open");
+  ExpectOneLineError("evaluate --map " + kMap + " --path " + dir + "/none.csv --danger mud",
+                     "cannot open");
   std::ofstream(dir + "/p.csv") << "x,y\n0.75,7.75\n5.0,8.25\n";
   ExpectOneLineError("evaluate --map " + kMap + " --path " + dir + "/p.csv --danger lava", "lava");
   EXPECT_FALSE(std::filesystem::exists(dir + "/m/model.json"));
