@@ -129,6 +129,19 @@ double LogSumExpOf(double a, double b) {
   return m == -INFINITY ? m : m + std::log(std::exp(a - m) + std::exp(b - m));
 }
 
+// The log prior mass of each class for tau's posterior, -inf for classes more than 50 nats
+// below the best (they add nothing a double holds; skipping them is for speed only).
+std::vector<double> RelevantClassWeights(const std::vector<double>& log_prior_mass,
+                                         const std::vector<double>& class_ll) {
+  double top = -INFINITY;
+  for (std::size_t k = 0; k < class_ll.size(); ++k)
+    top = std::max(top, log_prior_mass[k] + class_ll[k]);
+  std::vector<double> lw(class_ll.size(), -INFINITY);
+  for (std::size_t k = 0; k < class_ll.size(); ++k)
+    if (log_prior_mass[k] + class_ll[k] > top - 50.0) lw[k] = log_prior_mass[k];
+  return lw;
+}
+
 // Every marginal of every prior from per-class log likelihoods, flattened (prior, feature,
 // value), for the quadrature's refinement test.
 std::vector<double> AllMarginals(const RewardSpace& space,
@@ -255,11 +268,7 @@ LikelihoodTable ComputeLikelihoodTable(
     std::vector<double> marg = AllMarginals(space, log_priors, t.class_of, *ll);
     if (!fixed)
       for (std::size_t p = 0; p < log_priors.size(); ++p) {
-        std::vector<double> lw(C, -INFINITY);
-        double top = -INFINITY;
-        for (std::size_t k = 0; k < C; ++k) top = std::max(top, lpc[p][k] + (*ll)[k]);
-        for (std::size_t k = 0; k < C; ++k)
-          if (lpc[p][k] + (*ll)[k] > top - 50.0) lw[k] = lpc[p][k];
+        const auto lw = RelevantClassWeights(lpc[p], *ll);
         marg.push_back(std::log(MakeTauPosterior(curves, lw, t.tau_min, t.tau_max).median));
       }
     return marg;
@@ -349,14 +358,10 @@ Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>
   for (long i = 0; i < space.size(); ++i)
     if (table.class_of[i] >= 0 && log_prior[i] != -INFINITY)
       lw[table.class_of[i]] = LogSumExpOf(lw[table.class_of[i]], log_prior[i]);
-  // Classes far below the best add nothing to tau's posterior; skip them (speed only).
-  double top = -INFINITY;
-  std::vector<double> lt(lw.size(), -INFINITY);
-  for (std::size_t k = 0; k < lw.size(); ++k)
-    if (lw[k] != -INFINITY) top = std::max(top, lt[k] = lw[k] + table.curves[k].LogAverage());
-  for (std::size_t k = 0; k < lw.size(); ++k)
-    if (lt[k] < top - 50.0) lw[k] = -INFINITY;
-  post.tau = MakeTauPosterior(table.curves, lw, table.tau_min, table.tau_max);
+  std::vector<double> ll(lw.size());
+  for (std::size_t k = 0; k < lw.size(); ++k) ll[k] = table.curves[k].LogAverage();
+  post.tau =
+      MakeTauPosterior(table.curves, RelevantClassWeights(lw, ll), table.tau_min, table.tau_max);
   post.distinct_vectors = static_cast<long>(table.curves.size());
   post.solves = table.solves;
   post.sweeps = table.sweeps;
