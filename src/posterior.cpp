@@ -168,6 +168,221 @@ std::vector<double> AllMarginals(const RewardSpace& space,
 }
 }  // namespace
 
+namespace {
+
+using TauNodes = std::vector<std::pair<long, double>>;  // (class, ln tau)
+
+// The stages of ComputeLikelihoodTable (its comment in posterior.h says what they compute).
+class TauQuadrature {
+ public:
+  TauQuadrature(const RobotModel& model, const RewardSpace& space,
+                const std::vector<Demonstration>& demos, const PosteriorOptions& options,
+                const std::vector<std::vector<double>>& log_priors, LikelihoodTable* table)
+      : model_(model),
+        space_(space),
+        demos_(demos),
+        options_(options),
+        ro_(options.rationality),
+        log_priors_(log_priors),
+        t_(*table),
+        paper_(options.likelihood == LikelihoodKind::kPaper),
+        fixed_(paper_ || ro_.fixed()) {
+    t_.tau_min = paper_ ? 1.0 : ro_.tau_min;
+    t_.tau_max = paper_ ? 1.0 : ro_.tau_max;
+    a_ = std::log(t_.tau_min);
+    c_ = std::log(t_.tau_max);
+    MakeClasses();
+    h0_ = fixed_ ? 0.0 : (c_ - a_) / (ro_.initial_nodes - 1);
+  }
+  bool fixed() const { return fixed_; }
+
+  // Level 0: every class at `initial_nodes` values of ln tau, both ends included (one node, the
+  // fixed tau, when tau is fixed).
+  TauNodes InitialNodes() const {
+    const int K0 = fixed_ ? 1 : ro_.initial_nodes;
+    TauNodes nodes;
+    for (std::size_t k = 0; k < rep_.size(); ++k)
+      for (int j = 0; j < K0; ++j)
+        nodes.emplace_back(static_cast<long>(k), j == K0 - 1 ? c_ : a_ + j * h0_);
+    return nodes;
+  }
+
+  // One EvaluateBatch for the nodes: weights tau w with base tau b.
+  void Evaluate(const TauNodes& nodes,
+                const std::function<void(std::size_t, std::size_t)>& progress) {
+    const double b = model_.options().base_cost;
+    std::vector<std::vector<double>> ws;
+    std::vector<double> bases;
+    for (const auto& [k, u] : nodes) {
+      const double tau = std::exp(u);
+      std::vector<double> w = space_.vector(rep_[k]);
+      if (!fixed_ || tau != 1.0)
+        for (double& x : w) x *= tau;
+      ws.push_back(std::move(w));
+      bases.push_back(tau * b);
+    }
+    const BatchEvaluation batch =
+        EvaluateBatch(model_, ws, demos_, paper_, options_.threads, progress, bases);
+    t_.solves += batch.solves;
+    t_.sweeps += batch.sweeps;
+    t_.evaluations += static_cast<long>(nodes.size());
+    for (std::size_t q = 0; q < nodes.size(); ++q) {
+      double sum = 0.0;
+      for (std::size_t j = 0; j < demos_.size(); ++j) {
+        if (paper_) {
+          const auto& mu = batch.expected_features[q][j];
+          for (int k = 0; k < space_.dimension(); ++k) sum += ws[q][k] * mu[k];
+        } else {
+          sum += batch.log_likelihood[q][j];
+        }
+      }
+      t_.curves[nodes[q].first].Add(nodes[q].second, options_.beta * sum);
+    }
+  }
+
+  // Every marginal of every prior and tau's ln median per prior, from a set of curves; the
+  // classes' tau-averaged log likelihoods into *ll.
+  std::vector<double> Summary(const std::vector<TauCurve>& curves, std::vector<double>* ll) const {
+    for (std::size_t k = 0; k < curves.size(); ++k) (*ll)[k] = curves[k].LogAverage();
+    std::vector<double> marg = AllMarginals(space_, log_priors_, t_.class_of, *ll);
+    if (!fixed_)
+      for (std::size_t p = 0; p < log_priors_.size(); ++p) {
+        const auto lw = RelevantClassWeights(lpc_[p], *ll);
+        marg.push_back(std::log(MakeTauPosterior(curves, lw, t_.tau_min, t_.tau_max).median));
+      }
+    return marg;
+  }
+
+  // The change of the last halving: the summary with every node against the one without the
+  // last round's nodes at odd positions of their piece's split (twice the spacing there).
+  // Marginals absolutely, tau's median relatively (its entries are ln median).
+  double LastHalvingChange(const std::vector<double>& summary) const {
+    std::vector<TauCurve> coarse(rep_.size());
+    for (std::size_t k = 0; k < rep_.size(); ++k)
+      for (std::size_t j = 0; j < t_.curves[k].u().size(); ++j)
+        if (!std::binary_search(last_odd_[k].begin(), last_odd_[k].end(), t_.curves[k].u()[j]))
+          coarse[k].Add(t_.curves[k].u()[j], t_.curves[k].ell()[j]);
+    std::vector<double> coarse_ll(rep_.size());
+    const std::vector<double> before = Summary(coarse, &coarse_ll);
+    double change = 0.0;
+    for (std::size_t q = 0; q < summary.size(); ++q)
+      change = std::max(change, std::abs(summary[q] - before[q]));
+    return change;
+  }
+
+  // Concavity's pruning: a class whose upper bound (plus its log prior) is prune_margin below a
+  // lower bound of the total under every prior is refined no further.
+  void Prune() {
+    z_low_.assign(log_priors_.size(), -INFINITY);
+    for (std::size_t p = 0; p < log_priors_.size(); ++p) {
+      for (std::size_t k = 0; k < rep_.size(); ++k)
+        z_low_[p] = LogSumExpOf(z_low_[p], lpc_[p][k] + t_.curves[k].LogAverageLowerBound());
+      for (std::size_t k = 0; k < rep_.size(); ++k) {
+        const bool negligible =
+            lpc_[p][k] + t_.curves[k].UpperBound() < z_low_[p] - ro_.prune_margin;
+        pruned_[k] = (p == 0 || pruned_[k]) && negligible;
+      }
+    }
+  }
+
+  // The next round's nodes: the pieces that carry, or by concavity's bound could carry, more
+  // than 1e-6 of the posterior under some prior (a piece below that moves no marginal by more
+  // than 1e-6, however wrong its interpolant), split in 8 the first time (level 0's three nodes
+  // say little more than where the mass is, and every round is a round of solves), then in 2.
+  TauNodes RefinementNodes(int level, const std::vector<double>& class_ll) {
+    const double relevant = std::log(1e-6);
+    const double h_min = h0_ / std::ldexp(1.0, ro_.max_levels) * 0.999;
+    const int parts = level == 0 ? 8 : 2;
+    TauNodes nodes;
+    std::vector<std::vector<double>> odd(rep_.size());
+    for (std::size_t k = 0; k < rep_.size(); ++k) {
+      if (pruned_[k]) continue;
+      const auto& u = t_.curves[k].u();
+      const auto share = t_.curves[k].IntervalShares();
+      // The interpolant of a few nodes can miss a peak between them; the bound cannot.
+      const auto ub = t_.curves[k].IntervalUpperBounds();
+      for (std::size_t j = 0; j < share.size(); ++j) {
+        bool refine = false;
+        for (std::size_t p = 0; p < log_priors_.size() && !refine; ++p) {
+          const double has = lpc_[p][k] + class_ll[k] + std::log(share[j]);
+          const double could = lpc_[p][k] + ub[j] + std::log((u[j + 1] - u[j]) / (c_ - a_));
+          refine = std::max(has, could) > z_low_[p] + relevant;
+        }
+        if (!refine || u[j + 1] - u[j] <= h_min) continue;
+        for (int q = 1; q < parts; ++q) {
+          nodes.emplace_back(static_cast<long>(k), u[j] + (u[j + 1] - u[j]) * q / parts);
+          if (q % 2) odd[k].push_back(nodes.back().second);
+        }
+      }
+    }
+    for (auto& o : odd) std::sort(o.begin(), o.end());
+    last_odd_ = std::move(odd);
+    return nodes;
+  }
+
+  void Finish(const std::vector<double>& class_ll) {
+    t_.pruned = static_cast<long>(std::count(pruned_.begin(), pruned_.end(), true));
+    t_.log_likelihood.assign(space_.size(), NAN);
+    for (long i = 0; i < space_.size(); ++i)
+      if (t_.class_of[i] >= 0) t_.log_likelihood[i] = class_ll[t_.class_of[i]];
+  }
+  std::size_t classes() const { return rep_.size(); }
+
+ private:
+  // Likelihood classes: vectors of equal training cost field (the maxent likelihood is a
+  // function of it); the log prior mass of each under each prior. The paper's Eq. 10 is not a
+  // function of the cost field (w . mu changes under a shift): one class per vector there;
+  // EvaluateBatch still solves each cost field once.
+  void MakeClasses() {
+    const long n = space_.size();
+    t_.class_of.assign(n, -1);
+    std::map<std::vector<double>, long> class_of_key;
+    for (long i = 0; i < n; ++i) {
+      bool admitted = false;
+      for (const auto& lp : log_priors_) admitted |= lp[i] != -INFINITY;
+      if (!admitted) continue;
+      if (paper_) {
+        t_.class_of[i] = static_cast<long>(rep_.size());
+        rep_.push_back(i);
+        continue;
+      }
+      double kappa;
+      auto key = model_.solver().RowCosts(space_.vector(i), &kappa);
+      const auto [it, inserted] =
+          class_of_key.emplace(std::move(key), static_cast<long>(rep_.size()));
+      if (inserted) rep_.push_back(i);
+      t_.class_of[i] = it->second;
+    }
+    if (rep_.empty()) throw Error("posterior: every reward vector has prior probability zero");
+    const std::size_t C = rep_.size();
+    t_.curves.assign(C, TauCurve{});
+    pruned_.assign(C, false);
+    last_odd_.assign(C, {});
+    lpc_.assign(log_priors_.size(), std::vector<double>(C, -INFINITY));
+    for (std::size_t p = 0; p < log_priors_.size(); ++p)
+      for (long i = 0; i < n; ++i)
+        if (t_.class_of[i] >= 0)
+          lpc_[p][t_.class_of[i]] = LogSumExpOf(lpc_[p][t_.class_of[i]], log_priors_[p][i]);
+  }
+
+  const RobotModel& model_;
+  const RewardSpace& space_;
+  const std::vector<Demonstration>& demos_;
+  const PosteriorOptions& options_;
+  const RationalityOptions& ro_;
+  const std::vector<std::vector<double>>& log_priors_;
+  LikelihoodTable& t_;
+  const bool paper_, fixed_;
+  double a_ = 0, c_ = 0, h0_ = 0;         // ln tau_min, ln tau_max, level 0's spacing
+  std::vector<long> rep_;                 // a vector of each class
+  std::vector<std::vector<double>> lpc_;  // log prior mass, per prior and class
+  std::vector<bool> pruned_;
+  std::vector<double> z_low_;                  // per prior: a lower bound of the log total
+  std::vector<std::vector<double>> last_odd_;  // per class, sorted
+};
+
+}  // namespace
+
 LikelihoodTable ComputeLikelihoodTable(
     const RobotModel& model, const RewardSpace& space, const std::vector<Demonstration>& demos,
     const PosteriorOptions& options, const std::vector<std::vector<double>>& log_priors,
@@ -175,179 +390,29 @@ LikelihoodTable ComputeLikelihoodTable(
   std::string err;
   if (!options.Validate(&err)) throw Error("posterior options: " + err);
   if (demos.empty()) throw Error("posterior: no demonstrations");
-  const long n = space.size();
   for (const auto& lp : log_priors)
-    if (static_cast<long>(lp.size()) != n) throw Error("posterior: prior size mismatch");
-  const bool paper = options.likelihood == LikelihoodKind::kPaper;
-  const RationalityOptions& ro = options.rationality;
-  const double b = model.options().base_cost;
-  if (!paper && !ro.Validate(b, &err)) throw Error("rationality: " + err);
-  const bool fixed = paper || ro.fixed();
+    if (static_cast<long>(lp.size()) != space.size()) throw Error("posterior: prior size mismatch");
+  if (options.likelihood != LikelihoodKind::kPaper &&
+      !options.rationality.Validate(model.options().base_cost, &err))
+    throw Error("rationality: " + err);
   LikelihoodTable t;
-  t.tau_min = paper ? 1.0 : ro.tau_min;
-  t.tau_max = paper ? 1.0 : ro.tau_max;
-
-  // Likelihood classes: vectors of equal training cost field (the maxent likelihood is a
-  // function of it). The paper's Eq. 10 is not (w . mu changes under a shift): one class per
-  // vector there; EvaluateBatch still solves each cost field once.
-  t.class_of.assign(n, -1);
-  std::vector<long> rep;
-  std::map<std::vector<double>, long> class_of_key;
-  for (long i = 0; i < n; ++i) {
-    bool admitted = false;
-    for (const auto& lp : log_priors) admitted |= lp[i] != -INFINITY;
-    if (!admitted) continue;
-    if (paper) {
-      t.class_of[i] = static_cast<long>(rep.size());
-      rep.push_back(i);
-      continue;
-    }
-    double kappa;
-    auto key = model.solver().RowCosts(space.vector(i), &kappa);
-    const auto [it, inserted] = class_of_key.emplace(std::move(key), static_cast<long>(rep.size()));
-    if (inserted) rep.push_back(i);
-    t.class_of[i] = it->second;
-  }
-  if (rep.empty()) throw Error("posterior: every reward vector has prior probability zero");
-  const std::size_t C = rep.size();
-  t.curves.assign(C, TauCurve{});
-  // log prior mass of each class under each prior
-  std::vector<std::vector<double>> lpc(log_priors.size(), std::vector<double>(C, -INFINITY));
-  for (std::size_t p = 0; p < log_priors.size(); ++p)
-    for (long i = 0; i < n; ++i)
-      if (t.class_of[i] >= 0)
-        lpc[p][t.class_of[i]] = LogSumExpOf(lpc[p][t.class_of[i]], log_priors[p][i]);
-
-  // One EvaluateBatch for a list of (class, u) pairs: weights tau w, base tau b.
-  auto evaluate = [&](const std::vector<std::pair<long, double>>& pairs, bool with_progress) {
-    std::vector<std::vector<double>> ws;
-    std::vector<double> bases;
-    for (const auto& [c, u] : pairs) {
-      const double tau = std::exp(u);
-      std::vector<double> w = space.vector(rep[c]);
-      if (!fixed || tau != 1.0)
-        for (double& x : w) x *= tau;
-      ws.push_back(std::move(w));
-      bases.push_back(tau * b);
-    }
-    const BatchEvaluation batch = EvaluateBatch(
-        model, ws, demos, paper, options.threads,
-        with_progress ? progress : std::function<void(std::size_t, std::size_t)>{}, bases);
-    t.solves += batch.solves;
-    t.sweeps += batch.sweeps;
-    t.evaluations += static_cast<long>(pairs.size());
-    for (std::size_t q = 0; q < pairs.size(); ++q) {
-      double sum = 0.0;
-      for (std::size_t j = 0; j < demos.size(); ++j) {
-        if (paper) {
-          const auto& mu = batch.expected_features[q][j];
-          for (int k = 0; k < space.dimension(); ++k) sum += ws[q][k] * mu[k];
-        } else {
-          sum += batch.log_likelihood[q][j];
-        }
-      }
-      t.curves[pairs[q].first].Add(pairs[q].second, options.beta * sum);
-    }
-  };
-
-  const double a = std::log(t.tau_min), c = std::log(t.tau_max);
-  const int K0 = fixed ? 1 : ro.initial_nodes;
-  const double h0 = fixed ? 0.0 : (c - a) / (K0 - 1);
-  {
-    std::vector<std::pair<long, double>> pairs;
-    for (std::size_t k = 0; k < C; ++k)
-      for (int j = 0; j < K0; ++j)
-        pairs.emplace_back(static_cast<long>(k), j == K0 - 1 ? c : a + j * h0);
-    evaluate(pairs, true);
-  }
-  std::vector<double> class_ll(C);
-  std::vector<bool> pruned(C, false);
-  // Every marginal of every prior and tau's ln median per prior, from a set of curves.
-  auto summary = [&](const std::vector<TauCurve>& curves, std::vector<double>* ll) {
-    for (std::size_t k = 0; k < C; ++k) (*ll)[k] = curves[k].LogAverage();
-    std::vector<double> marg = AllMarginals(space, log_priors, t.class_of, *ll);
-    if (!fixed)
-      for (std::size_t p = 0; p < log_priors.size(); ++p) {
-        const auto lw = RelevantClassWeights(lpc[p], *ll);
-        marg.push_back(std::log(MakeTauPosterior(curves, lw, t.tau_min, t.tau_max).median));
-      }
-    return marg;
-  };
-  // The nodes of the last round at odd positions of their piece's split: without them the
-  // refined pieces have twice the spacing, so the change they make is the last halving's.
-  std::vector<std::vector<double>> last_odd(C);
+  TauQuadrature q(model, space, demos, options, log_priors, &t);
+  q.Evaluate(q.InitialNodes(), progress);
+  std::vector<double> class_ll(q.classes());
   for (int level = 0;; ++level) {
-    const std::vector<double> marg = summary(t.curves, &class_ll);
+    const std::vector<double> summary = q.Summary(t.curves, &class_ll);
     if (level > 0) {
-      std::vector<TauCurve> coarse(C);
-      for (std::size_t k = 0; k < C; ++k)
-        for (std::size_t j = 0; j < t.curves[k].u().size(); ++j)
-          if (!std::binary_search(last_odd[k].begin(), last_odd[k].end(), t.curves[k].u()[j]))
-            coarse[k].Add(t.curves[k].u()[j], t.curves[k].ell()[j]);
-      std::vector<double> coarse_ll(C);
-      const std::vector<double> before = summary(coarse, &coarse_ll);
-      double change = 0.0;
-      // Marginals absolutely, tau's median relatively (its entries are ln median).
-      for (std::size_t q = 0; q < marg.size(); ++q)
-        change = std::max(change, std::abs(marg[q] - before[q]));
-      t.change = change;
-      if (change <= ro.marginal_tolerance) break;
+      t.change = q.LastHalvingChange(summary);
+      if (t.change <= options.rationality.marginal_tolerance) break;
     }
-    if (fixed || level >= ro.max_levels) break;
-    // Prune by concavity: a class whose upper bound cannot reach e^-margin of the total.
-    std::vector<double> z_low(log_priors.size(), -INFINITY);
-    for (std::size_t p = 0; p < log_priors.size(); ++p) {
-      for (std::size_t k = 0; k < C; ++k)
-        z_low[p] = LogSumExpOf(z_low[p], lpc[p][k] + t.curves[k].LogAverageLowerBound());
-      for (std::size_t k = 0; k < C; ++k) {
-        const bool negligible = lpc[p][k] + t.curves[k].UpperBound() < z_low[p] - ro.prune_margin;
-        // pruned only if negligible under every prior: start true at p = 0
-        if (p == 0)
-          pruned[k] = negligible;
-        else
-          pruned[k] = pruned[k] && negligible;
-      }
-    }
-    // Refine the pieces that carry, or by concavity's bound could carry, more than 1e-6 of the
-    // posterior under some prior (a piece below that moves no marginal by more than 1e-6,
-    // however wrong its interpolant): the first time each such piece is split in 8 (level 0's
-    // three nodes say little more than where the mass is, and every level costs a round of
-    // solves), then halved level by level.
-    const double relevant = std::log(1e-6);
-    const double h_min = h0 / std::ldexp(1.0, ro.max_levels) * 0.999;
-    const int parts = level == 0 ? 8 : 2;
-    std::vector<std::pair<long, double>> pairs;
-    std::vector<std::vector<double>> odd(C);
-    for (std::size_t k = 0; k < C; ++k) {
-      if (pruned[k]) continue;
-      const auto& u = t.curves[k].u();
-      const auto share = t.curves[k].IntervalShares();
-      // The interpolant of a few nodes can miss a peak between them; the bound cannot.
-      const auto ub = t.curves[k].IntervalUpperBounds();
-      for (std::size_t j = 0; j < share.size(); ++j) {
-        bool refine = false;
-        for (std::size_t p = 0; p < log_priors.size() && !refine; ++p) {
-          const double has = lpc[p][k] + class_ll[k] + std::log(share[j]);
-          const double could = lpc[p][k] + ub[j] + std::log((u[j + 1] - u[j]) / (c - a));
-          refine = std::max(has, could) > z_low[p] + relevant;
-        }
-        if (refine && u[j + 1] - u[j] > h_min)
-          for (int q = 1; q < parts; ++q) {
-            pairs.emplace_back(static_cast<long>(k), u[j] + (u[j + 1] - u[j]) * q / parts);
-            if (q % 2) odd[k].push_back(pairs.back().second);
-          }
-      }
-    }
-    if (pairs.empty()) break;
-    evaluate(pairs, false);
-    for (auto& o : odd) std::sort(o.begin(), o.end());
-    last_odd = std::move(odd);
+    if (q.fixed() || level >= options.rationality.max_levels) break;
+    q.Prune();
+    const TauNodes nodes = q.RefinementNodes(level, class_ll);
+    if (nodes.empty()) break;
+    q.Evaluate(nodes, {});
     t.levels = level + 1;
   }
-  t.pruned = static_cast<long>(std::count(pruned.begin(), pruned.end(), true));
-  t.log_likelihood.assign(n, NAN);
-  for (long i = 0; i < n; ++i)
-    if (t.class_of[i] >= 0) t.log_likelihood[i] = class_ll[t.class_of[i]];
+  q.Finish(class_ll);
   return t;
 }
 
