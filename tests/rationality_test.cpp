@@ -7,9 +7,11 @@
 
 #include <cmath>
 
+#include "rabrl/costmap.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 #include "rabrl/maxent_irl.h"
+#include "rabrl/planner.h"
 #include "rabrl/posterior.h"
 #include "rabrl/robot_model.h"
 #include "test_util.h"
@@ -349,6 +351,27 @@ TEST(Rationality, ConclusionsDoNotDependOnTheGridResolution) {
         EXPECT_EQ(selected[i][a] < selected[i][b], selected[0][a] < selected[0][b])
             << i << " " << a << " " << b;
   }
+}
+
+}  // namespace rabrl
+
+namespace rabrl {
+
+TEST(Rationality, PlannedDrivesPushTauToTheTopAndSaySo) {
+  // A* paths are as deterministic as drives get: tau's posterior reaches the top of its range,
+  // and the posterior says so.
+  const FeatureMap m = io::ReadMap(std::string(RABRL_SOURCE_DIR) + "/examples/small/map.yaml");
+  const Costmap cm = MakeCostmap(m, {-1, -2, 1}, 2.0);
+  AStarPlanner planner(cm);
+  std::vector<Demonstration> demos;
+  const std::vector<std::pair<Cell, Cell>> ends = {
+      {{2, 27}, {38, 1}}, {{1, 14}, {38, 14}}, {{20, 28}, {20, 0}}};
+  for (const auto& [a, b] : ends) demos.push_back({"a", planner.Plan(a, b).cells});
+  const RobotModel model(m, SolverOptions{});
+  const Posterior p = ComputePosterior(model, demos, PosteriorOptions{});
+  EXPECT_TRUE(p.tau.at_upper_end) << p.tau.BriefReport();
+  EXPECT_NE(p.tau.BriefReport().find("upper end"), std::string::npos);
+  EXPECT_GT(p.tau.median, 8.0);
 }
 
 }  // namespace rabrl
