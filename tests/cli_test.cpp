@@ -178,6 +178,14 @@ TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {
   ExpectOneLineError("likelihood --map " + kMap + " --demos " + kDemos +
                          " --weights grass=0,mud=0,asphalt=0 --base-cost 0.05",
                      "diverged");
+  // tau's prior range: below 1.7627 / b Z may be infinite; an empty range.
+  ExpectOneLineError(
+      "learn --map " + kMap + " --demos " + kDemos + " --tau-min 0.5 --out " + dir + "/t",
+      "finite");
+  ExpectOneLineError("learn --map " + kMap + " --demos " + kDemos +
+                         " --tau-min 10 --tau-max 5 --out " + dir + "/t",
+                     "tau_min <= tau_max");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/t"));
   ExpectOneLineError("plan --map " + kMap + " --start 1,1 --goal 3,12", "obstacle");
   ExpectOneLineError("plan --map " + kMap + " --start 1,1 --goal 99,1", "outside");
   ExpectOneLineError("evaluate --map " + kMap + " --path " + dir + "/none.csv --danger mud",
