@@ -1,7 +1,9 @@
 #pragma once
-// RABRL (paper Sec. III-B to III-E): the posterior over the discrete reward space, each
-// feature's marginal and its normalised Shannon entropy, and the risk-averse weights.
+// RABRL (paper Sec. III-B to III-E): the posterior over the discrete reward space (one vector
+// per shift class under the gauge, reward_space.h), each feature's marginal and its normalised
+// Shannon entropy, and the risk-averse weights.
 //   log P(w | D) = log P(w) + log P(D | w) - log sum_R P(w) P(D | w)          (Eq. 3, log space)
+//   P(D | w)     = E_tau[ prod_i P(xi_i | w, tau)^beta ], tau log-uniform    (rationality.h)
 //   p_i(k)   = sum of P(w | D) over vectors with w_i = W_k                     (Eq. 14)
 //   H_i      = -sum_k p_i(k) log2 p_i(k) / log2 |W|                           (Eq. 15, see below)
 //   w_i^RA   = min W            if H_i >= 1 - epsilon
@@ -22,7 +24,7 @@
 namespace rabrl {
 
 // How P(D | w) is computed.
-//   maxent: beta * sum_i log P(xi_i | w)             (the robot model's likelihood; default)
+//   maxent: beta * sum_i log P(xi_i | w, tau), tau marginalised (the robot model's; default)
 //   paper : beta * sum_i w . mu_w(start_i, goal_i)  (Eq. 8 as printed; it ignores the path
 //           between the endpoints, kept to reproduce the paper)
 enum class LikelihoodKind { kMaxEnt, kPaper };

@@ -6,6 +6,9 @@
 // expected counts mu_w = E[f] come from exact expected visitation counts, and
 //   d log P(xi | w) / dw = (f(xi) - mu_w) - (L(xi) - E[L]) phi(s*),
 // with L the path length in cells and s* the free cell of largest reward (kappa_w moves with w).
+// The demonstrator's rationality tau (rationality.h), P(xi | w, tau) ~ exp(-tau C_w(xi)), is the
+// same model for the weights tau w with base cost tau b: pass those (EvaluateBatch takes a base
+// cost per vector).
 #include <functional>
 #include <map>
 #include <memory>

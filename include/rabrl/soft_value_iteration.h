@@ -3,7 +3,9 @@
 //
 // Move cost  c_w(s -> s') = l * (kappa_w - r_w(s')),  kappa_w = max_{free s} r_w(s) + b,
 // soft cost-to-go  V(goal) = 0,  V(s) = -log sum_a exp(-c_w(s,a) - V(s')),
-// so log Z_w(start, goal) = -V(start) and log P(xi | w) = -C_w(xi) + V(start).
+// so log Z_w(start, goal) = -V(start) and log P(xi | w) = -C_w(xi) + V(start). A rationality
+// tau scales the whole field, tau (kappa_w - r_w): the weights tau w with base cost tau b, given
+// per vector to SolveBatch / SolveBatchAtTargets.
 //
 // Numerics. V reaches thousands of nats, so it is never exponentiated directly. The solver
 // carries V = V0 - log u: V0 = J ln 2 is a per-cell reference in log space (one pass of the
