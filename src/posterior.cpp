@@ -198,12 +198,57 @@ class TauQuadrature {
 
   // Level 0: every class at `initial_nodes` values of ln tau, both ends included (one node, the
   // fixed tau, when tau is fixed).
+  // Without the lower end tau_min at first (the dearest solves there, ~45 sweeps against ~31,
+  // and rarely where the mass is); LowerEndNodes adds it where it can matter.
   TauNodes InitialNodes() const {
     const int K0 = fixed_ ? 1 : ro_.initial_nodes;
     TauNodes nodes;
     for (std::size_t k = 0; k < rep_.size(); ++k)
-      for (int j = 0; j < K0; ++j)
+      for (int j = fixed_ ? 0 : 1; j < K0; ++j)
         nodes.emplace_back(static_cast<long>(k), j == K0 - 1 ? c_ : a_ + j * h0_);
+    return nodes;
+  }
+
+  // The lower end for the classes that need it. Without a node at tau_min a class's ell is
+  // still bounded: for tau' <= tau, V(tau') <= (tau' / tau) V(tau) (Z(tau)^(1/tau) is a p-norm of
+  // exp(-C(xi)), non-increasing in p), so ell(tau') <= (tau' / tau) ell(tau), and by concavity
+  // ell lies below the chord of its two lowest nodes extended to the left. A class whose bound
+  // over the whole range, with its log prior, is prune_margin below the total's lower bound
+  // under every prior (the total over the nodes' range only: a lower bound) gets no node at
+  // tau_min and is refined no further: its share is below e^-30.
+  TauNodes LowerEndNodes() {
+    if (fixed_) return {};
+    const std::size_t C = rep_.size();
+    std::vector<double> ub(C);
+    for (std::size_t k = 0; k < C; ++k) {
+      const auto& u = t_.curves[k].u();
+      const auto& l = t_.curves[k].ell();
+      const double t1 = std::exp(u[0]), t2 = std::exp(u[1]), t0 = std::exp(a_);
+      // [tau_min, tau_1]: the Hoelder bound and the chord of nodes 1, 2 extended.
+      const double left = std::min(l[0] * t0 / t1, l[0] + (l[1] - l[0]) / (t2 - t1) * (t0 - t1));
+      // [tau_1, tau_max]: on each piece between nodes the Hoelder bound from its right node,
+      // largest at the piece's left end.
+      double right = -INFINITY;
+      for (std::size_t q = 0; q + 1 < u.size(); ++q)
+        right = std::max(right, l[q + 1] * std::exp(u[q]) / std::exp(u[q + 1]));
+      ub[k] = std::min(0.0, std::max(left, right));
+    }
+    std::vector<double> z_low(log_priors_.size(), -INFINITY);
+    for (std::size_t p = 0; p < log_priors_.size(); ++p)
+      for (std::size_t k = 0; k < C; ++k)
+        z_low[p] = LogSumExpOf(z_low[p], lpc_[p][k] + PartialLowerBound(k));
+    TauNodes nodes;
+    for (std::size_t k = 0; k < C; ++k) {
+      bool negligible = true;
+      for (std::size_t p = 0; p < log_priors_.size(); ++p)
+        negligible = negligible && lpc_[p][k] + ub[k] < z_low[p] - ro_.prune_margin;
+      if (negligible) {
+        partial_[k] = true;
+        pruned_[k] = true;
+      } else {
+        nodes.emplace_back(static_cast<long>(k), a_);
+      }
+    }
     return nodes;
   }
 
@@ -243,7 +288,7 @@ class TauQuadrature {
   // Every marginal of every prior and tau's ln median per prior, from a set of curves; the
   // classes' tau-averaged log likelihoods into *ll.
   std::vector<double> Summary(const std::vector<TauCurve>& curves, std::vector<double>* ll) const {
-    for (std::size_t k = 0; k < curves.size(); ++k) (*ll)[k] = curves[k].LogAverage();
+    for (std::size_t k = 0; k < curves.size(); ++k) (*ll)[k] = ClassAverage(curves[k], k);
     std::vector<double> marg = AllMarginals(space_, log_priors_, t_.class_of, *ll);
     if (!fixed_)
       for (std::size_t p = 0; p < log_priors_.size(); ++p) {
@@ -276,8 +321,9 @@ class TauQuadrature {
     z_low_.assign(log_priors_.size(), -INFINITY);
     for (std::size_t p = 0; p < log_priors_.size(); ++p) {
       for (std::size_t k = 0; k < rep_.size(); ++k)
-        z_low_[p] = LogSumExpOf(z_low_[p], lpc_[p][k] + t_.curves[k].LogAverageLowerBound());
+        z_low_[p] = LogSumExpOf(z_low_[p], lpc_[p][k] + PartialLowerBound(k));
       for (std::size_t k = 0; k < rep_.size(); ++k) {
+        if (partial_[k]) continue;  // bounded negligible without its lower end
         const bool negligible =
             lpc_[p][k] + t_.curves[k].UpperBound() < z_low_[p] - ro_.prune_margin;
         pruned_[k] = (p == 0 || pruned_[k]) && negligible;
@@ -320,6 +366,19 @@ class TauQuadrature {
     return nodes;
   }
 
+  // The tau-averaged likelihood over the prior's whole range: a class without its lower end
+  // (LowerEndNodes) counts its nodes' range only, a lower estimate of a negligible share.
+  double ClassAverage(const TauCurve& curve, std::size_t k) const {
+    const double v = curve.LogAverage();
+    return partial_[k] ? v + std::log((c_ - curve.u().front()) / (c_ - a_)) : v;
+  }
+  // A lower bound of the same (the chords; over the nodes' range only where that is partial).
+  double PartialLowerBound(std::size_t k) const {
+    const TauCurve& curve = t_.curves[k];
+    const double v = curve.LogAverageLowerBound();
+    return curve.u().front() > a_ ? v + std::log((c_ - curve.u().front()) / (c_ - a_)) : v;
+  }
+
   void Finish(const std::vector<double>& class_ll) {
     t_.pruned = static_cast<long>(std::count(pruned_.begin(), pruned_.end(), true));
     t_.log_likelihood.assign(space_.size(), NAN);
@@ -357,6 +416,7 @@ class TauQuadrature {
     const std::size_t C = rep_.size();
     t_.curves.assign(C, TauCurve{});
     pruned_.assign(C, false);
+    partial_.assign(C, false);
     last_odd_.assign(C, {});
     lpc_.assign(log_priors_.size(), std::vector<double>(C, -INFINITY));
     for (std::size_t p = 0; p < log_priors_.size(); ++p)
@@ -377,6 +437,7 @@ class TauQuadrature {
   std::vector<long> rep_;                 // a vector of each class
   std::vector<std::vector<double>> lpc_;  // log prior mass, per prior and class
   std::vector<bool> pruned_;
+  std::vector<bool> partial_;                  // bounded negligible without a node at tau_min
   std::vector<double> z_low_;                  // per prior: a lower bound of the log total
   std::vector<std::vector<double>> last_odd_;  // per class, sorted
 };
@@ -398,6 +459,8 @@ LikelihoodTable ComputeLikelihoodTable(
   LikelihoodTable t;
   TauQuadrature q(model, space, demos, options, log_priors, &t);
   q.Evaluate(q.InitialNodes(), progress);
+  const TauNodes lower = q.LowerEndNodes();
+  if (!lower.empty()) q.Evaluate(lower, {});
   std::vector<double> class_ll(q.classes());
   for (int level = 0;; ++level) {
     const std::vector<double> summary = q.Summary(t.curves, &class_ll);
