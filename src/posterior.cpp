@@ -548,7 +548,7 @@ std::string Posterior::FullReport() const {
   o << "  MAP vector  " << FormatWeights(features, map_vector) << "\n";
   o << "  mean vector " << FormatWeights(features, mean_vector) << "\n";
   o << "  " << tau.BriefReport() << "\n";
-  o << "  " << distinct_vectors << " likelihood classes (distinct training cost fields), "
+  o << "  " << distinct_vectors << " likelihood classes (vectors that share a likelihood), "
     << tau_evaluations << " (class, tau) evaluations";
   if (tau.marginalised)
     o << " over " << quadrature_levels << " refinements (last changed a marginal by "
