@@ -333,12 +333,12 @@ class TauQuadrature {
 
   // The next round's nodes: the pieces that carry, or by concavity's bound could carry, more
   // than 1e-6 of the posterior under some prior (a piece below that moves no marginal by more
-  // than 1e-6, however wrong its interpolant), split in 8 the first time (level 0's three nodes
-  // say little more than where the mass is, and every round is a round of solves), then in 2.
+  // than 1e-6, however wrong its interpolant), split in 8 the first time where they hold 1e-3 of
+  // it (level 0's three nodes say little more than where the mass is, and every round is a
+  // round of solves), otherwise in 2.
   TauNodes RefinementNodes(int level, const std::vector<double>& class_ll) {
     const double relevant = std::log(1e-6);
     const double h_min = h0_ / std::ldexp(1.0, ro_.max_levels) * 0.999;
-    const int parts = level == 0 ? 8 : 2;
     TauNodes nodes;
     std::vector<std::vector<double>> odd(rep_.size());
     for (std::size_t k = 0; k < rep_.size(); ++k) {
@@ -348,13 +348,18 @@ class TauQuadrature {
       // The interpolant of a few nodes can miss a peak between them; the bound cannot.
       const auto ub = t_.curves[k].IntervalUpperBounds();
       for (std::size_t j = 0; j < share.size(); ++j) {
-        bool refine = false;
-        for (std::size_t p = 0; p < log_priors_.size() && !refine; ++p) {
+        bool refine = false, heavy = false;
+        for (std::size_t p = 0; p < log_priors_.size(); ++p) {
           const double has = lpc_[p][k] + class_ll[k] + std::log(share[j]);
           const double could = lpc_[p][k] + ub[j] + std::log((u[j + 1] - u[j]) / (c_ - a_));
-          refine = std::max(has, could) > z_low_[p] + relevant;
+          refine = refine || std::max(has, could) > z_low_[p] + relevant;
+          heavy = heavy || has > z_low_[p] + std::log(1e-3);
         }
         if (!refine || u[j + 1] - u[j] <= h_min) continue;
+        // Split in 8 only the first time and where the interpolant already puts 1e-3 of the
+        // posterior; elsewhere halving tightens the bounds for less (a class that only might
+        // matter is often pruned after one halving).
+        const int parts = level == 0 && heavy ? 8 : 2;
         for (int q = 1; q < parts; ++q) {
           nodes.emplace_back(static_cast<long>(k), u[j] + (u[j + 1] - u[j]) * q / parts);
           if (q % 2) odd[k].push_back(nodes.back().second);
