@@ -243,7 +243,6 @@ class TauQuadrature {
       for (std::size_t p = 0; p < log_priors_.size(); ++p)
         negligible = negligible && lpc_[p][k] + ub[k] < z_low[p] - ro_.prune_margin;
       if (negligible) {
-        partial_[k] = true;
         pruned_[k] = true;
       } else {
         nodes.emplace_back(static_cast<long>(k), a_);
@@ -288,7 +287,7 @@ class TauQuadrature {
   // Every marginal of every prior and tau's ln median per prior, from a set of curves; the
   // classes' tau-averaged log likelihoods into *ll.
   std::vector<double> Summary(const std::vector<TauCurve>& curves, std::vector<double>* ll) const {
-    for (std::size_t k = 0; k < curves.size(); ++k) (*ll)[k] = ClassAverage(curves[k], k);
+    for (std::size_t k = 0; k < curves.size(); ++k) (*ll)[k] = ClassAverage(curves[k]);
     std::vector<double> marg = AllMarginals(space_, log_priors_, t_.class_of, *ll);
     if (!fixed_)
       for (std::size_t p = 0; p < log_priors_.size(); ++p) {
@@ -323,7 +322,7 @@ class TauQuadrature {
       for (std::size_t k = 0; k < rep_.size(); ++k)
         z_low_[p] = LogSumExpOf(z_low_[p], lpc_[p][k] + PartialLowerBound(k));
       for (std::size_t k = 0; k < rep_.size(); ++k) {
-        if (partial_[k]) continue;  // bounded negligible without its lower end
+        if (!HasLowerEnd(t_.curves[k])) continue;  // bounded negligible without it
         const bool negligible =
             lpc_[p][k] + t_.curves[k].UpperBound() < z_low_[p] - ro_.prune_margin;
         pruned_[k] = (p == 0 || pruned_[k]) && negligible;
@@ -373,16 +372,18 @@ class TauQuadrature {
 
   // The tau-averaged likelihood over the prior's whole range: a class without its lower end
   // (LowerEndNodes) counts its nodes' range only, a lower estimate of a negligible share.
-  double ClassAverage(const TauCurve& curve, std::size_t k) const {
+  double ClassAverage(const TauCurve& curve) const {
     const double v = curve.LogAverage();
-    return partial_[k] ? v + std::log((c_ - curve.u().front()) / (c_ - a_)) : v;
+    return HasLowerEnd(curve) ? v : v + std::log((c_ - curve.u().front()) / (c_ - a_));
   }
   // A lower bound of the same (the chords; over the nodes' range only where that is partial).
   double PartialLowerBound(std::size_t k) const {
     const TauCurve& curve = t_.curves[k];
     const double v = curve.LogAverageLowerBound();
-    return curve.u().front() > a_ ? v + std::log((c_ - curve.u().front()) / (c_ - a_)) : v;
+    return HasLowerEnd(curve) ? v : v + std::log((c_ - curve.u().front()) / (c_ - a_));
   }
+  // Whether a class has its node at tau_min (LowerEndNodes gives none to those it bounds away).
+  bool HasLowerEnd(const TauCurve& curve) const { return curve.u().front() <= a_; }
 
   void Finish(const std::vector<double>& class_ll) {
     t_.pruned = static_cast<long>(std::count(pruned_.begin(), pruned_.end(), true));
@@ -421,7 +422,6 @@ class TauQuadrature {
     const std::size_t C = rep_.size();
     t_.curves.assign(C, TauCurve{});
     pruned_.assign(C, false);
-    partial_.assign(C, false);
     last_odd_.assign(C, {});
     lpc_.assign(log_priors_.size(), std::vector<double>(C, -INFINITY));
     for (std::size_t p = 0; p < log_priors_.size(); ++p)
@@ -442,7 +442,6 @@ class TauQuadrature {
   std::vector<long> rep_;                 // a vector of each class
   std::vector<std::vector<double>> lpc_;  // log prior mass, per prior and class
   std::vector<bool> pruned_;
-  std::vector<bool> partial_;                  // bounded negligible without a node at tau_min
   std::vector<double> z_low_;                  // per prior: a lower bound of the log total
   std::vector<std::vector<double>> last_odd_;  // per class, sorted
 };

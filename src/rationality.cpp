@@ -70,8 +70,6 @@ void TauCurve::Add(double u, double ell) {
   ell_.insert(ell_.begin() + j, ell);
 }
 
-bool TauCurve::Has(double u) const { return std::binary_search(u_.begin(), u_.end(), u); }
-
 void TauCurve::Fit() const {
   // Not-a-knot cubic spline in u through the nodes: second derivatives M from
   //   h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1} = 6 (d_i - d_{i-1}),  d_i the slopes,
@@ -152,15 +150,26 @@ double TauCurve::operator()(double u) const {
 }
 
 namespace {
+// log of the integral of exp(f) over each piece [u_j, u_j+1], by Simpson's rule on kSimpson
+// sub-intervals; f(x, j) is evaluated on piece j.
 template <class F>
-double LogAverageOf(const std::vector<double>& u, const F& f) {
-  if (u.size() == 1) return f(u[0]);
-  double total = -kInf;
+std::vector<double> PieceLogMasses(const std::vector<double>& u, const F& f) {
+  std::vector<double> out(u.size() > 1 ? u.size() - 1 : 0);
+  std::vector<double> v(kSimpson + 1);
   for (std::size_t j = 0; j + 1 < u.size(); ++j) {
     const double h = (u[j + 1] - u[j]) / kSimpson;
-    std::vector<double> v(kSimpson + 1);
     for (int i = 0; i <= kSimpson; ++i) v[i] = f(u[j] + i * h, j);
-    const double piece = LogSimpson(v, h);
+    out[j] = LogSimpson(v, h);
+  }
+  return out;
+}
+
+// log of (1 / (u_n - u_0)) * integral of exp(f) over the nodes' range.
+template <class F>
+double LogAverageOf(const std::vector<double>& u, const F& f) {
+  if (u.size() == 1) return f(u[0], 0);
+  double total = -kInf;
+  for (double piece : PieceLogMasses(u, f)) {
     const double m = std::max(total, piece);
     if (m > -kInf) total = m + std::log(std::exp(total - m) + std::exp(piece - m));
   }
@@ -170,12 +179,12 @@ double LogAverageOf(const std::vector<double>& u, const F& f) {
 
 double TauCurve::LogAverage() const {
   if (u_.size() == 1) return ell_[0];
-  return LogAverageOf(u_, [&](double x, std::size_t = 0) { return (*this)(x); });
+  return LogAverageOf(u_, [&](double x, std::size_t) { return (*this)(x); });
 }
 
 double TauCurve::LogAverageLowerBound() const {
   if (u_.size() == 1) return ell_[0];
-  return LogAverageOf(u_, [&](double x, std::size_t j = 0) {
+  return LogAverageOf(u_, [&](double x, std::size_t j) {
     // The chord in tau between nodes j and j + 1 (ell is concave in tau).
     j = std::min(j, u_.size() - 2);
     const double t0 = std::exp(u_[j]), t1 = std::exp(u_[j + 1]), t = std::exp(x);
@@ -226,22 +235,16 @@ std::vector<double> TauCurve::IntervalUpperBounds() const {
 }
 
 std::vector<double> TauCurve::IntervalShares() const {
-  const std::size_t n = u_.size();
-  std::vector<double> share(n > 1 ? n - 1 : 0, 0.0);
-  if (n < 2) return share;
-  std::vector<double> logs(n - 1);
+  std::vector<double> share = PieceLogMasses(u_, [&](double x, std::size_t) { return (*this)(x); });
   double m = -kInf;
-  for (std::size_t j = 0; j + 1 < n; ++j) {
-    const double h = (u_[j + 1] - u_[j]) / kSimpson;
-    std::vector<double> v(kSimpson + 1);
-    for (int i = 0; i <= kSimpson; ++i) v[i] = (*this)(u_[j] + i * h);
-    logs[j] = LogSimpson(v, h);
-    m = std::max(m, logs[j]);
+  for (double v : share) m = std::max(m, v);
+  if (m == -kInf) {
+    std::fill(share.begin(), share.end(), 0.0);
+    return share;
   }
-  if (m == -kInf) return share;
   double s = 0.0;
-  for (std::size_t j = 0; j + 1 < n; ++j) s += (share[j] = std::exp(logs[j] - m));
-  for (auto& x : share) x /= s;
+  for (double& x : share) s += (x = std::exp(x - m));
+  for (double& x : share) x /= s;
   return share;
 }
 

@@ -214,3 +214,29 @@ TEST(Posterior, OptionsValidate) {
 }
 
 }  // namespace rabrl
+
+namespace rabrl {
+
+TEST(Posterior, GaugeNeedsALabelMapAndAutoKeepsWToTheDOtherwise) {
+  // Feature layers whose sum differs between cells: a common shift of the weights changes
+  // costs, so one vector per shift class would lose models.
+  FeatureMap layers(4, 3, 1.0, Origin{}, {"slope", "roughness"});
+  for (int i = 0; i < layers.num_cells(); ++i) {
+    layers.set_feature(0, i, 0.1 * (i % 4));
+    layers.set_feature(1, i, 0.3 * (i / 4));
+  }
+  EXPECT_FALSE(IsShiftInvariant(layers));
+  PosteriorOptions o;
+  const RewardSpace automatic = MakeRewardSpace(layers, o);
+  EXPECT_EQ(automatic.gauge(), Gauge::kNone);
+  EXPECT_EQ(automatic.size(), 16);
+  o.gauge = Gauge::kSeenMax;
+  EXPECT_NE(test::ErrorOf([&] { MakeRewardSpace(layers, o); }).find("label map"),
+            std::string::npos);
+  // A label map is shift invariant, and auto picks the gauge there.
+  const FeatureMap labels = test::CharMap(kTrain);
+  EXPECT_TRUE(IsShiftInvariant(labels));
+  EXPECT_EQ(MakeRewardSpace(labels, PosteriorOptions{}).gauge(), Gauge::kSeenMax);
+}
+
+}  // namespace rabrl

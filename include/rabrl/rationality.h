@@ -44,7 +44,6 @@ class TauCurve {
   void Add(double u, double ell);  // keeps the nodes sorted; a repeated u replaces
   const std::vector<double>& u() const { return u_; }
   const std::vector<double>& ell() const { return ell_; }
-  bool Has(double u) const;
   // The interpolant at u (u_min <= u <= u_max of the nodes; a single node is a constant).
   double operator()(double u) const;
   // log of (1 / (b - a)) * integral over [a, b] of exp(interpolant): the tau-averaged likelihood.
