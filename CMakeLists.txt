@@ -69,6 +69,7 @@ target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json PRIVATE
 
 add_executable(rabrl_cli
   apps/main.cpp
+  apps/process_memory.cpp
   apps/cli_common.cpp
   apps/cmd_info.cpp
   apps/cmd_costmap.cpp

@@ -2,10 +2,12 @@
 #include <iostream>
 
 #include "cli_common.h"
+#include "process_memory.h"
 #include "rabrl/error.h"
 
 int main(int argc, char** argv) {
   using namespace rabrl::cli;
+  UseLargePageHeap();
   CLI::App app{"rabrl: risk-averse Bayesian reward learning for navigation from demonstration"};
   app.require_subcommand(1);
   app.fallthrough();

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -50,6 +51,53 @@ SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const 
   return v;
 }
 
+namespace {
+// The inflow of every position p > 0 in 8 slots (a cell has at most 8 moves): slot k holds a
+// neighbour t and pi(t -> p), 0 where the slot is empty (its t is then the goal, whose D is 0)
+// or t is the goal (which absorbs); slots in the order of t, so the first `earlier[p]` have
+// t < p. Why a fixed width: a variable-length loop over the moves, with its mispredicted exits,
+// took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8 slots with a tree sum and table
+// masks 9.8-12.9 ns (docs/benchmarks.md).
+struct InflowTable {
+  static constexpr int kSlots = 8;
+  std::vector<int> neighbour;
+  std::vector<double> probability;
+  std::vector<std::uint8_t> earlier;
+};
+
+InflowTable MakeInflowTable(const SoftValues& sv) {
+  const GoalOrder& o = *sv.order;
+  const int n = o.size();
+  InflowTable in;
+  in.neighbour.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0);
+  in.probability.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0.0);
+  in.earlier.assign(n, 0);
+  for (int p = 1; p < n; ++p) {
+    const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+    for (int e = o.offsets[p], k = 0; e < o.offsets[p + 1]; ++e, ++k) {
+      const int t = o.targets[e];
+      in.neighbour[at + k] = t;
+      if (t > 0) in.probability[at + k] = sv.policy(t, o.reverse[e]);
+    }
+    in.earlier[p] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
+  }
+  return in;
+}
+
+// kSlotMask[c][k] = 1 for the first c slots: the moves from earlier positions.
+constexpr auto MakeSlotMask() {
+  std::array<std::array<double, InflowTable::kSlots>, InflowTable::kSlots + 1> m{};
+  for (int c = 0; c <= InflowTable::kSlots; ++c)
+    for (int k = 0; k < InflowTable::kSlots; ++k) m[c][k] = k < c ? 1.0 : 0.0;
+  return m;
+}
+constexpr auto kSlotMask = MakeSlotMask();
+
+double SlotSum(const double* v) {
+  return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+}
+}  // namespace
+
 Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
                                       double relative_tolerance) const {
   if (sv.summary.targets_only)
@@ -60,10 +108,8 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   if (sp < 0)
     throw Error("goal " + CellText(map_, graph_.cell_of_node[o.goal_node]) +
                 " is unreachable from " + CellText(map_, start_cell));
-  // Policy on the reverse edge, so the update gathers: D(p) = [p = s] + sum D(t) pi(t -> p).
-  std::vector<double> pin(o.targets.size(), 0.0);
-  for (int p = 1; p < n; ++p)
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) pin[o.reverse[e]] = sv.policy(p, e);
+  // The update gathers: D(p) = [p = s] + sum_t D(t) pi(t -> p).
+  const InflowTable in = MakeInflowTable(sv);
   Visitation vis;
   auto& d = vis.visits;
   d.assign(n, 0.0);
@@ -83,21 +129,22 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   for (int sweep = 1; sweep <= max_sweeps && !converged; ++sweep) {
     double res = 0.0, dmax = 0.0;
     const bool backward = relaxed || sweep % 2 == 1;
+    // Branch-free, cells whose D is still 0 included: branches mispredict along the wavefront.
     auto update = [&](int p) {
-      // d(0) stays 0 (the goal absorbs), so its moves add nothing.
-      double s = p == sp ? 1.0 : 0.0, b = 0.0;
-      const int fl = o.first_later[p];
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-        const double v = d[o.targets[e]] * pin[e];
-        s += v;
-        b += v * static_cast<double>((e < fl) == backward);  // from cells not yet updated
+      const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+      const double* earlier = kSlotMask[in.earlier[p]].data();
+      double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
+      for (int k = 0; k < InflowTable::kSlots; ++k) {
+        v[k] = d[in.neighbour[at + k]] * in.probability[at + k];
+        // From cells not yet updated in this sweep: the earlier ones when going backward.
+        not_updated[k] = v[k] * (backward ? earlier[k] : 1.0 - earlier[k]);
       }
+      double s = (p == sp ? 1.0 : 0.0) + SlotSum(v);
       const double old = d[p];
-      if (scale > 0.0 && old > 0.0) {
-        const double x = b / old;
-        const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
-        s = std::max(0.5 * s, s + f * (s - old));
-      }
+      // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
+      const double x = SlotSum(not_updated) / std::max(old, 1e-300);
+      const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
+      s = std::max(0.5 * s, s + f * (s - old));
       res = std::max(res, std::abs(s - old));
       dmax = std::max(dmax, s);
       d[p] = s;
@@ -127,7 +174,8 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   if (!converged) throw Error("expected visitation did not converge");
   const int D = graph_.num_features;
   vis.expected_features.assign(D, 0.0);
-  for (int e = o.offsets[0]; e < o.offsets[1]; ++e) vis.arrival += d[o.targets[e]] * pin[e];
+  for (int e = o.offsets[0]; e < o.offsets[1]; ++e)
+    vis.arrival += d[o.targets[e]] * sv.policy(o.targets[e], o.reverse[e]);
   for (int p = 1; p < n; ++p) {
     if (d[p] == 0.0) continue;
     for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
