@@ -284,193 +284,273 @@ std::vector<int> RobotModel::SamplePath(const SoftValues& sv, int start_cell, Rn
   return cells;
 }
 
+namespace {
+// EvaluateBatch in stages (Run): demonstrations grouped by goal, the first goals' distance
+// orders, one representative per distinct cost field, then tasks (goal, group of vectors) run
+// in parallel: the first goal's groups (with the other goals' orders as tasks behind them),
+// then the other goals' groups ordered by the sweeps each vector took at the first; last, the
+// results copied to the vectors that share a cost field.
+class BatchEvaluator {
+ public:
+  BatchEvaluator(const RobotModel& model, const std::vector<std::vector<double>>& ws,
+                 const std::vector<Demonstration>& demos, bool expected_counts, int threads,
+                 const std::function<void(std::size_t, std::size_t)>& progress,
+                 const std::vector<double>& base_costs)
+      : model_(model),
+        ws_(ws),
+        demos_(demos),
+        expected_counts_(expected_counts),
+        threads_(threads <= 0 ? omp_get_max_threads() : threads),
+        progress_(progress),
+        base_costs_(base_costs) {
+    if (!base_costs.empty() && base_costs.size() != ws.size())
+      throw Error("EvaluateBatch: one base cost per vector expected");
+  }
+  BatchEvaluation Run();
+
+ private:
+  struct Task {
+    std::size_t goal;
+    std::vector<std::size_t> vectors;  // indices into reps_; none: build the goal's order
+  };
+  // Per thread, reused across its tasks.
+  struct Buffers {
+    std::vector<SoftValues> svs;
+    std::vector<TargetValues> tvs;
+    std::vector<std::vector<double>> ws;
+    std::vector<double> bases;
+  };
+
+  double BaseOf(std::size_t i) const {
+    return base_costs_.empty() ? model_.options().base_cost : base_costs_[i];
+  }
+  void GroupByGoal();
+  void BuildOrder(std::size_t gi);
+  void BuildEarlyOrders();
+  void FindDistinctCostFields();
+  void SolveGroup(const Task& task, Buffers* b);
+  void RunTasks(const std::vector<Task>& tasks);
+  std::vector<Task> GroupsOf(std::size_t gi, const std::vector<std::size_t>& order) const;
+  void Record(const std::exception& e) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (error_.empty()) error_ = e.what();
+  }
+
+  const RobotModel& model_;
+  const std::vector<std::vector<double>>& ws_;
+  const std::vector<Demonstration>& demos_;
+  const bool expected_counts_;
+  const int threads_;
+  const std::function<void(std::size_t, std::size_t)>& progress_;
+  const std::vector<double>& base_costs_;
+  std::vector<int> goals_;
+  std::vector<std::vector<int>> by_goal_;  // demonstrations per goal
+  std::vector<std::shared_ptr<const GoalOrder>> orders_;
+  // Per goal: the positions of its demonstrations' starts, and per demonstration its index
+  // there (-1: the goal is unreachable from the start).
+  std::vector<std::vector<int>> starts_, start_index_;
+  std::size_t early_ = 0;  // goals whose orders are built before any solve
+  std::vector<std::size_t> reps_, rep_of_;
+  std::vector<int> vector_sweeps_;  // per representative, at the first goal
+  long units_ = 0;
+  std::atomic<long> done_{0}, sweeps_{0};
+  BatchEvaluation out_;
+  std::string error_;
+  std::mutex error_mutex_;
+};
+
+// One solve per (vector, goal).
+void BatchEvaluator::GroupByGoal() {
+  for (std::size_t j = 0; j < demos_.size(); ++j) {
+    auto it = std::find(goals_.begin(), goals_.end(), demos_[j].goal());
+    if (it == goals_.end()) {
+      goals_.push_back(demos_[j].goal());
+      by_goal_.emplace_back();
+      it = goals_.end() - 1;
+    }
+    by_goal_[it - goals_.begin()].push_back(static_cast<int>(j));
+  }
+  orders_.resize(goals_.size());
+  starts_.resize(goals_.size());
+  start_index_.resize(goals_.size());
+}
+
+// The maxent likelihood needs V at the demonstrations' starts only (positions per goal);
+// expected counts need the policy everywhere, hence full solves (no targets).
+void BatchEvaluator::BuildOrder(std::size_t gi) {
+  orders_[gi] = model_.Order(goals_[gi]);
+  if (!expected_counts_)
+    for (int j : by_goal_[gi]) {
+      const int p = orders_[gi]->pos_of_node[model_.node(demos_[j].start())];
+      start_index_[gi].push_back(p >= 0 ? static_cast<int>(starts_[gi].size()) : -1);
+      if (p >= 0) starts_[gi].push_back(p);
+    }
+}
+
+// One distance order per goal (~0.1 s each at 512^2). The first two are built in parallel
+// before any solve; the others run as tasks behind the first goal's solves, where a thread would
+// otherwise wait for the last of those.
+void BatchEvaluator::BuildEarlyOrders() {
+  early_ = std::min<std::size_t>(goals_.size(), 2);
+  const std::size_t early = early_;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
+  for (std::size_t gi = 0; gi < early; ++gi) {
+    try {
+      BuildOrder(gi);
+    } catch (const std::exception& e) {
+      Record(e);
+    }
+  }
+  if (!error_.empty()) throw Error(error_);
+}
+
+// The cost field of w is fixed by the costs of the distinct feature rows (the solver's own
+// RowCosts), so equal keys mean bit-identical solves.
+void BatchEvaluator::FindDistinctCostFields() {
+  std::map<std::vector<double>, std::size_t> first_with_key;
+  rep_of_.resize(ws_.size());
+  for (std::size_t i = 0; i < ws_.size(); ++i) {
+    double kappa;
+    std::vector<double> key = model_.solver().RowCosts(ws_[i], &kappa, BaseOf(i));
+    const auto [it, inserted] = first_with_key.emplace(std::move(key), i);
+    if (inserted) reps_.push_back(i);
+    rep_of_[i] = it->second;
+  }
+  vector_sweeps_.assign(reps_.size(), 0);
+  units_ = static_cast<long>(reps_.size() * goals_.size());
+}
+
+// One group of vectors toward one goal: a lane-batched solve, then each demonstration's
+// log-likelihood (and expected counts) toward that goal.
+void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
+  const std::size_t gi = task.goal;
+  const std::vector<std::size_t>& group = task.vectors;
+  b->ws.clear();
+  b->bases.clear();
+  for (std::size_t k : group) {
+    b->ws.push_back(ws_[reps_[k]]);
+    b->bases.push_back(BaseOf(reps_[k]));
+  }
+  const std::vector<int>& targets = starts_[gi];
+  // The likelihood needs V at the starts only; expected counts need full solves.
+  const bool at_targets = !expected_counts_ && !targets.empty();
+  if (at_targets)
+    model_.solver().SolveBatchAtTargets(orders_[gi], b->ws, targets, &b->tvs, &b->bases);
+  else
+    model_.solver().SolveBatch(orders_[gi], b->ws, &b->svs, targets.empty() ? nullptr : &targets,
+                               &b->bases);
+  for (std::size_t c = 0; c < group.size(); ++c) {
+    const std::size_t i = reps_[group[c]];
+    const SolveSummary& summary = at_targets ? b->tvs[c].summary : b->svs[c].summary;
+    sweeps_ += summary.sweeps;
+    if (gi == 0) vector_sweeps_[group[c]] = summary.sweeps;
+    for (std::size_t k = 0; k < by_goal_[gi].size(); ++k) {
+      const int j = by_goal_[gi][k];
+      if (!at_targets) {
+        out_.log_likelihood[i][j] = model_.LogLikelihood(b->svs[c], demos_[j]);
+      } else {
+        const int s = start_index_[gi][k];
+        out_.log_likelihood[i][j] = model_.LogLikelihood(
+            b->tvs[c].weights, b->tvs[c].kappa,
+            s >= 0 ? b->tvs[c].values[s] : std::numeric_limits<double>::infinity(), demos_[j]);
+      }
+      if (expected_counts_)
+        out_.expected_features[i][j] =
+            model_.ExpectedVisits(b->svs[c], demos_[j].start()).expected_features;
+    }
+  }
+}
+
+void BatchEvaluator::RunTasks(const std::vector<Task>& tasks) {
+#pragma omp parallel num_threads(threads_)
+  {
+    Buffers buffers;
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t t = 0; t < tasks.size(); ++t) {
+      if (tasks[t].vectors.empty()) {
+        try {
+          BuildOrder(tasks[t].goal);
+        } catch (const std::exception& e) {
+          Record(e);
+        }
+        continue;
+      }
+      try {
+        SolveGroup(tasks[t], &buffers);
+      } catch (const std::exception& e) {
+        Record(e);
+      }
+      const long d = (done_ += static_cast<long>(tasks[t].vectors.size()));
+      if (progress_ && omp_get_thread_num() == 0) progress_(d, units_);
+    }
+  }
+}
+
+// Tasks: (goal, group of distinct vectors), each one lane-batched solve (SolveBatch), in which a
+// lane takes the group's next vector as soon as its own has converged: `threads` groups per
+// goal (more for more than 64 vectors each), so that every thread has one. The longest solves
+// should start first, so that the group's end is not one slow vector alone in its lanes. The
+// first goal's groups deal the vectors in enumeration order; the sweeps each vector took there
+// (they correlate 0.7-0.8 across goals on the 512^2 workload) order and deal them for the
+// other goals. Every lane's result is its own single solve's, bit for bit, so the grouping
+// changes no output. At most 64 vectors per group, so that the progress callback (called per
+// group) still moves on large spaces.
+std::vector<BatchEvaluator::Task> BatchEvaluator::GroupsOf(
+    std::size_t gi, const std::vector<std::size_t>& order) const {
+  constexpr std::size_t kMaxGroup = 64;
+  const std::size_t lanes = SoftValueSolver::kBatchLanes;
+  const std::size_t groups =
+      std::max<std::size_t>({1, std::min<std::size_t>(threads_, (order.size() + lanes - 1) / lanes),
+                             (order.size() + kMaxGroup - 1) / kMaxGroup});
+  std::vector<Task> tasks(groups, Task{gi, {}});
+  for (std::size_t k = 0; k < order.size(); ++k) tasks[k % groups].vectors.push_back(order[k]);
+  return tasks;
+}
+
+BatchEvaluation BatchEvaluator::Run() {
+  GroupByGoal();
+  BuildEarlyOrders();
+  FindDistinctCostFields();
+  out_.distinct_vectors = static_cast<long>(reps_.size());
+  out_.log_likelihood.assign(ws_.size(), std::vector<double>(demos_.size(), 0.0));
+  if (expected_counts_)
+    out_.expected_features.assign(ws_.size(), std::vector<std::vector<double>>(demos_.size()));
+  std::vector<std::size_t> order(reps_.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  if (!goals_.empty()) {
+    std::vector<Task> first = GroupsOf(0, order);
+    for (std::size_t gi = early_; gi < goals_.size(); ++gi) first.push_back({gi, {}});
+    RunTasks(first);
+  }
+  if (error_.empty() && goals_.size() > 1) {
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return vector_sweeps_[a] > vector_sweeps_[b];
+    });
+    std::vector<Task> rest;
+    for (std::size_t gi = 1; gi < goals_.size(); ++gi)
+      for (auto& t : GroupsOf(gi, order)) rest.push_back(std::move(t));
+    RunTasks(rest);
+  }
+  if (!error_.empty()) throw Error(error_);
+  // Vectors that share a cost field share its results.
+  for (std::size_t i = 0; i < ws_.size(); ++i)
+    if (rep_of_[i] != i) {
+      out_.log_likelihood[i] = out_.log_likelihood[rep_of_[i]];
+      if (expected_counts_) out_.expected_features[i] = out_.expected_features[rep_of_[i]];
+    }
+  if (progress_) progress_(units_, units_);
+  out_.solves = units_;
+  out_.sweeps = sweeps_;
+  return std::move(out_);
+}
+}  // namespace
+
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
                               const std::vector<Demonstration>& demos, bool expected_counts,
                               int threads,
                               const std::function<void(std::size_t, std::size_t)>& progress,
                               const std::vector<double>& base_costs) {
-  if (!base_costs.empty() && base_costs.size() != ws.size())
-    throw Error("EvaluateBatch: one base cost per vector expected");
-  auto base_of = [&](std::size_t i) {
-    return base_costs.empty() ? model.options().base_cost : base_costs[i];
-  };
-  // Group demonstrations by goal: one solve per (vector, goal).
-  std::vector<int> goals;
-  std::vector<std::vector<int>> by_goal;
-  for (std::size_t j = 0; j < demos.size(); ++j) {
-    auto it = std::find(goals.begin(), goals.end(), demos[j].goal());
-    if (it == goals.end()) {
-      goals.push_back(demos[j].goal());
-      by_goal.emplace_back();
-      it = goals.end() - 1;
-    }
-    by_goal[it - goals.begin()].push_back(static_cast<int>(j));
-  }
-  // One distance order per goal (~0.1 s each at 512^2). The first two are built in parallel
-  // before any solve; the others run as tasks behind the first goal's solves (below), where a
-  // thread would otherwise wait for the last of those. The maxent likelihood needs V at the
-  // demonstrations' starts only (positions per goal); expected counts need the policy
-  // everywhere, hence full solves (no targets).
-  if (threads <= 0) threads = omp_get_max_threads();
-  std::vector<std::shared_ptr<const GoalOrder>> orders(goals.size());
-  std::vector<std::vector<int>> starts(goals.size()), start_index(goals.size());
-  auto build_order = [&](std::size_t gi) {
-    orders[gi] = model.Order(goals[gi]);
-    if (!expected_counts)
-      for (int j : by_goal[gi]) {
-        const int p = orders[gi]->pos_of_node[model.node(demos[j].start())];
-        start_index[gi].push_back(p >= 0 ? static_cast<int>(starts[gi].size()) : -1);
-        if (p >= 0) starts[gi].push_back(p);
-      }
-  };
-  std::string error;
-  std::mutex error_mutex;
-  auto record = [&](const std::exception& e) {
-    std::lock_guard<std::mutex> lock(error_mutex);
-    if (error.empty()) error = e.what();
-  };
-  const std::size_t early = std::min<std::size_t>(goals.size(), 2);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-  for (std::size_t gi = 0; gi < early; ++gi) {
-    try {
-      build_order(gi);
-    } catch (const std::exception& e) {
-      record(e);
-    }
-  }
-  if (!error.empty()) throw Error(error);
-
-  // The cost field of w is fixed by the costs of the distinct feature rows (the solver's own
-  // RowCosts), so equal keys mean bit-identical solves.
-  std::map<std::vector<double>, std::size_t> first_with_key;
-  std::vector<std::size_t> reps, rep_of(ws.size());
-  for (std::size_t i = 0; i < ws.size(); ++i) {
-    double kappa;
-    std::vector<double> key = model.solver().RowCosts(ws[i], &kappa, base_of(i));
-    const auto [it, inserted] = first_with_key.emplace(std::move(key), i);
-    if (inserted) reps.push_back(i);
-    rep_of[i] = it->second;
-  }
-  BatchEvaluation out;
-  out.distinct_vectors = static_cast<long>(reps.size());
-  out.log_likelihood.assign(ws.size(), std::vector<double>(demos.size(), 0.0));
-  if (expected_counts)
-    out.expected_features.assign(ws.size(), std::vector<std::vector<double>>(demos.size()));
-  // Tasks: (goal, group of distinct vectors), each one lane-batched solve (SolveBatch), in
-  // which a lane takes the group's next vector as soon as its own has converged: `threads`
-  // groups per goal (more for more than 64 vectors each), so that every thread has one. The longest
-  // solves should start first, so that the group's end is not one slow vector alone in its lanes.
-  // The first goal's groups deal the vectors in enumeration order; the sweeps each vector took
-  // there (they correlate 0.7-0.8 across goals on the 512^2 workload) order and deal them for the
-  // other goals. Every lane's result is its own single solve's, bit for bit, so the grouping
-  // changes no output.
-  const std::size_t lanes = SoftValueSolver::kBatchLanes;
-  const long units = static_cast<long>(reps.size() * goals.size());
-  std::vector<int> vector_sweeps(reps.size(), 0);
-  std::atomic<long> done{0}, sweeps{0};
-  struct Task {
-    std::size_t goal;
-    std::vector<std::size_t> vectors;  // indices into reps; none: build the goal's order
-  };
-  auto run = [&](const std::vector<Task>& tasks) {
-#pragma omp parallel num_threads(threads)
-    {
-      std::vector<SoftValues> svs;
-      std::vector<TargetValues> tvs;
-      std::vector<std::vector<double>> chunk_ws;
-      std::vector<double> chunk_bases;
-#pragma omp for schedule(dynamic, 1)
-      for (std::size_t t = 0; t < tasks.size(); ++t) {
-        const std::size_t gi = tasks[t].goal;
-        const std::vector<std::size_t>& chunk = tasks[t].vectors;
-        if (chunk.empty()) {
-          try {
-            build_order(gi);
-          } catch (const std::exception& e) {
-            record(e);
-          }
-          continue;
-        }
-        try {
-          chunk_ws.clear();
-          chunk_bases.clear();
-          for (std::size_t k : chunk) {
-            chunk_ws.push_back(ws[reps[k]]);
-            chunk_bases.push_back(base_of(reps[k]));
-          }
-          const std::vector<int>& targets = starts[gi];
-          // The likelihood needs V at the starts only; expected counts need full solves.
-          const bool at_targets = !expected_counts && !targets.empty();
-          if (at_targets)
-            model.solver().SolveBatchAtTargets(orders[gi], chunk_ws, targets, &tvs, &chunk_bases);
-          else
-            model.solver().SolveBatch(orders[gi], chunk_ws, &svs,
-                                      targets.empty() ? nullptr : &targets, &chunk_bases);
-          for (std::size_t c = 0; c < chunk.size(); ++c) {
-            const std::size_t i = reps[chunk[c]];
-            const SolveSummary& summary = at_targets ? tvs[c].summary : svs[c].summary;
-            sweeps += summary.sweeps;
-            if (gi == 0) vector_sweeps[chunk[c]] = summary.sweeps;
-            for (std::size_t k = 0; k < by_goal[gi].size(); ++k) {
-              const int j = by_goal[gi][k];
-              if (!at_targets) {
-                out.log_likelihood[i][j] = model.LogLikelihood(svs[c], demos[j]);
-              } else {
-                const int s = start_index[gi][k];
-                out.log_likelihood[i][j] = model.LogLikelihood(
-                    tvs[c].weights, tvs[c].kappa,
-                    s >= 0 ? tvs[c].values[s] : std::numeric_limits<double>::infinity(), demos[j]);
-              }
-              if (expected_counts)
-                out.expected_features[i][j] =
-                    model.ExpectedVisits(svs[c], demos[j].start()).expected_features;
-            }
-          }
-        } catch (const std::exception& e) {
-          record(e);
-        }
-        const long d = (done += static_cast<long>(chunk.size()));
-        if (progress && omp_get_thread_num() == 0) progress(d, units);
-      }
-    }
-  };
-  auto chunks_of = [&](std::size_t gi, const std::vector<std::size_t>& order) {
-    // At least one group per thread (while each fills its lanes), and at most 64 vectors per
-    // group, so that the progress callback (called per group) still moves on large spaces.
-    constexpr std::size_t kMaxGroup = 64;
-    const std::size_t groups = std::max<std::size_t>(
-        {1, std::min<std::size_t>(threads, (order.size() + lanes - 1) / lanes),
-         (order.size() + kMaxGroup - 1) / kMaxGroup});
-    std::vector<Task> tasks(groups, Task{gi, {}});
-    for (std::size_t k = 0; k < order.size(); ++k) tasks[k % groups].vectors.push_back(order[k]);
-    return tasks;
-  };
-  std::vector<std::size_t> order(reps.size());
-  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  if (!goals.empty()) {
-    std::vector<Task> first = chunks_of(0, order);
-    for (std::size_t gi = early; gi < goals.size(); ++gi) first.push_back({gi, {}});
-    run(first);
-  }
-  if (error.empty() && goals.size() > 1) {
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return vector_sweeps[a] > vector_sweeps[b];
-    });
-    std::vector<Task> rest;
-    for (std::size_t gi = 1; gi < goals.size(); ++gi)
-      for (auto& t : chunks_of(gi, order)) rest.push_back(std::move(t));
-    run(rest);
-  }
-  if (!error.empty()) throw Error(error);
-  for (std::size_t i = 0; i < ws.size(); ++i)
-    if (rep_of[i] != i) {
-      out.log_likelihood[i] = out.log_likelihood[rep_of[i]];
-      if (expected_counts) out.expected_features[i] = out.expected_features[rep_of[i]];
-    }
-  if (progress) progress(units, units);
-  out.solves = units;
-  out.sweeps = sweeps;
-  return out;
+  return BatchEvaluator(model, ws, demos, expected_counts, threads, progress, base_costs).Run();
 }
 
 }  // namespace rabrl

@@ -392,120 +392,88 @@ void SplitExp(double x, double* m, std::int32_t* k) {
 // its own sweeps, so batched and single results are bit for bit equal. The alternating
 // schedule sweeps all lanes in one direction, so there a new set of vectors starts only when
 // every lane is free.
+//
+// Stages (Run): set-up (the constructor: inputs checked, each vector's move costs, thread
+// ranges), the first lanes filled (FillFirstLanes: V0 by Prepare, per-lane state by StartLane),
+// then per sweep: Sweep (all lanes, the residual and largest u per lane), TargetChanges, and per
+// lane Converged (the stopping rules, the stall fallback), Retire (results out by FinishLane)
+// or Advance (residual history, the relaxation's stall cut, Rebase); then Refill (free lanes take
+// staged vectors).
 template <int L>
-void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
-                const std::shared_ptr<const GoalOrder>& order_ptr,
-                const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs,
-                const std::vector<int>* targets, TargetValues* target_outs = nullptr,
-                const std::vector<double>* base_costs = nullptr) {
-  const GoalOrder& o = *order_ptr;
-  const int n = o.size();
-  const int m = static_cast<int>(o.targets.size());
-  const int count = static_cast<int>(ws.size());
-  // Each vector's base cost b: the options' one, or its own (a rationality tau scales the whole
-  // cost field, tau (kappa - r) = (tau kappa) - tau r, i.e. weights tau w with base tau b).
-  auto base_of = [&](int i) { return base_costs ? (*base_costs)[i] : options.base_cost; };
-  if (base_costs && static_cast<int>(base_costs->size()) != count)
-    throw Error("solver: one base cost per vector expected");
-  for (int i = 0; i < count; ++i)
-    if (!(base_of(i) > 0.0) || !std::isfinite(base_of(i)))
-      throw Error("solver: base cost must be > 0, got " + std::to_string(base_of(i)));
-  const std::size_t nl = static_cast<std::size_t>(n) * L;
-  const bool jacobi = options.schedule == SweepSchedule::kJacobi;
-  const bool refill = options.schedule != SweepSchedule::kAlternating;
-  const double ln2 = std::log(2.0);
-  // |J| stays below 2^28 so that J(p) - J(t) + E cannot overflow 32 bits: a cost-to-go of
-  // 1.8e8 nats, far beyond any map's.
-  constexpr double kMaxRef = 268435456.0;  // 2^28
-  for (int i = 0; i < count; ++i)
-    for (double x : *ws[i])
-      if (!std::isfinite(x))
-        throw Error("reward vector w = " + FormatWeights(graph.feature_names, *ws[i]) +
-                    " is not finite");
+class LaneSolver {
+ public:
+  LaneSolver(const MotionGraph& graph, const SolverOptions& options,
+             const std::shared_ptr<const GoalOrder>& order_ptr,
+             const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs,
+             const std::vector<int>* targets, TargetValues* target_outs,
+             const std::vector<double>* base_costs);
+  void Run();
 
-  // Per vector: kappa, the cost of entering each position per unit length (kappa - r >= b), and
-  // V0, one forward pass of the soft Bellman equation restricted to earlier neighbours, i.e.
-  // the soft value over paths that approach the goal monotonically in the order. It bounds V
-  // from above (fewer paths) and already carries most of the path entropy, so the sweeps start
-  // close to the fixed point. Every position > 0 has an earlier neighbour (its Dijkstra parent).
-  // The reference is then rounded up to a multiple of ln 2, V0 = J ln 2 with J an integer
-  // (u starts at exp(J ln 2 - V0) in [1, 2), so the first iterate is the same V), which makes
-  //   g(p, e) = exp(V0(p) - len uc(t) - V0(t)) = exp(-len uc(t)) 2^(J(p) - J(t))
-  // a table entry per (vector, target row, move length) times a power of two: the sweep builds
-  // it on the fly from integers (SweepLanes) instead of streaming a stored g, 8 bytes per edge
-  // and lane (100 MB per sweep for 8 lanes at 512^2), and a re-base is exact.
+ private:
   // Per-thread buffers, reused across solves: fresh allocations cost more in page faults than
   // the arithmetic. staged_*: up to L vectors prepared together (V0's pass is vectorized over
-  // lanes), waiting for a free lane.
-  // One lane's u and g are plain vectors, handed to the result at the end instead of copied (a
-  // double cannot straddle a cache line anyway).
+  // lanes), waiting for a free lane. One lane's u and g are plain vectors, handed to the result
+  // at the end instead of copied (a double cannot straddle a cache line anyway).
   using LaneBuffer = std::conditional_t<L == 1, std::vector<double>, LineVector<double>>;
   struct Workspace {
     LineVector<double> v0, snapshot, staged_u;
     LaneBuffer u, u_next, g1;
     LineVector<std::int32_t> ref_exp, staged_j;
   };
-  thread_local Workspace ws_buf;
-  LineVector<double>&v0 = ws_buf.v0, &snapshot = ws_buf.snapshot, &staged_u = ws_buf.staged_u;
-  LaneBuffer &u = ws_buf.u, &u_next = ws_buf.u_next, &g1 = ws_buf.g1;
-  LineVector<std::int32_t>&ref_exp = ws_buf.ref_exp, &staged_j = ws_buf.staged_j;
+  static Workspace& ThreadWorkspace() {
+    thread_local Workspace w;
+    return w;
+  }
+  // |J| stays below 2^28 so that J(p) - J(t) + E cannot overflow 32 bits: a cost-to-go of
+  // 1.8e8 nats, far beyond any map's.
+  static constexpr double kMaxRef = 268435456.0;  // 2^28
 
-  const int D = graph.num_features;
-  const int rows = D > 0 ? static_cast<int>(graph.distinct_rows.size()) / D : 1;
-  const int kinds = 2 * std::max(rows, 1);
-  // The move-cost table (kind x lane) of the vectors in the lanes, and each vector's kappa.
-  std::vector<double> factor_mant(static_cast<std::size_t>(kinds) * L);
-  std::vector<std::int32_t> factor_exp(static_cast<std::size_t>(kinds) * L);
-  std::vector<double> kappa(count);
-  std::vector<std::vector<double>> uc_rows(count);
-  // V0 of up to L vectors (batch[k] in lane k; lanes past the batch repeat its first vector),
-  // as J and u into (j_out, u_out), L interleaved lanes.
-  std::vector<double> move_cost(static_cast<std::size_t>(kinds) * L);
-  auto prepare = [&](const std::vector<int>& batch, std::int32_t* j_out, double* u_out) {
-    auto vector_of_lane = [&](int l) { return batch[l < static_cast<int>(batch.size()) ? l : 0]; };
-    for (int l = 0; l < L; ++l)
-      for (int k = 0; k < rows; ++k)
-        for (int diag = 0; diag < 2; ++diag)
-          move_cost[(2 * k + diag) * L + l] = (diag ? kSqrt2 : 1.0) * uc_rows[vector_of_lane(l)][k];
-    v0.resize(nl);
-    for (int l = 0; l < L; ++l) {
-      v0[l] = 0.0;
-      j_out[l] = 0;
-      u_out[l] = 1.0;
-    }
-    MonotoneArgs a;
-    a.offsets = o.offsets.data();
-    a.first_later = o.first_later.data();
-    a.targets = o.targets.data();
-    a.kinds = o.move_kind.data();
-    a.move_cost = move_cost.data();
-    a.v0 = v0.data();
-    a.ref_exp = j_out;
-    a.u = u_out;
-    a.n = n;
-    if (!(MonotonePass(L, a) / ln2 < kMaxRef - 1)) {
-      int l = 0;
-      for (std::size_t x = 0; x < nl; ++x)
-        if (!(std::abs(v0[x]) / ln2 < kMaxRef - 1)) {
-          l = static_cast<int>(x % L);
-          break;
-        }
-      throw Error("soft value iteration: the cost-to-go of w = " +
-                  FormatWeights(graph.feature_names, *ws[vector_of_lane(l)]) +
-                  " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread");
-    }
-  };
-  // Threads (options.threads) split the positions into contiguous ranges of equal size, each of
-  // at least 16384 (below that the per-sweep synchronisation costs more than it saves: 128^2
-  // took 0.011 s on 2 threads against 0.006 s on 1).
-  const int threads = std::max(1, std::min(options.threads, (n - 1) / 16384));
-  std::vector<int> bounds(threads + 1);
-  for (int k = 0; k <= threads; ++k)
-    bounds[k] = 1 + static_cast<int>((static_cast<long>(n - 1) * k) / threads);
-  std::vector<double> thread_stats(4 * L * threads);
-  const int nt = targets ? static_cast<int>(targets->size()) : 0;
-  std::vector<double> target_old(static_cast<std::size_t>(nt) * L);
+  double BaseOf(int i) const { return base_costs_ ? (*base_costs_)[i] : options_.base_cost; }
+  void CheckInputs() const;
+  void Prepare(const std::vector<int>& batch, std::int32_t* j_out, double* u_out);
+  void StartLane(int l, int i);
+  void MoveWeights(int l, double* g_out) const;
+  void FinishLane(int l);
+  void FillFirstLanes();
+  void Sweep(double* res, double* umax);
+  void TargetChanges(double* change, double* v) const;
+  bool Converged(int l, double res, double umax, double target_change, double target_v);
+  void HandleStall(int l, double res, int sweep);
+  void Retire(int l);
+  void Advance(int l, double res, double umax);
+  void Rebase(int l);
+  void Refill();
 
+  const MotionGraph& graph_;
+  const SolverOptions& options_;
+  const std::shared_ptr<const GoalOrder>& order_ptr_;
+  const GoalOrder& o_;
+  const std::vector<const std::vector<double>*>& ws_;
+  SoftValues* const* outs_;
+  const std::vector<int>* targets_;
+  TargetValues* target_outs_;
+  const std::vector<double>* base_costs_;
+  const int n_, m_, count_;
+  const std::size_t nl_;
+  const bool jacobi_, refill_;
+  const double ln2_ = std::log(2.0);
+  Workspace& buf_;
+  LineVector<double>&v0_, &snapshot_, &staged_u_;
+  LaneBuffer &u_, &u_next_, &g1_;
+  LineVector<std::int32_t>&ref_exp_, &staged_j_;
+  int rows_ = 1, kinds_ = 2;
+  // The move-cost table (kind x lane) of the vectors in the lanes, and each vector's kappa and
+  // cost of entering each distinct row per unit length.
+  std::vector<double> factor_mant_;
+  std::vector<std::int32_t> factor_exp_;
+  std::vector<double> kappa_;
+  std::vector<std::vector<double>> uc_rows_;
+  std::vector<double> move_cost_;  // Prepare's table of the vectors it prepares
+  int threads_ = 1;
+  std::vector<int> bounds_;
+  std::vector<double> thread_stats_;
+  int nt_ = 0;
+  std::vector<double> target_old_;
   // Per lane: its vector (-1: free), its sweeps, its summary and its stopping-rule state. The
   // scale of the over-relaxation f (SweepRange), the smallest residual so far and the sweeps
   // since it last halved: the relaxed sweep is not guaranteed to contract, and on some maps a
@@ -514,326 +482,508 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   // its scale cut to 0.7x, and below 0.2 to 0 (plain Gauss-Seidel, which contracts). 15: on
   // drywatergulch 87 and 75 sweeps (10: 85 and 70; never: 131 and 144), on London 61 (10: 112,
   // a natural plateau cut); the 512^2 posterior workload is the same for 10-20.
-  int vec[L], sweeps[L], stalled[L], since_best[L];
-  SolveSummary sum[L];
-  double r1[L], r2[L], active[L], relax_scale[L], best_res[L];
-  auto start_lane = [&](int l, int i) {
-    vec[l] = i;
-    sweeps[l] = 0;
-    sum[l] = SolveSummary{};
-    sum[l].row_sum_bound = 4.0 * std::exp(-base_of(i)) + 4.0 * std::exp(-kSqrt2 * base_of(i));
-    r1[l] = r2[l] = kInf;
-    relax_scale[l] = !jacobi && options.adaptive_relaxation ? 1.0 : 0.0;
-    sum[l].relaxation = relax_scale[l];
-    best_res[l] = kInf;
-    since_best[l] = 0;
-    stalled[l] = 0;
-    active[l] = 1.0;
-    for (int k = 0; k < rows; ++k)
-      for (int diag = 0; diag < 2; ++diag)
-        SplitExp(-(diag ? kSqrt2 : 1.0) * uc_rows[i][k], &factor_mant[(2 * k + diag) * L + l],
-                 &factor_exp[(2 * k + diag) * L + l]);
-  };
-  // The move weights g of lane l, for every edge (the goal's row is absorbing: weight 0), the
-  // bits the sweep builds.
-  auto move_weights = [&](int l, double* g_out) {
-    for (int e = o.offsets[0]; e < o.offsets[1]; ++e) g_out[e] = 0.0;
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-    for (int p = 1; p < n; ++p) {
-      const std::int32_t jp = ref_exp[p * L + l];
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-        const std::size_t k = static_cast<std::size_t>(o.move_kind[e]) * L + l;
-        const std::int32_t x = factor_exp[k] + jp - ref_exp[o.targets[e] * L + l];
-        g_out[e] = ScaleByPow2(factor_mant[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
-      }
-    }
-  };
-  // The results of the vector in lane l.
-  auto finish_lane = [&](int l) {
-    if (target_outs) {
-      TargetValues& out = target_outs[vec[l]];
-      out.weights = *ws[vec[l]];
-      out.kappa = kappa[vec[l]];
-      out.summary = sum[l];
-      out.values.resize(nt);
-      for (int k = 0; k < nt; ++k) {
-        const int t = (*targets)[k];
-        out.values[k] = ref_exp[t * L + l] * ln2 - std::log(u[t * L + l]);  // SoftValues::value
-      }
-      return;
-    }
-    SoftValues& out = *outs[vec[l]];
-    out.order = order_ptr;
-    out.weights = *ws[vec[l]];
-    out.kappa = kappa[vec[l]];
-    out.summary = sum[l];
-    // A solve that stopped at its target cells has no valid policy: it returns V only.
-    const bool values_only = sum[l].targets_only;
-    out.reference.resize(n);
-    for (int p = 0; p < n; ++p) out.reference[p] = ref_exp[p * L + l] * ln2;
-    if constexpr (L == 1) {
-      out.scale.swap(u);  // the workspace takes the result's old buffers
-    } else {
-      out.scale.resize(n);
-      for (int p = 0; p < n; ++p) out.scale[p] = u[p * L + l];
-    }
-    // The move weights, for the policy: the sweep's g bit for bit.
-    out.edge_weight.clear();
-    out.policy_norm.clear();
-    if (values_only) return;
-    if constexpr (L == 1) {
-      out.edge_weight.swap(g1);
-    } else {
-      out.edge_weight.resize(m);
-      move_weights(l, out.edge_weight.data());
-    }
-    auto& norm = out.policy_norm;
-    Reserve(norm, n);
-    norm.assign(n, 1.0);
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-    for (int p = 1; p < n; ++p) {
-      double z = 0.0;
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e)
-        z += out.edge_weight[e] * out.scale[o.targets[e]];
-      norm[p] = z;
-    }
-  };
+  int vec_[L], sweeps_[L], stalled_[L], since_best_[L];
+  SolveSummary sum_[L];
+  double r1_[L], r2_[L], active_[L], relax_scale_[L], best_res_[L];
+  int next_ = 0, running_ = 0;
+  std::vector<int> staged_;  // vectors in staged_u_ / staged_j_, by lane there
+  std::size_t staged_taken_ = 0;
+};
 
-  // The first L vectors go straight into the lanes; the rest are staged L at a time.
-  for (int i = 0; i < count; ++i) uc_rows[i] = RowCostsOf(graph, *ws[i], base_of(i), &kappa[i]);
-  int next = 0;
-  {
-    std::vector<int> first;
-    while (next < count && next < L) first.push_back(next++);
-    if constexpr (L == 1) Reserve(u, nl);
-    u.resize(nl);
-    ref_exp.resize(nl);
-    prepare(first, ref_exp.data(), u.data());
-    for (int l = 0; l < L; ++l) {
-      if (l < static_cast<int>(first.size())) {
-        start_lane(l, first[l]);
-      } else {
-        start_lane(l, first[0]);  // a copy of lane 0 that is never updated
-        vec[l] = -1;
-        active[l] = 0.0;
+template <int L>
+LaneSolver<L>::LaneSolver(const MotionGraph& graph, const SolverOptions& options,
+                          const std::shared_ptr<const GoalOrder>& order_ptr,
+                          const std::vector<const std::vector<double>*>& ws,
+                          SoftValues* const* outs, const std::vector<int>* targets,
+                          TargetValues* target_outs, const std::vector<double>* base_costs)
+    : graph_(graph),
+      options_(options),
+      order_ptr_(order_ptr),
+      o_(*order_ptr),
+      ws_(ws),
+      outs_(outs),
+      targets_(targets),
+      target_outs_(target_outs),
+      base_costs_(base_costs),
+      n_(o_.size()),
+      m_(static_cast<int>(o_.targets.size())),
+      count_(static_cast<int>(ws.size())),
+      nl_(static_cast<std::size_t>(n_) * L),
+      jacobi_(options.schedule == SweepSchedule::kJacobi),
+      refill_(options.schedule != SweepSchedule::kAlternating),
+      buf_(ThreadWorkspace()),
+      v0_(buf_.v0),
+      snapshot_(buf_.snapshot),
+      staged_u_(buf_.staged_u),
+      u_(buf_.u),
+      u_next_(buf_.u_next),
+      g1_(buf_.g1),
+      ref_exp_(buf_.ref_exp),
+      staged_j_(buf_.staged_j) {
+  CheckInputs();
+  const int D = graph.num_features;
+  rows_ = D > 0 ? static_cast<int>(graph.distinct_rows.size()) / D : 1;
+  kinds_ = 2 * std::max(rows_, 1);
+  factor_mant_.resize(static_cast<std::size_t>(kinds_) * L);
+  factor_exp_.resize(static_cast<std::size_t>(kinds_) * L);
+  kappa_.resize(count_);
+  uc_rows_.resize(count_);
+  move_cost_.resize(static_cast<std::size_t>(kinds_) * L);
+  // Threads (options.threads) split the positions into contiguous ranges of equal size, each of
+  // at least 16384 (below that the per-sweep synchronisation costs more than it saves: 128^2
+  // took 0.011 s on 2 threads against 0.006 s on 1).
+  threads_ = std::max(1, std::min(options.threads, (n_ - 1) / 16384));
+  bounds_.resize(threads_ + 1);
+  for (int k = 0; k <= threads_; ++k)
+    bounds_[k] = 1 + static_cast<int>((static_cast<long>(n_ - 1) * k) / threads_);
+  thread_stats_.resize(4 * L * threads_);
+  nt_ = targets ? static_cast<int>(targets->size()) : 0;
+  target_old_.resize(static_cast<std::size_t>(nt_) * L);
+}
+
+// Each vector's base cost b: the options' one, or its own (a rationality tau scales the whole
+// cost field, tau (kappa - r) = (tau kappa) - tau r, i.e. weights tau w with base tau b).
+template <int L>
+void LaneSolver<L>::CheckInputs() const {
+  if (base_costs_ && static_cast<int>(base_costs_->size()) != count_)
+    throw Error("solver: one base cost per vector expected");
+  for (int i = 0; i < count_; ++i)
+    if (!(BaseOf(i) > 0.0) || !std::isfinite(BaseOf(i)))
+      throw Error("solver: base cost must be > 0, got " + std::to_string(BaseOf(i)));
+  for (int i = 0; i < count_; ++i)
+    for (double x : *ws_[i])
+      if (!std::isfinite(x))
+        throw Error("reward vector w = " + FormatWeights(graph_.feature_names, *ws_[i]) +
+                    " is not finite");
+}
+
+// V0 of up to L vectors (batch[k] in lane k; lanes past the batch repeat its first vector), as
+// J and u into (j_out, u_out), L interleaved lanes: one forward pass of the soft Bellman
+// equation restricted to earlier neighbours, i.e. the soft value over paths that approach the
+// goal monotonically in the order. It bounds V from above (fewer paths) and already carries
+// most of the path entropy, so the sweeps start close to the fixed point. Every position > 0
+// has an earlier neighbour (its Dijkstra parent). The reference is then rounded up to a
+// multiple of ln 2, V0 = J ln 2 with J an integer (u starts at exp(J ln 2 - V0) in [1, 2), so
+// the first iterate is the same V), which makes
+//   g(p, e) = exp(V0(p) - len uc(t) - V0(t)) = exp(-len uc(t)) 2^(J(p) - J(t))
+// a table entry per (vector, target row, move length) times a power of two: the sweep builds
+// it on the fly from integers (SweepLanes) instead of streaming a stored g, 8 bytes per edge
+// and lane (100 MB per sweep for 8 lanes at 512^2), and a re-base is exact.
+template <int L>
+void LaneSolver<L>::Prepare(const std::vector<int>& batch, std::int32_t* j_out, double* u_out) {
+  auto vector_of_lane = [&](int l) { return batch[l < static_cast<int>(batch.size()) ? l : 0]; };
+  for (int l = 0; l < L; ++l)
+    for (int k = 0; k < rows_; ++k)
+      for (int diag = 0; diag < 2; ++diag)
+        move_cost_[(2 * k + diag) * L + l] = (diag ? kSqrt2 : 1.0) * uc_rows_[vector_of_lane(l)][k];
+  v0_.resize(nl_);
+  for (int l = 0; l < L; ++l) {
+    v0_[l] = 0.0;
+    j_out[l] = 0;
+    u_out[l] = 1.0;
+  }
+  MonotoneArgs a;
+  a.offsets = o_.offsets.data();
+  a.first_later = o_.first_later.data();
+  a.targets = o_.targets.data();
+  a.kinds = o_.move_kind.data();
+  a.move_cost = move_cost_.data();
+  a.v0 = v0_.data();
+  a.ref_exp = j_out;
+  a.u = u_out;
+  a.n = n_;
+  if (!(MonotonePass(L, a) / ln2_ < kMaxRef - 1)) {
+    int l = 0;
+    for (std::size_t x = 0; x < nl_; ++x)
+      if (!(std::abs(v0_[x]) / ln2_ < kMaxRef - 1)) {
+        l = static_cast<int>(x % L);
+        break;
       }
+    throw Error("soft value iteration: the cost-to-go of w = " +
+                FormatWeights(graph_.feature_names, *ws_[vector_of_lane(l)]) +
+                " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread");
+  }
+}
+
+template <int L>
+void LaneSolver<L>::StartLane(int l, int i) {
+  vec_[l] = i;
+  sweeps_[l] = 0;
+  sum_[l] = SolveSummary{};
+  sum_[l].row_sum_bound = 4.0 * std::exp(-BaseOf(i)) + 4.0 * std::exp(-kSqrt2 * BaseOf(i));
+  r1_[l] = r2_[l] = kInf;
+  relax_scale_[l] = !jacobi_ && options_.adaptive_relaxation ? 1.0 : 0.0;
+  sum_[l].relaxation = relax_scale_[l];
+  best_res_[l] = kInf;
+  since_best_[l] = 0;
+  stalled_[l] = 0;
+  active_[l] = 1.0;
+  for (int k = 0; k < rows_; ++k)
+    for (int diag = 0; diag < 2; ++diag)
+      SplitExp(-(diag ? kSqrt2 : 1.0) * uc_rows_[i][k], &factor_mant_[(2 * k + diag) * L + l],
+               &factor_exp_[(2 * k + diag) * L + l]);
+}
+
+// The move weights g of lane l, for every edge (the goal's row is absorbing: weight 0), the
+// bits the sweep builds.
+template <int L>
+void LaneSolver<L>::MoveWeights(int l, double* g_out) const {
+  for (int e = o_.offsets[0]; e < o_.offsets[1]; ++e) g_out[e] = 0.0;
+  const int n = n_;
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+  for (int p = 1; p < n; ++p) {
+    const std::int32_t jp = ref_exp_[p * L + l];
+    for (int e = o_.offsets[p]; e < o_.offsets[p + 1]; ++e) {
+      const std::size_t k = static_cast<std::size_t>(o_.move_kind[e]) * L + l;
+      const std::int32_t x = factor_exp_[k] + jp - ref_exp_[o_.targets[e] * L + l];
+      g_out[e] = ScaleByPow2(factor_mant_[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
+    }
+  }
+}
+
+// The results of the vector in lane l.
+template <int L>
+void LaneSolver<L>::FinishLane(int l) {
+  if (target_outs_) {
+    TargetValues& out = target_outs_[vec_[l]];
+    out.weights = *ws_[vec_[l]];
+    out.kappa = kappa_[vec_[l]];
+    out.summary = sum_[l];
+    out.values.resize(nt_);
+    for (int k = 0; k < nt_; ++k) {
+      const int t = (*targets_)[k];
+      out.values[k] = ref_exp_[t * L + l] * ln2_ - std::log(u_[t * L + l]);  // SoftValues::value
+    }
+    return;
+  }
+  SoftValues& out = *outs_[vec_[l]];
+  out.order = order_ptr_;
+  out.weights = *ws_[vec_[l]];
+  out.kappa = kappa_[vec_[l]];
+  out.summary = sum_[l];
+  // A solve that stopped at its target cells has no valid policy: it returns V only.
+  const bool values_only = sum_[l].targets_only;
+  out.reference.resize(n_);
+  for (int p = 0; p < n_; ++p) out.reference[p] = ref_exp_[p * L + l] * ln2_;
+  if constexpr (L == 1) {
+    out.scale.swap(u_);  // the workspace takes the result's old buffers
+  } else {
+    out.scale.resize(n_);
+    for (int p = 0; p < n_; ++p) out.scale[p] = u_[p * L + l];
+  }
+  // The move weights, for the policy: the sweep's g bit for bit.
+  out.edge_weight.clear();
+  out.policy_norm.clear();
+  if (values_only) return;
+  if constexpr (L == 1) {
+    out.edge_weight.swap(g1_);
+  } else {
+    out.edge_weight.resize(m_);
+    MoveWeights(l, out.edge_weight.data());
+  }
+  auto& norm = out.policy_norm;
+  Reserve(norm, n_);
+  norm.assign(n_, 1.0);
+  const int n = n_;
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+  for (int p = 1; p < n; ++p) {
+    double z = 0.0;
+    for (int e = o_.offsets[p]; e < o_.offsets[p + 1]; ++e)
+      z += out.edge_weight[e] * out.scale[o_.targets[e]];
+    norm[p] = z;
+  }
+}
+
+// The first L vectors go straight into the lanes (the rest are staged L at a time by Refill).
+template <int L>
+void LaneSolver<L>::FillFirstLanes() {
+  for (int i = 0; i < count_; ++i) uc_rows_[i] = RowCostsOf(graph_, *ws_[i], BaseOf(i), &kappa_[i]);
+  std::vector<int> first;
+  while (next_ < count_ && next_ < L) first.push_back(next_++);
+  if constexpr (L == 1) Reserve(u_, nl_);
+  u_.resize(nl_);
+  ref_exp_.resize(nl_);
+  Prepare(first, ref_exp_.data(), u_.data());
+  for (int l = 0; l < L; ++l) {
+    if (l < static_cast<int>(first.size())) {
+      StartLane(l, first[l]);
+    } else {
+      StartLane(l, first[0]);  // a copy of lane 0 that is never updated
+      vec_[l] = -1;
+      active_[l] = 0.0;
     }
   }
   // One lane sweeps with g stored (SweepArgs::g), computed here and after each re-base.
   if constexpr (L == 1) {
-    Reserve(g1, m);
-    g1.resize(m);
-    move_weights(0, g1.data());
+    Reserve(g1_, m_);
+    g1_.resize(m_);
+    MoveWeights(0, g1_.data());
   }
-  std::vector<int> staged;  // vectors in staged_u / staged_j, by lane there
-  std::size_t staged_taken = 0;
-  if (jacobi) u_next = u;
-  if (threads > 1 && !jacobi) snapshot.assign(nl, 1.0);  // the goal's u = 1 is read from here
-  int running = next;
-  while (running > 0) {
-    for (int k = 0; k < nt; ++k)
-      for (int l = 0; l < L; ++l) target_old[k * L + l] = u[(*targets)[k] * L + l];
-    // Per lane (SweepRange): the largest rise and fall of u relative to its old value, the
-    // largest u, and whether some u was NaN.
-    double stats[4 * L];
-    for (double& v : stats) v = 0.0;
-    // Only the alternating schedule looks at the parity, and there all lanes started together.
-    int lane_sweep = 0;
-    for (int l = 0; l < L; ++l)
-      if (active[l] != 0.0) lane_sweep = sweeps[l] + 1;
-    const bool backward =
-        !jacobi && options.schedule == SweepSchedule::kAlternating && lane_sweep % 2 == 0;
-    const double* relax = !jacobi && options.adaptive_relaxation ? relax_scale : nullptr;
-    if (jacobi) {
-      for (int l = 0; l < L; ++l) u_next[l] = 1.0;
-      for (std::size_t i = L; i < nl; ++i) u_next[i] = u[i];
-    }
-    const double* src = u.data();
-    double* dst = jacobi ? u_next.data() : u.data();
-    if (threads == 1) {
-      SweepRange<L, false>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(),
-                           L == 1 ? g1.data() : nullptr, active, 1, n, backward, relax, src, src,
-                           dst, stats);
-    } else {
-      // Each thread sweeps its own range of positions in place and reads the other ranges
-      // from a copy taken at the start of the sweep: race-free, and the same bits whatever
-      // the timing (but not whatever the number of threads).
-      // Ranges are dealt to however many threads OpenMP gives (one inside an outer parallel
-      // region): the result depends on the number of ranges only.
-#pragma omp parallel num_threads(threads)
-      {
-        const int team = omp_get_num_threads(), me = omp_get_thread_num();
-        if (!jacobi)
-          for (int k = me; k < threads; k += team)
-            std::copy(u.begin() + static_cast<std::ptrdiff_t>(bounds[k]) * L,
-                      u.begin() + static_cast<std::ptrdiff_t>(bounds[k + 1]) * L,
-                      snapshot.begin() + static_cast<std::ptrdiff_t>(bounds[k]) * L);
+  if (jacobi_) u_next_ = u_;
+  if (threads_ > 1 && !jacobi_) snapshot_.assign(nl_, 1.0);  // the goal's u = 1 is read from here
+  running_ = next_;
+}
+
+// One sweep of every lane; per lane the largest |Delta V| (res) and the largest u.
+template <int L>
+void LaneSolver<L>::Sweep(double* res, double* umax) {
+  // Per lane (SweepRange): the largest rise and fall of u relative to its old value, the
+  // largest u, and whether some u was NaN.
+  double stats[4 * L];
+  for (double& v : stats) v = 0.0;
+  // Only the alternating schedule looks at the parity, and there all lanes started together.
+  int lane_sweep = 0;
+  for (int l = 0; l < L; ++l)
+    if (active_[l] != 0.0) lane_sweep = sweeps_[l] + 1;
+  const bool backward =
+      !jacobi_ && options_.schedule == SweepSchedule::kAlternating && lane_sweep % 2 == 0;
+  const double* relax = !jacobi_ && options_.adaptive_relaxation ? relax_scale_ : nullptr;
+  if (jacobi_) {
+    for (int l = 0; l < L; ++l) u_next_[l] = 1.0;
+    for (std::size_t i = L; i < nl_; ++i) u_next_[i] = u_[i];
+  }
+  const double* src = u_.data();
+  double* dst = jacobi_ ? u_next_.data() : u_.data();
+  if (threads_ == 1) {
+    SweepRange<L, false>(o_, factor_mant_.data(), factor_exp_.data(), ref_exp_.data(),
+                         L == 1 ? g1_.data() : nullptr, active_, 1, n_, backward, relax, src, src,
+                         dst, stats);
+  } else {
+    // Each thread sweeps its own range of positions in place and reads the other ranges
+    // from a copy taken at the start of the sweep: race-free, and the same bits whatever
+    // the timing (but not whatever the number of threads).
+    // Ranges are dealt to however many threads OpenMP gives (one inside an outer parallel
+    // region): the result depends on the number of ranges only.
+#pragma omp parallel num_threads(threads_)
+    {
+      const int team = omp_get_num_threads(), me = omp_get_thread_num();
+      if (!jacobi_)
+        for (int k = me; k < threads_; k += team)
+          std::copy(u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L,
+                    u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k + 1]) * L,
+                    snapshot_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L);
 #pragma omp barrier
-        for (int k = me; k < threads; k += team) {
-          double* r = &thread_stats[static_cast<std::size_t>(k) * 4 * L];
-          for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
-          SweepRange<L, true>(o, factor_mant.data(), factor_exp.data(), ref_exp.data(),
-                              L == 1 ? g1.data() : nullptr, active, bounds[k], bounds[k + 1],
-                              backward, relax, src, jacobi ? src : snapshot.data(), dst, r);
-        }
-      }
-      for (int k = 0; k < threads; ++k)
-        for (int i = 0; i < 4 * L; ++i)
-          stats[i] = i / L == 1 ? std::min(stats[i], thread_stats[k * 4 * L + i])
-                                : std::max(stats[i], thread_stats[k * 4 * L + i]);
-    }
-    // The largest |Delta V| = |log(s / u)| per lane: a rise r bounds it by r, a fall x < 1 by
-    // x / (1 - x). A NaN or inf anywhere makes res or umax inf or NaN.
-    double res[L], umax[L];
-    for (int l = 0; l < L; ++l) {
-      const double fall = -stats[L + l];
-      res[l] = std::max(stats[l], fall < 1.0 ? fall / (1.0 - fall) : kInf);
-      if (stats[3 * L + l] != 0.0) res[l] = std::numeric_limits<double>::quiet_NaN();
-      umax[l] = stats[2 * L + l];
-    }
-    if (jacobi) u.swap(u_next);
-    // Per lane: the largest change at a target and the smallest |V| there, for the tolerance
-    // max(tolerance, relative_tolerance |V|) that target cells are held to.
-    double target_change[L], target_v[L];
-    for (int l = 0; l < L; ++l) {
-      target_change[l] = 0.0;
-      target_v[l] = kInf;
-      for (int k = 0; k < nt; ++k) {
-        const int t = (*targets)[k];
-        const double a = target_old[k * L + l], z = u[t * L + l];
-        target_change[l] = std::max(target_change[l], std::abs(z - a) / std::min(z, a));
-        target_v[l] = std::min(target_v[l], std::abs(ref_exp[t * L + l] * ln2 - std::log(z)));
+      for (int k = me; k < threads_; k += team) {
+        double* r = &thread_stats_[static_cast<std::size_t>(k) * 4 * L];
+        for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
+        SweepRange<L, true>(o_, factor_mant_.data(), factor_exp_.data(), ref_exp_.data(),
+                            L == 1 ? g1_.data() : nullptr, active_, bounds_[k], bounds_[k + 1],
+                            backward, relax, src, jacobi_ ? src : snapshot_.data(), dst, r);
       }
     }
-    bool freed = false;
-    for (int l = 0; l < L; ++l) {
-      if (active[l] == 0.0) continue;
-      const std::vector<double>& w = *ws[vec[l]];
-      SolveSummary& sl = sum[l];
-      const int sweep = ++sweeps[l];
-      sl.sweeps = sweep;
-      sl.residual = res[l];
-      const double b = base_of(vec[l]);
-      if (!std::isfinite(res[l]) || !std::isfinite(umax[l])) ThrowDiverged(graph, w, b, "");
-      bool done = false;
-      if (res[l] == 0.0) {
-        sl.error_bound = 0.0;
+    for (int k = 0; k < threads_; ++k)
+      for (int i = 0; i < 4 * L; ++i)
+        stats[i] = i / L == 1 ? std::min(stats[i], thread_stats_[k * 4 * L + i])
+                              : std::max(stats[i], thread_stats_[k * 4 * L + i]);
+  }
+  // The largest |Delta V| = |log(s / u)| per lane: a rise r bounds it by r, a fall x < 1 by
+  // x / (1 - x). A NaN or inf anywhere makes res or umax inf or NaN.
+  for (int l = 0; l < L; ++l) {
+    const double fall = -stats[L + l];
+    res[l] = std::max(stats[l], fall < 1.0 ? fall / (1.0 - fall) : kInf);
+    if (stats[3 * L + l] != 0.0) res[l] = std::numeric_limits<double>::quiet_NaN();
+    umax[l] = stats[2 * L + l];
+  }
+  if (jacobi_) u_.swap(u_next_);
+}
+
+// Per lane: the largest change at a target since target_old_ and the smallest |V| there, for
+// the tolerance max(tolerance, relative_tolerance |V|) that target cells are held to.
+template <int L>
+void LaneSolver<L>::TargetChanges(double* change, double* v) const {
+  for (int l = 0; l < L; ++l) {
+    change[l] = 0.0;
+    v[l] = kInf;
+    for (int k = 0; k < nt_; ++k) {
+      const int t = (*targets_)[k];
+      const double a = target_old_[k * L + l], z = u_[t * L + l];
+      change[l] = std::max(change[l], std::abs(z - a) / std::min(z, a));
+      v[l] = std::min(v[l], std::abs(ref_exp_[t * L + l] * ln2_ - std::log(z)));
+    }
+  }
+}
+
+// The stopping rules after a sweep of lane l (the header's "Stopping rule" and "Target cells");
+// throws on divergence.
+template <int L>
+bool LaneSolver<L>::Converged(int l, double res, double umax, double target_change,
+                              double target_v) {
+  SolveSummary& sl = sum_[l];
+  const int sweep = ++sweeps_[l];
+  sl.sweeps = sweep;
+  sl.residual = res;
+  if (!std::isfinite(res) || !std::isfinite(umax))
+    ThrowDiverged(graph_, *ws_[vec_[l]], BaseOf(vec_[l]), "");
+  bool done = false;
+  if (res == 0.0) {
+    sl.error_bound = 0.0;
+    done = true;
+  } else if (sweep >= 3) {
+    const double q = std::sqrt(res / r2_[l]);
+    sl.contraction = q;
+    // Trust the geometric estimate only once the updates are small (linear regime).
+    if (q < 1.0 && res < 1e-3) {
+      sl.error_bound = res * q / (1.0 - q);
+      done = sl.error_bound <= options_.tolerance;
+    }
+    // Target cells only: their own last change, with the map-wide q (which carries the
+    // slowest mode), once the map-wide residual is below 1 nat. The 10x margin: without
+    // it the bound was seen exceeded up to 2.5x (docs/benchmarks.md).
+    if (!done && nt_ > 0 && q < 1.0 && res < 1.0) {
+      sl.target_error_bound = target_change * q / (1.0 - q);
+      if (sl.target_error_bound <=
+          0.1 * std::max(options_.tolerance, options_.relative_tolerance * target_v)) {
         done = true;
-      } else if (sweep >= 3) {
-        const double q = std::sqrt(res[l] / r2[l]);
-        sl.contraction = q;
-        // Trust the geometric estimate only once the updates are small (linear regime).
-        if (q < 1.0 && res[l] < 1e-3) {
-          sl.error_bound = res[l] * q / (1.0 - q);
-          done = sl.error_bound <= options.tolerance;
-        }
-        // Target cells only: their own last change, with the map-wide q (which carries the
-        // slowest mode), once the map-wide residual is below 1 nat. The 10x margin: without
-        // it the bound was seen exceeded up to 2.5x (docs/benchmarks.md).
-        if (!done && nt > 0 && q < 1.0 && res[l] < 1.0) {
-          sl.target_error_bound = target_change[l] * q / (1.0 - q);
-          if (sl.target_error_bound <=
-              0.1 * std::max(options.tolerance, options.relative_tolerance * target_v[l])) {
-            done = true;
-            sl.targets_only = true;
-            sl.error_bound = res[l] * q / (1.0 - q);
-          }
-        }
-        stalled[l] = (q >= 0.9999) ? stalled[l] + 1 : 0;
-        if (!done && stalled[l] >= 30 && res[l] > 1e-3) {
-          const std::string detail = " (residual " + std::to_string(res[l]) +
-                                     " nats not shrinking after " + std::to_string(sweep) +
-                                     " sweeps)";
-          // Moves dearer than a double's e^-700 are not divergence: V0 is then far above V in
-          // cells whose monotone paths must cross such terrain, and u can rise by at most the
-          // 1e300 cap per sweep (~690 nats), which reads as a residual that does not shrink.
-          double cost_max = 0.0;
-          for (double c : uc_rows[vec[l]]) cost_max = std::max(cost_max, kSqrt2 * c);
-          if (cost_max > 700.0)
-            throw Error(
-                "soft value iteration stalled for w = " + FormatWeights(graph.feature_names, w) +
+        sl.targets_only = true;
+        sl.error_bound = res * q / (1.0 - q);
+      }
+    }
+    stalled_[l] = (q >= 0.9999) ? stalled_[l] + 1 : 0;
+    if (!done && stalled_[l] >= 30 && res > 1e-3) HandleStall(l, res, sweep);
+  }
+  return done;
+}
+
+// A residual that has not shrunk for 30 sweeps: a move too dear to weigh, a stall of the
+// over-relaxed sweep (fall back to plain Gauss-Seidel), or divergence.
+template <int L>
+void LaneSolver<L>::HandleStall(int l, double res, int sweep) {
+  const std::vector<double>& w = *ws_[vec_[l]];
+  SolveSummary& sl = sum_[l];
+  const std::string detail = " (residual " + std::to_string(res) + " nats not shrinking after " +
+                             std::to_string(sweep) + " sweeps)";
+  // Moves dearer than a double's e^-700 are not divergence: V0 is then far above V in
+  // cells whose monotone paths must cross such terrain, and u can rise by at most the
+  // 1e300 cap per sweep (~690 nats), which reads as a residual that does not shrink.
+  double cost_max = 0.0;
+  for (double c : uc_rows_[vec_[l]]) cost_max = std::max(cost_max, kSqrt2 * c);
+  if (cost_max > 700.0)
+    throw Error("soft value iteration stalled for w = " + FormatWeights(graph_.feature_names, w) +
                 detail + ": a move costs up to " + std::to_string(cost_max) +
                 " nats, beyond the ~700 a solve can weigh against the others; lower "
                 "the weights' spread, or mark impassable terrain as an obstacle");
-          if (relax_scale[l] > 0.0) {
-            // A stall of the over-relaxed sweep is not divergence: plain Gauss-Seidel contracts
-            // whenever Z is finite, so fall back to it and look again.
-            relax_scale[l] = 0.0;
-            sl.relaxation = 0.0;
-            stalled[l] = 0;
-          } else if (sl.row_sum_bound < 1.0) {
-            // Every move costs at least b per unit length and 4 e^-b + 4 e^-(sqrt2 b) < 1: the
-            // spectral radius is below 1, Z is finite and plain Gauss-Seidel converges (slowly
-            // here); max_sweeps bounds it.
-            stalled[l] = 0;
-          } else {
-            ThrowDiverged(graph, w, b, detail);
-          }
-        }
-      }
-      if (done) {
-        sl.converged = true;
-        if (!sl.targets_only) sl.target_error_bound = sl.error_bound;
-        finish_lane(l);
-        active[l] = 0.0;
-        vec[l] = -1;
-        --running;
+  if (relax_scale_[l] > 0.0) {
+    // A stall of the over-relaxed sweep is not divergence: plain Gauss-Seidel contracts
+    // whenever Z is finite, so fall back to it and look again.
+    relax_scale_[l] = 0.0;
+    sl.relaxation = 0.0;
+    stalled_[l] = 0;
+  } else if (sl.row_sum_bound < 1.0) {
+    // Every move costs at least b per unit length and 4 e^-b + 4 e^-(sqrt2 b) < 1: the
+    // spectral radius is below 1, Z is finite and plain Gauss-Seidel converges (slowly
+    // here); max_sweeps bounds it.
+    stalled_[l] = 0;
+  } else {
+    ThrowDiverged(graph_, w, BaseOf(vec_[l]), detail);
+  }
+}
+
+// Lane l's vector has converged: its results out, the lane free.
+template <int L>
+void LaneSolver<L>::Retire(int l) {
+  SolveSummary& sl = sum_[l];
+  sl.converged = true;
+  if (!sl.targets_only) sl.target_error_bound = sl.error_bound;
+  FinishLane(l);
+  active_[l] = 0.0;
+  vec_[l] = -1;
+  --running_;
+}
+
+// Lane l goes on: the sweep limit, the residual history, the relaxation's stall cut, a re-base.
+template <int L>
+void LaneSolver<L>::Advance(int l, double res, double umax) {
+  if (sweeps_[l] >= options_.max_sweeps)
+    throw Error("soft value iteration did not converge for w = " +
+                FormatWeights(graph_.feature_names, *ws_[vec_[l]]) + " in " +
+                std::to_string(options_.max_sweeps) + " sweeps (residual " + std::to_string(res) +
+                " nats); raise --base-cost");
+  r2_[l] = r1_[l];
+  r1_[l] = res;
+  if (res < 0.5 * best_res_[l]) {
+    best_res_[l] = res;
+    since_best_[l] = 0;
+  } else if (++since_best_[l] >= 15 && relax_scale_[l] > 0.0) {
+    relax_scale_[l] = relax_scale_[l] * 0.7 < 0.2 ? 0.0 : relax_scale_[l] * 0.7;
+    best_res_[l] = res;
+    since_best_[l] = 0;
+  }
+  sum_[l].relaxation = relax_scale_[l];
+  if (umax > options_.rebase_threshold) Rebase(l);
+}
+
+// Re-base: u = m 2^e with m in [1, 2) becomes J <- J - e, u <- m, V unchanged. Exact: u and g
+// change by powers of two only, so the next sweep's products are the same bits scaled
+// (SweepLanes).
+template <int L>
+void LaneSolver<L>::Rebase(int l) {
+  for (int p = 1; p < n_; ++p) {
+    int e = 0;
+    const double f = std::frexp(u_[p * L + l], &e);
+    u_[p * L + l] = 2.0 * f;
+    ref_exp_[p * L + l] -= e - 1;
+    if (!(std::abs(ref_exp_[p * L + l]) < kMaxRef))
+      ThrowDiverged(graph_, *ws_[vec_[l]], BaseOf(vec_[l]), "");
+  }
+  ++sum_[l].rebases;
+  if (L == 1) MoveWeights(0, g1_.data());
+}
+
+// Free lanes take the next vectors, staged (V0 prepared) L at a time.
+template <int L>
+void LaneSolver<L>::Refill() {
+  auto pending = [&] { return next_ < count_ || staged_taken_ < staged_.size(); };
+  for (int l = 0; l < L && pending(); ++l) {
+    if (vec_[l] >= 0) continue;
+    if (staged_taken_ >= staged_.size()) {
+      staged_.clear();
+      staged_taken_ = 0;
+      while (next_ < count_ && static_cast<int>(staged_.size()) < L) staged_.push_back(next_++);
+      staged_u_.resize(nl_);
+      staged_j_.resize(nl_);
+      Prepare(staged_, staged_j_.data(), staged_u_.data());
+    }
+    const int s = static_cast<int>(staged_taken_++);
+    for (std::size_t p = 0; p < static_cast<std::size_t>(n_); ++p) {
+      u_[p * L + l] = staged_u_[p * L + s];
+      ref_exp_[p * L + l] = staged_j_[p * L + s];
+    }
+    StartLane(l, staged_[s]);
+    ++running_;
+  }
+}
+
+template <int L>
+void LaneSolver<L>::Run() {
+  FillFirstLanes();
+  while (running_ > 0) {
+    for (int k = 0; k < nt_; ++k)
+      for (int l = 0; l < L; ++l) target_old_[k * L + l] = u_[(*targets_)[k] * L + l];
+    double res[L], umax[L], target_change[L], target_v[L];
+    Sweep(res, umax);
+    TargetChanges(target_change, target_v);
+    bool freed = false;
+    for (int l = 0; l < L; ++l) {
+      if (active_[l] == 0.0) continue;
+      if (Converged(l, res[l], umax[l], target_change[l], target_v[l])) {
+        Retire(l);
         freed = true;
-        continue;
-      }
-      if (sweep >= options.max_sweeps)
-        throw Error("soft value iteration did not converge for w = " +
-                    FormatWeights(graph.feature_names, w) + " in " +
-                    std::to_string(options.max_sweeps) + " sweeps (residual " +
-                    std::to_string(res[l]) + " nats); raise --base-cost");
-      r2[l] = r1[l];
-      r1[l] = res[l];
-      if (res[l] < 0.5 * best_res[l]) {
-        best_res[l] = res[l];
-        since_best[l] = 0;
-      } else if (++since_best[l] >= 15 && relax_scale[l] > 0.0) {
-        relax_scale[l] = relax_scale[l] * 0.7 < 0.2 ? 0.0 : relax_scale[l] * 0.7;
-        best_res[l] = res[l];
-        since_best[l] = 0;
-      }
-      sl.relaxation = relax_scale[l];
-      if (umax[l] > options.rebase_threshold) {
-        // Re-base: u = m 2^e with m in [1, 2) becomes J <- J - e, u <- m, V unchanged. Exact:
-        // u and g change by powers of two only, so the next sweep's products are the same
-        // bits scaled (SweepLanes).
-        for (int p = 1; p < n; ++p) {
-          int e = 0;
-          const double f = std::frexp(u[p * L + l], &e);
-          u[p * L + l] = 2.0 * f;
-          ref_exp[p * L + l] -= e - 1;
-          if (!(std::abs(ref_exp[p * L + l]) < kMaxRef)) ThrowDiverged(graph, w, b, "");
-        }
-        ++sl.rebases;
-        if (L == 1) move_weights(0, g1.data());
+      } else {
+        Advance(l, res[l], umax[l]);
       }
     }
     // Free lanes take the next vectors: at once (forward, Jacobi), or once all are free.
-    auto pending = [&] { return next < count || staged_taken < staged.size(); };
-    if (!freed || (!refill && running > 0)) continue;
-    for (int l = 0; l < L && pending(); ++l) {
-      if (vec[l] >= 0) continue;
-      if (staged_taken >= staged.size()) {
-        staged.clear();
-        staged_taken = 0;
-        while (next < count && static_cast<int>(staged.size()) < L) staged.push_back(next++);
-        staged_u.resize(nl);
-        staged_j.resize(nl);
-        prepare(staged, staged_j.data(), staged_u.data());
-      }
-      const int s = static_cast<int>(staged_taken++);
-      for (std::size_t p = 0; p < static_cast<std::size_t>(n); ++p) {
-        u[p * L + l] = staged_u[p * L + s];
-        ref_exp[p * L + l] = staged_j[p * L + s];
-      }
-      start_lane(l, staged[s]);
-      ++running;
-    }
+    if (freed && (refill_ || running_ == 0)) Refill();
   }
+}
+
+template <int L>
+void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
+                const std::shared_ptr<const GoalOrder>& order_ptr,
+                const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs,
+                const std::vector<int>* targets, TargetValues* target_outs = nullptr,
+                const std::vector<double>* base_costs = nullptr) {
+  LaneSolver<L>(graph, options, order_ptr, ws, outs, targets, target_outs, base_costs).Run();
 }
 
 }  // namespace
