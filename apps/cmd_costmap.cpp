@@ -31,7 +31,8 @@ void AddCostmap(CLI::App& root) {
          const auto [lo, hi] = cm.finite_range();
          std::printf("costmap: %s %s %s %s\n", files.yaml.c_str(), files.pgm.c_str(),
                      files.npy.c_str(), files.png.c_str());
-         std::printf("cost range: %.6g .. %.6g (base %.6g)\n", lo, hi, cm.base_cost);
+         std::printf("cost range: %.6g .. %.6g per cell length (base %.6g)\n", lo, hi,
+                     cm.base_cost);
          return 0;
        }});
 }

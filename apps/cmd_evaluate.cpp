@@ -42,9 +42,12 @@ void AddEvaluate(CLI::App& root) {
            // risk: the fraction of the path's cells on any dangerous class (Eq. 16); per class too.
            double total = 0.0;
            for (const auto& c : classes) total += Risk(map, p.cells, c);
-           std::printf("path: %s\nrisk: %.6f\n", p.name.c_str(), total);
+           // YAML: one figure per key, its unit in the key or a comment.
+           std::printf("path: %s\nrisk: %.6f  # share of the path's cells on a dangerous class\n",
+                       p.name.c_str(), total);
            for (const auto& c : classes)
-             std::printf("risk_%s: %.6f\n", c.c_str(), Risk(map, p.cells, c));
+             std::printf("risk_%s: %.6f  # share on %s\n", c.c_str(), Risk(map, p.cells, c),
+                         c.c_str());
            std::printf("length_m: %.6f\ncells: %zu\n", PathLength(map, p.cells), p.cells.size());
          }
          return 0;

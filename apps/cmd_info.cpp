@@ -16,8 +16,8 @@ void AddInfo(CLI::App& root) {
          std::printf("size: %d x %d cells (%.6g x %.6g m)\n", map.width(), map.height(),
                      map.width() * map.resolution(), map.height() * map.resolution());
          std::printf("resolution: %.6g m/cell\n", map.resolution());
-         std::printf("origin: [%.6g, %.6g, %.6g]\n", map.origin().x, map.origin().y,
-                     map.origin().yaw);
+         std::printf("origin: [%.6g, %.6g, %.6g]  # x, y (m), yaw (rad) of the lower-left corner\n",
+                     map.origin().x, map.origin().y, map.origin().yaw);
          std::printf("features:");
          for (const auto& f : map.feature_names()) std::printf(" %s", f.c_str());
          std::printf("\nfree cells: %d of %d\nclasses:\n", map.num_free_cells(), map.num_cells());

@@ -159,7 +159,8 @@ void AddLearn(CLI::App& root) {
                              {"converged", r.summary.converged},
                              {"termination", r.summary.termination}};
            Note(r.summary.BriefReport());
-           std::printf("weights: %s\n", FormatWeights(map.feature_names(), r.weights).c_str());
+           std::printf("weights: %s  (costmap units per cell length)\n",
+                       FormatWeights(map.feature_names(), r.weights).c_str());
          } else {
            PosteriorOptions po;
            if (!values_alias.empty()) {

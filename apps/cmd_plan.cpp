@@ -43,12 +43,18 @@ void AddPlan(CLI::App& root) {
            io::MakeDirs(io::DirName(out));
            io::WritePaths(out, map, {Demonstration{name, plan.cells}});
          }
-         std::printf("length_m: %.6f\ncost: %.6f\ncells: %zu\nexpansions: %ld\n", plan.length,
-                     plan.cost, plan.cells.size(), plan.expansions);
+         // YAML: one figure per key, its unit in the key or a comment.
+         std::printf("length_m: %.6f\n", plan.length);
+         std::printf(
+             "cost: %.6f  # C(xi): sum over moves of length in cells x the entered cell's cost "
+             "(costmap units; nats for a demonstrator at tau = 1)\n",
+             PathCost(cm, plan.cells));
+         std::printf("cells: %zu\nexpansions: %ld  # search nodes closed\n", plan.cells.size(),
+                     plan.expansions);
          std::printf("fraction:");
          for (const auto& name : TerrainNames(map))
            std::printf(" %s=%.4f", name.c_str(), ClassFraction(map, plan.cells, name));
-         std::printf("\n");
+         std::printf("  # share of the path's cells on each class\n");
          return 0;
        }});
 }

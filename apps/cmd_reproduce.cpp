@@ -53,18 +53,24 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
      << ", demonstrator weights " << list(o.demonstrator_weights) << " (features in the order of "
      << "the tables), label noise " << o.label_noise << ", boundary flip " << o.boundary_flip
      << ", blobs " << o.blobs << ".\n\n";
-  md << "## Table I: marginal entropy H(w_i)\n\n" << header << "\n" << rule << "\n";
+  md << "## Table I: marginal entropy H(w_i) (normalised: Shannon entropy over log |W|, 0..1)\n\n"
+     << header << "\n"
+     << rule << "\n";
   for (const auto& m : r.models)
     if (m.bayesian) {
       std::vector<double> h;
       for (const auto& u : m.posterior.uncertainty) h.push_back(u.entropy);
       md << Row(m.name, h, "%.4g");
     }
-  md << "\n## Table II: feature weight vectors\n\n" << header << "\n" << rule << "\n";
+  md << "\n## Table II: feature weight vectors (costmap units per cell length)\n\n"
+     << header << "\n"
+     << rule << "\n";
   for (const auto& m : r.models) md << Row(m.name, m.weights, "%.3f");
   for (const char* metric : {"risk", "length"}) {
     const bool risk = std::string(metric) == "risk";
-    md << "\n## Table " << (risk ? "III: total average risk" : "IV: average path length (m)")
+    md << "\n## Table "
+       << (risk ? "III: total average risk (share of path cells on " + danger + ")"
+                : std::string("IV: average path length (m)"))
        << "\n\n| Reward model |";
     for (const auto& s : r.world.scenarios) md << " " << s.name << " |";
     md << "\n|---|";
@@ -76,7 +82,8 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
       md << Row(m.name, v, risk ? "%.4f" : "%.1f");
     }
   }
-  md << "\n## Two-tailed Welch t-tests against MaxEnt IRL\n\n| Scenario | Model | Metric | mean | "
+  md << "\n## Two-tailed Welch t-tests against MaxEnt IRL\n\nrisk as in Table III, length in "
+        "m.\n\n| Scenario | Model | Metric | mean | "
         "MaxEnt mean | t | df | p | note |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& c : r.comparisons)
     md << "| " << c.scenario << " | " << c.model << " | " << c.metric << " | " << Fmt(c.test.mean_a)
@@ -100,11 +107,12 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
   md << "\n## The demonstrator's rationality tau\n\n"
      << "Prior log-uniform on [" << r.options.rationality.tau_min << ", "
      << r.options.rationality.tau_max
-     << "] (per cell length), marginalised (docs/model.md). Gauge: "
+     << "] (nats per unit of path cost), marginalised (docs/model.md). Gauge: "
      << GaugeToString(r.models[0].posterior.gauge) << ".\n\n";
   for (int m = 0; m < 2; ++m)
     md << "- " << r.models[m].name << ": " << r.models[m].posterior.tau.BriefReport() << "\n";
-  md << "- " << r.models[2].name << ": fitted tau " << Fmt(r.models[2].tau, "%.3f") << "\n";
+  md << "- " << r.models[2].name << ": fitted tau " << Fmt(r.models[2].tau, "%.3f")
+     << " nats per unit of path cost\n";
   md << "\n## MaxEnt IRL optimiser\n\n" << r.models[2].maxent.BriefReport() << "\n";
   md << "\n## Timings (s)\n\n| stage | seconds |\n|---|---|\n"
      << "| world | " << Fmt(r.seconds_world, "%.2f") << " |\n"

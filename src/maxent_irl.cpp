@@ -39,8 +39,8 @@ bool MaxEntIrlOptions::Validate(std::string* error) const {
 std::string MaxEntIrlSummary::BriefReport() const {
   std::ostringstream o;
   o << "MaxEnt IRL: " << termination << " after " << iterations << " iterations, log-likelihood "
-    << log_likelihood << " nats, |grad| " << gradient_norm << ", tau " << tau
-    << (tau_at_bound ? " (at a bound of its range)" : "");
+    << log_likelihood << " nats, |grad| " << gradient_norm << " nats per unit weight, tau " << tau
+    << " nats per unit of path cost" << (tau_at_bound ? " (at a bound of its range)" : "");
   return o.str();
 }
 

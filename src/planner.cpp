@@ -98,6 +98,16 @@ PlanResult AStarPlanner::Plan(Cell start, Cell goal) {
   return out;
 }
 
+double PathCost(const Costmap& cm, const std::vector<int>& cells) {
+  double c = 0.0;
+  for (std::size_t k = 1; k < cells.size(); ++k) {
+    const bool diagonal = cells[k] % cm.width != cells[k - 1] % cm.width &&
+                          cells[k] / cm.width != cells[k - 1] / cm.width;
+    c += (diagonal ? kSqrt2 : 1.0) * cm.cost[cells[k]];
+  }
+  return c;
+}
+
 PlanResult PlanPath(const Costmap& costmap, Cell start, Cell goal) {
   AStarPlanner planner(costmap);
   return planner.Plan(start, goal);

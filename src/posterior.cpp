@@ -532,6 +532,8 @@ std::string Posterior::BriefReport() const {
 std::string Posterior::FullReport() const {
   std::ostringstream o;
   o << BriefReport() << "\n";
+  o << "  weights (mean, selected, W) in costmap units per cell length; entropy: the marginal's "
+       "Shannon entropy over log |W|, 0..1\n";
   char buf[256];
   std::snprintf(buf, sizeof buf, "  %-12s %-5s %-10s %-10s %-10s %-7s %s\n", "feature", "seen",
                 "entropy", "mean", "selected", "rule", "marginal over W");
@@ -557,8 +559,8 @@ std::string Posterior::FullReport() const {
   if (tau.marginalised)
     o << " over " << quadrature_levels << " refinements (last changed a marginal by "
       << quadrature_change << "), " << pruned_classes << " classes bounded negligible";
-  o << "; " << solves << " solves, " << sweeps << " sweeps, likelihood " << seconds_likelihood
-    << " s\n";
+  o << "; " << solves << " solves, " << sweeps << " sweeps (of every cell), likelihood "
+    << seconds_likelihood << " s\n";
   return o.str();
 }
 

@@ -326,11 +326,12 @@ std::string TauPosterior::BriefReport() const {
   std::ostringstream o;
   o.precision(4);
   if (!marginalised) {
-    o << "tau fixed at " << mean;
+    o << "tau fixed at " << mean << " nats per unit of path cost";
     return o.str();
   }
-  o << "tau posterior: median " << median << ", 90% in [" << q05 << ", " << q95 << "], mean "
-    << mean << " (prior log-uniform on [" << tau_min << ", " << tau_max << "])";
+  o << "tau (nats per unit of path cost) posterior: median " << median << ", 90% in [" << q05
+    << ", " << q95 << "], mean " << mean << " (prior log-uniform on [" << tau_min << ", " << tau_max
+    << "])";
   if (at_upper_end)
     o << "; it sits at the upper end of its range: the demonstrations are more deterministic "
          "than tau_max allows (raise --tau-max)";

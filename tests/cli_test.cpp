@@ -59,6 +59,10 @@ TEST(Cli, LearnPlanEvaluate) {
             0)
       << out;
   EXPECT_NE(out.find("length_m:"), std::string::npos);
+  // Every figure says its unit (in the key or a YAML comment).
+  EXPECT_NE(out.find("cost: "), std::string::npos) << out;
+  EXPECT_NE(out.find("(costmap units; nats for a demonstrator at tau = 1)"), std::string::npos)
+      << out;
   ASSERT_EQ(Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv --danger mud", &out), 0)
       << out;
   EXPECT_NE(out.find("risk:"), std::string::npos);

@@ -75,6 +75,21 @@ TEST(Planner, AStarMatchesBellmanFordOnRandomCostmaps) {
   }
 }
 
+// C(xi) in cell lengths, by hand on a 3 x 2 map at 0.5 m: the path (0,0) -> (1,0) -> (2,1) costs 1
+// x cost(1,0) + sqrt 2 x cost(2,1); the planner's cost is the same sum in metres.
+TEST(Planner, PathCostIsTheModelsCostInCellLengths) {
+  Costmap cm;
+  cm.width = 3;
+  cm.height = 2;
+  cm.resolution = 0.5;
+  cm.cost = {2.0, 3.0, 7.0, 5.0, 4.0, 2.5};
+  const std::vector<int> cells = {0, 1, 5};
+  EXPECT_DOUBLE_EQ(PathCost(cm, cells), 3.0 + std::sqrt(2.0) * 2.5);
+  EXPECT_EQ(PathCost(cm, {4}), 0.0);
+  const PlanResult plan = PlanPath(cm, {0, 0}, {2, 1});
+  EXPECT_NEAR(PathCost(cm, plan.cells), plan.cost / cm.resolution, 1e-12);
+}
+
 TEST(Planner, NoCornerCutting) {
   // The only diagonal from (0,1) to (1,0) passes the corner of obstacle (0,0) and (1,1).
   const FeatureMap m = test::CharMap({"#.", ".#"});

@@ -37,6 +37,11 @@ class AStarPlanner {
 // One-shot convenience.
 PlanResult PlanPath(const Costmap& costmap, Cell start, Cell goal);
 
+// The robot model's path cost C(xi) = sum over moves of the move's length in cells (1 or sqrt 2)
+// x the entered cell's cost: costmap units, nats for a demonstrator at tau = 1 (docs/model.md).
+// PlanResult::cost is the same sum with lengths in metres, i.e. resolution x C(xi).
+double PathCost(const Costmap& costmap, const std::vector<int>& cells);
+
 // Dijkstra from `goal` over reversed moves: cost-to-go of every cell (+inf when the goal cannot
 // be reached or the cell is lethal). The move cost into s' is charged as in Plan.
 std::vector<double> CostToGo(const Costmap& costmap, Cell goal);
