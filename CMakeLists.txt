@@ -44,6 +44,7 @@ add_library(rabrl
   src/robot_model.cpp
   src/maxent_irl.cpp
   src/reward_space.cpp
+  src/unseen_sum.cpp
   src/prior.cpp
   src/rationality.cpp
   src/posterior.cpp

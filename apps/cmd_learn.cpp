@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,13 +14,18 @@
 namespace rabrl::cli {
 namespace {
 
+// One row per vector of the space; where the unseen features are summed out (a space over
+// --max-vectors), one row per seen-block vector with only the seen features' columns, and
+// log_prior the seen block's prior (docs/formats.md).
 std::string PosteriorCsv(const Posterior& p) {
   std::ostringstream o;
   o.precision(17);
-  for (const auto& f : p.features) o << f << ",";
+  for (std::size_t k = 0; k < p.features.size(); ++k)
+    if (!p.summed[k]) o << p.features[k] << ",";
   o << "log_prior,log_likelihood,log_posterior,posterior\n";
   for (std::size_t i = 0; i < p.vectors.size(); ++i) {
-    for (double w : p.vectors[i]) o << w << ",";
+    for (std::size_t k = 0; k < p.vectors[i].size(); ++k)
+      if (!p.summed[k]) o << p.vectors[i][k] << ",";
     o << p.log_prior[i] << ",";
     if (!std::isnan(p.log_likelihood[i])) o << p.log_likelihood[i];  // empty: not computed
     o << "," << p.log_posterior[i] << "," << p.posterior[i] << "\n";
@@ -66,7 +72,9 @@ void AddLearn(CLI::App& root) {
   app->add_option("--base-cost", base, "Base cost b")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app->add_option("--max-vectors", max_vectors, "Largest reward space accepted")
+  app->add_option("--max-vectors", max_vectors,
+                  "Largest space enumerated: above it the unseen features are summed out "
+                  "exactly, and the seen block alone must fit")
       ->capture_default_str();
   app->add_option("--gauge", gauge,
                   "seen-max (one vector per shift class: the best seen feature at max W), none "
@@ -192,6 +200,11 @@ void AddLearn(CLI::App& root) {
                                  {"beta", beta},
                                  {"epsilon", epsilon}});
            j["W"] = p.values;
+           // The posterior table: every vector, or the seen block with the unseen summed out.
+           j["posterior_table"] =
+               std::find(p.summed.begin(), p.summed.end(), true) != p.summed.end()
+                   ? "seen block, unseen features summed out"
+                   : "every vector";
            j["gauge"] = GaugeToString(p.gauge);
            j["tau"] = {{"marginalised", p.tau.marginalised},
                        {"median", p.tau.median},

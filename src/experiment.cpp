@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "rabrl/costmap.h"
 #include "rabrl/error.h"
@@ -175,9 +176,17 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
   po.rationality = o.rationality;
   const RewardSpace space = MakeRewardSpace(res.observed_training, po);
   say("likelihood of " + std::to_string(space.size()) + " reward vectors");
+  std::optional<UnseenSum> unseen_uniform, unseen_dirichlet;
+  if (space.sums_unseen()) {
+    unseen_uniform.emplace(space, PriorKind::kUniform);
+    unseen_dirichlet.emplace(space, PriorKind::kDirichlet, opt.alpha);
+  }
   const std::vector<std::vector<double>> priors = {
       LogPrior(space, PriorKind::kUniform), LogPrior(space, PriorKind::kDirichlet, opt.alpha)};
-  const LikelihoodTable table = ComputeLikelihoodTable(model, space, res.demos, po, priors);
+  std::vector<const UnseenSum*> sums;
+  if (space.sums_unseen()) sums = {&*unseen_uniform, &*unseen_dirichlet};
+  const LikelihoodTable table =
+      ComputeLikelihoodTable(model, space, res.demos, po, priors, {}, sums);
   res.seconds_likelihood = Since(t0);
   for (int which = 0; which < 2; ++which) {
     const auto t1 = std::chrono::steady_clock::now();
@@ -185,7 +194,9 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     m.bayesian = true;
     m.name = which == 0 ? "(i) RABRL w/ Uniform" : "(ii) RABRL w/ Dirichlet";
     m.key = which == 0 ? "rabrl_uniform" : "rabrl_dirichlet";
-    m.posterior = PosteriorFromTable(space, priors[which], table, o.epsilon);
+    const auto& unseen = which == 0 ? unseen_uniform : unseen_dirichlet;
+    m.posterior =
+        PosteriorFromTable(space, priors[which], table, o.epsilon, unseen ? &*unseen : nullptr);
     m.weights = m.posterior.selected;
     m.seconds = res.seconds_likelihood + Since(t1);
     res.models.push_back(m);

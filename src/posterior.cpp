@@ -46,14 +46,35 @@ double NormalizedEntropy(const std::vector<double>& p) {
   return std::clamp(h / std::log2(static_cast<double>(p.size())), 0.0, 1.0);
 }
 
+namespace {
+// A feature's entropy, mean and risk-averse weight from its marginal (Eqs. 14-15).
+void Select(const RewardSpace& space, double epsilon, FeatureUncertainty* u) {
+  u->entropy = NormalizedEntropy(u->marginal);
+  u->mean = 0.0;
+  for (std::size_t j = 0; j < u->marginal.size(); ++j)
+    u->mean += u->marginal[j] * space.values()[j];
+  if (u->entropy >= 1.0 - epsilon) {
+    u->selected = space.values().front();
+    u->rule = "lowest";
+  } else {
+    u->selected = u->mean;
+    u->rule = "mean";
+  }
+}
+}  // namespace
+
 Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> log_prior,
-                                std::vector<double> log_likelihood, double epsilon) {
+                                std::vector<double> log_likelihood, double epsilon,
+                                const UnseenSum* unseen) {
+  if (space.sums_unseen() && !unseen)
+    throw Error("posterior: a space that sums unseen features out needs its prior's sums");
   const long n = space.size();
   if (static_cast<long>(log_prior.size()) != n || static_cast<long>(log_likelihood.size()) != n)
     throw Error("posterior: term count does not match the reward space");
   Posterior post;
   post.features = space.features();
   post.seen = space.seen();
+  post.summed = space.summed();
   post.gauge = space.gauge();
   post.values = space.values();
   post.vectors = space.all();
@@ -79,13 +100,33 @@ Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> lo
   }
   const int D = space.dimension(), K = space.num_values();
   post.mean_vector.assign(D, 0.0);
-  long best = 0;
-  for (long i = 1; i < n; ++i)
-    if (post.log_posterior[i] > post.log_posterior[best]) best = i;
-  post.map_vector = post.vectors[best];
-  for (int k = 0; k < D; ++k) {
+  std::vector<std::vector<double>> summed_marginals;
+  if (space.sums_unseen()) {
+    // The mode of the whole space and the summed features' marginals (unseen_sum.h).
+    long block = 0;
+    std::vector<int> digits;
+    unseen->Mode(post.log_likelihood, &block, &digits);
+    post.map_vector = post.vectors[block];
+    for (int k = 0, j = 0; k < D; ++k)
+      if (space.summed()[k]) post.map_vector[k] = space.values()[digits[j++]];
+    summed_marginals = unseen->Marginals(post.log_likelihood);
+  } else {
+    long best = 0;
+    for (long i = 1; i < n; ++i)
+      if (post.log_posterior[i] > post.log_posterior[best]) best = i;
+    post.map_vector = post.vectors[best];
+  }
+  for (int k = 0, j = 0; k < D; ++k) {
     FeatureUncertainty u;
     u.name = space.features()[k];
+    if (space.summed()[k]) {
+      u.marginal = summed_marginals[j++];
+      Select(space, epsilon, &u);
+      post.mean_vector[k] = u.mean;
+      post.selected.push_back(u.selected);
+      post.uncertainty.push_back(u);
+      continue;
+    }
     // Marginal in log space, then normalised: the masses span many orders of magnitude.
     std::vector<std::vector<double>> members(K);
     for (long i = 0; i < n; ++i) members[space.digit(i, k)].push_back(post.log_posterior[i]);
@@ -96,15 +137,7 @@ Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> lo
     const bool uniform =
         std::adjacent_find(lm.begin(), lm.end(), std::not_equal_to<>()) == lm.end();
     for (int j = 0; j < K; ++j) u.marginal[j] = uniform ? 1.0 / K : std::exp(lm[j] - lz);
-    u.entropy = NormalizedEntropy(u.marginal);
-    for (int j = 0; j < K; ++j) u.mean += u.marginal[j] * space.values()[j];
-    if (u.entropy >= 1.0 - epsilon) {
-      u.selected = space.values().front();
-      u.rule = "lowest";
-    } else {
-      u.selected = u.mean;
-      u.rule = "mean";
-    }
+    Select(space, epsilon, &u);
     post.mean_vector[k] = u.mean;
     post.selected.push_back(u.selected);
     post.uncertainty.push_back(u);
@@ -119,8 +152,18 @@ RewardSpace MakeRewardSpace(const FeatureMap& map, const PosteriorOptions& optio
     throw Error(
         "the gauge seen-max needs a label map (every free cell's features summing to one "
         "value, so that a common shift of the weights changes no cost); use --gauge none");
-  return RewardSpace(map.feature_names(), options.values, FeaturesWithCells(map), gauge,
-                     options.max_vectors);
+  const std::vector<bool> seen = FeaturesWithCells(map);
+  // The whole space's size, as RewardSpace counts it, without enumerating it.
+  const double K = static_cast<double>(options.values.size());
+  const int D = map.num_features();
+  const int S = static_cast<int>(std::count(seen.begin(), seen.end(), true));
+  const double whole = gauge == Gauge::kNone
+                           ? std::pow(K, D)
+                           : std::pow(K, D - S) * (std::pow(K, S) - std::pow(K - 1.0, S));
+  if (whole > options.max_vectors && S < D)
+    return RewardSpace::SumUnseen(map.feature_names(), options.values, seen, gauge,
+                                  options.max_vectors);
+  return RewardSpace(map.feature_names(), options.values, seen, gauge, options.max_vectors);
 }
 
 namespace {
@@ -177,13 +220,15 @@ class TauQuadrature {
  public:
   TauQuadrature(const RobotModel& model, const RewardSpace& space,
                 const std::vector<Demonstration>& demos, const PosteriorOptions& options,
-                const std::vector<std::vector<double>>& log_priors, LikelihoodTable* table)
+                const std::vector<std::vector<double>>& log_priors,
+                const std::vector<const UnseenSum*>& unseen, LikelihoodTable* table)
       : model_(model),
         space_(space),
         demos_(demos),
         options_(options),
         ro_(options.rationality),
         log_priors_(log_priors),
+        unseen_(unseen),
         t_(*table),
         paper_(options.likelihood == LikelihoodKind::kPaper),
         fixed_(paper_ || ro_.fixed()) {
@@ -289,6 +334,15 @@ class TauQuadrature {
   std::vector<double> Summary(const std::vector<TauCurve>& curves, std::vector<double>* ll) const {
     for (std::size_t k = 0; k < curves.size(); ++k) (*ll)[k] = ClassAverage(curves[k]);
     std::vector<double> marg = AllMarginals(space_, log_priors_, t_.class_of, *ll);
+    // The summed-out features' marginals under each prior too (their placeholders above are
+    // constant): they move with the seen block's posterior where the prior couples them.
+    if (!unseen_.empty()) {
+      std::vector<double> vector_ll(space_.size(), NAN);
+      for (long i = 0; i < space_.size(); ++i)
+        if (t_.class_of[i] >= 0) vector_ll[i] = (*ll)[t_.class_of[i]];
+      for (const UnseenSum* u : unseen_)
+        for (const auto& m : u->Marginals(vector_ll)) marg.insert(marg.end(), m.begin(), m.end());
+    }
     if (!fixed_)
       for (std::size_t p = 0; p < log_priors_.size(); ++p) {
         const auto lw = RelevantClassWeights(lpc_[p], *ll);
@@ -436,6 +490,7 @@ class TauQuadrature {
   const PosteriorOptions& options_;
   const RationalityOptions& ro_;
   const std::vector<std::vector<double>>& log_priors_;
+  const std::vector<const UnseenSum*>& unseen_;
   LikelihoodTable& t_;
   const bool paper_, fixed_;
   double a_ = 0, c_ = 0, h0_ = 0;         // ln tau_min, ln tau_max, level 0's spacing
@@ -451,7 +506,8 @@ class TauQuadrature {
 LikelihoodTable ComputeLikelihoodTable(
     const RobotModel& model, const RewardSpace& space, const std::vector<Demonstration>& demos,
     const PosteriorOptions& options, const std::vector<std::vector<double>>& log_priors,
-    const std::function<void(std::size_t, std::size_t)>& progress) {
+    const std::function<void(std::size_t, std::size_t)>& progress,
+    const std::vector<const UnseenSum*>& unseen) {
   std::string err;
   if (!options.Validate(&err)) throw Error("posterior options: " + err);
   if (demos.empty()) throw Error("posterior: no demonstrations");
@@ -461,7 +517,9 @@ LikelihoodTable ComputeLikelihoodTable(
       !options.rationality.Validate(model.options().base_cost, &err))
     throw Error("rationality: " + err);
   LikelihoodTable t;
-  TauQuadrature q(model, space, demos, options, log_priors, &t);
+  if (space.sums_unseen() && unseen.size() != log_priors.size())
+    throw Error("posterior: a space that sums unseen features out needs each prior's sums");
+  TauQuadrature q(model, space, demos, options, log_priors, unseen, &t);
   q.Evaluate(q.InitialNodes(), progress);
   const TauNodes lower = q.LowerEndNodes();
   if (!lower.empty()) q.Evaluate(lower, {});
@@ -484,8 +542,9 @@ LikelihoodTable ComputeLikelihoodTable(
 }
 
 Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>& log_prior,
-                             const LikelihoodTable& table, double epsilon) {
-  Posterior post = PosteriorFromLogTerms(space, log_prior, table.log_likelihood, epsilon);
+                             const LikelihoodTable& table, double epsilon,
+                             const UnseenSum* unseen) {
+  Posterior post = PosteriorFromLogTerms(space, log_prior, table.log_likelihood, epsilon, unseen);
   std::vector<double> lw(table.curves.size(), -INFINITY);
   for (long i = 0; i < space.size(); ++i)
     if (table.class_of[i] >= 0 && log_prior[i] != -INFINITY)
@@ -512,11 +571,16 @@ Posterior ComputePosterior(const RobotModel& model, const std::vector<Demonstrat
   if (!options.Validate(&err)) throw Error("posterior options: " + err);
   if (demos.empty()) throw Error("posterior: no demonstrations");
   const RewardSpace space = MakeRewardSpace(model.map(), options);
-  const std::vector<double> log_prior = LogPrior(space, options.prior, options.alpha);
-  const LikelihoodTable table =
-      ComputeLikelihoodTable(model, space, demos, options, {log_prior}, progress);
+  std::optional<UnseenSum> unseen;
+  if (space.sums_unseen()) unseen.emplace(space, options.prior, options.alpha);
+  const std::vector<double> log_prior =
+      unseen ? unseen->LogBlockPrior() : LogPrior(space, options.prior, options.alpha);
+  const LikelihoodTable table = ComputeLikelihoodTable(
+      model, space, demos, options, {log_prior}, progress,
+      unseen ? std::vector<const UnseenSum*>{&*unseen} : std::vector<const UnseenSum*>{});
   const auto t1 = std::chrono::steady_clock::now();
-  Posterior post = PosteriorFromTable(space, log_prior, table, options.epsilon);
+  Posterior post =
+      PosteriorFromTable(space, log_prior, table, options.epsilon, unseen ? &*unseen : nullptr);
   post.seconds_likelihood = std::chrono::duration<double>(t1 - t0).count();
   post.seconds_total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return post;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "rabrl/error.h"
+#include "rabrl/unseen_sum.h"
 
 namespace rabrl {
 
@@ -41,6 +42,8 @@ double LogSumExp(const std::vector<double>& x) {
 
 std::vector<double> LogPrior(const RewardSpace& space, PriorKind kind,
                              const std::vector<double>& alpha) {
+  // Unseen features summed out: the seen block's prior, each vector's mass over W^U (exact).
+  if (space.sums_unseen()) return UnseenSum(space, kind, alpha).LogBlockPrior();
   const long n = space.size();
   const double ninf = -std::numeric_limits<double>::infinity();
   std::vector<double> lp(n, 0.0);

@@ -58,7 +58,43 @@ RewardSpace::RewardSpace(std::vector<std::string> features, std::vector<double> 
     : features_(std::move(features)),
       values_(std::move(values)),
       seen_(std::move(seen)),
+      summed_(features_.size(), false),
       gauge_(gauge) {
+  CheckAndSortValues();
+  Enumerate(max_vectors);
+}
+
+RewardSpace RewardSpace::SumUnseen(std::vector<std::string> features, std::vector<double> values,
+                                   std::vector<bool> seen, Gauge gauge, double max_vectors) {
+  return RewardSpace(SumUnseenTag{}, std::move(features), std::move(values), std::move(seen), gauge,
+                     max_vectors);
+}
+
+RewardSpace::RewardSpace(SumUnseenTag, std::vector<std::string> features,
+                         std::vector<double> values, std::vector<bool> seen, Gauge gauge,
+                         double max_vectors)
+    : features_(std::move(features)),
+      values_(std::move(values)),
+      seen_(std::move(seen)),
+      gauge_(gauge) {
+  CheckAndSortValues();
+  summed_.resize(features_.size());
+  for (std::size_t k = 0; k < features_.size(); ++k) summed_[k] = !seen_[k];
+  if (num_seen() == 0)
+    throw Error("reward space: summing the unseen features out needs a feature with cells");
+  Enumerate(max_vectors);
+}
+
+bool RewardSpace::sums_unseen() const {
+  return std::find(summed_.begin(), summed_.end(), true) != summed_.end();
+}
+
+double RewardSpace::full_size() const {
+  const auto u = std::count(summed_.begin(), summed_.end(), true);
+  return static_cast<double>(size_) * std::pow(static_cast<double>(values_.size()), u);
+}
+
+void RewardSpace::CheckAndSortValues() {
   if (features_.empty()) throw Error("reward space: no features");
   if (seen_.size() != features_.size()) throw Error("reward space: one seen flag per feature");
   if (values_.empty()) throw Error("reward space: W is empty");
@@ -70,7 +106,6 @@ RewardSpace::RewardSpace(std::vector<std::string> features, std::vector<double> 
     throw Error("reward space: W has a repeated value");
   if (gauge_ == Gauge::kSeenMax && num_seen() == 0)
     throw Error("reward space: the gauge 'seen-max' needs a feature with cells on the map");
-  Enumerate(max_vectors);
 }
 
 int RewardSpace::num_seen() const {
@@ -80,11 +115,24 @@ int RewardSpace::num_seen() const {
 void RewardSpace::Enumerate(double max_vectors) {
   const double K = static_cast<double>(values_.size());
   const int D = dimension();
-  // Gauge kSeenMax: |W|^U (|W|^S - (|W| - 1)^S) vectors (some seen weight at max W).
+  // Gauge kSeenMax: |W|^U (|W|^S - (|W| - 1)^S) vectors (some seen weight at max W). Summed-out
+  // features are not enumerated (their digit stays 0).
   const int S = num_seen();
+  const int U = static_cast<int>(std::count(summed_.begin(), summed_.end(), true));
+  const int E = D - U;  // enumerated features
   const double n = gauge_ == Gauge::kNone
-                       ? std::pow(K, D)
-                       : std::pow(K, D - S) * (std::pow(K, S) - std::pow(K - 1.0, S));
+                       ? std::pow(K, E)
+                       : std::pow(K, E - S) * (std::pow(K, S) - std::pow(K - 1.0, S));
+  if (n > max_vectors && U > 0) {
+    std::ostringstream o;
+    o.setf(std::ios::fixed);
+    o.precision(0);
+    o << "reward space too large: the seen block alone has " << n
+      << " vectors (|W| = " << values_.size() << ", " << S << " seen features; the " << U
+      << " unseen ones are summed out), over the limit of " << max_vectors
+      << " (--max-vectors): use fewer values in W, merge seen classes, or raise --max-vectors";
+    throw Error(o.str());
+  }
   if (n > max_vectors) {
     std::ostringstream o;
     o.setf(std::ios::fixed);
@@ -106,7 +154,10 @@ void RewardSpace::Enumerate(double max_vectors) {
     for (int k = 0; k < D && !keep; ++k) keep = seen_[k] && d[k] == top;
     if (keep) digits_.insert(digits_.end(), d.begin(), d.end());
     int k = D - 1;  // increment, the last feature the least significant digit
-    while (k >= 0 && d[k] == top) d[k--] = 0;
+    while (k >= 0 && (summed_[k] || d[k] == top)) {
+      if (!summed_[k]) d[k] = 0;
+      --k;
+    }
     if (k < 0) break;
     ++d[k];
   }

@@ -11,6 +11,7 @@ set(RABRL_TESTS
   maxent_irl_test
   reward_space_test
   prior_test
+  unseen_sum_test
   posterior_test
   rationality_test
   cli_test

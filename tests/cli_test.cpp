@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "rabrl/io.h"
 #include "test_util.h"
 
 namespace rabrl {
@@ -126,6 +127,36 @@ TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {
     const double post = std::stod(line.substr(line.rfind(',') + 1));
     EXPECT_NEAR(post, std::exp(ll[i] - mx) / z, 1e-9) << line;
   }
+}
+
+// Over --max-vectors the unseen classes are summed out: posterior.csv has the seen columns only
+// (one row per seen-block vector) and model.json every class.
+TEST(Cli, LearnSumsUnseenClassesOutOverMaxVectors) {
+  const std::string dir = test::TempDir("cli_unseen");
+  io::WriteMap(test::CharMap({"g.gggggg", "g.gg##gg", "g.gggggg", "g.gggggg", "........"}),
+               dir + "/map");
+  std::ofstream(dir + "/demos.csv") << "demo,x,y\na,1.5,4.5\na,1.5,0.5\na,7.5,0.5\n";
+  std::string out;
+  ASSERT_EQ(Rabrl("learn --quiet --map " + dir + "/map.yaml --demos " + dir +
+                      "/demos.csv --tau 2 --max-vectors 10 --out " + dir + "/m",
+                  &out),
+            0)
+      << out;
+  std::ifstream csv(dir + "/m/posterior.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "grass,asphalt,log_prior,log_likelihood,log_posterior,posterior");
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 7);  // 4^2 - 3^2 seen-block vectors; the whole space has 28
+  std::ifstream js(dir + "/m/model.json");
+  const std::string model((std::istreambuf_iterator<char>(js)), {});
+  EXPECT_NE(model.find("seen block, unseen features summed out"), std::string::npos);
+  EXPECT_NE(model.find("\"mud\""), std::string::npos);
+  // The seen block alone over the limit: refused in one line.
+  ExpectOneLineError("learn --map " + dir + "/map.yaml --demos " + dir +
+                         "/demos.csv --max-vectors 5 --out " + dir + "/n",
+                     "seen block alone has 7 vectors");
 }
 
 TEST(Cli, ReproduceWritesEveryOutput) {

@@ -20,6 +20,7 @@
 #include "rabrl/rationality.h"
 #include "rabrl/reward_space.h"
 #include "rabrl/robot_model.h"
+#include "rabrl/unseen_sum.h"
 
 namespace rabrl {
 
@@ -63,6 +64,11 @@ struct Posterior {
   std::vector<bool> seen;      // features with cells on the training map
   Gauge gauge = Gauge::kNone;  // of the space the vectors come from
   std::vector<double> values;  // W ascending
+  // Per feature: summed out of the table below (an unseen feature of a space over max_vectors,
+  // RewardSpace::SumUnseen): vectors then holds the seen block, its summed weights are
+  // placeholders (min W), and log_prior is the seen block's prior. Marginals, entropies, the
+  // selected, mean and MAP vectors are over every feature, exact either way.
+  std::vector<bool> summed;
   std::vector<std::vector<double>> vectors;
   // log_likelihood: tau-marginalised, beta applied; NaN for vectors no prior in use admits
   // (never solved). log_prior -inf there.
@@ -83,9 +89,11 @@ struct Posterior {
 
 // From per-vector log prior and log likelihood (already times beta): normalise, marginalise,
 // select. Pure arithmetic, exposed for tests and for other likelihoods. A vector of zero prior
-// may have a NaN likelihood (not computed).
+// may have a NaN likelihood (not computed). A space that sums unseen features out needs its
+// prior's UnseenSum (their marginals and the MAP vector come from it); others ignore it.
 Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> log_prior,
-                                std::vector<double> log_likelihood, double epsilon);
+                                std::vector<double> log_likelihood, double epsilon,
+                                const UnseenSum* unseen = nullptr);
 
 // The likelihood of every vector of a space, tau marginalised (rationality.h), for one or more
 // priors at once (they share it; the tau quadrature is refined until no marginal of any of
@@ -98,6 +106,8 @@ Posterior PosteriorFromLogTerms(const RewardSpace& space, std::vector<double> lo
 // marginal (and no tau median by 1e-3 relative) by more than `marginal_tolerance`. A class
 // whose concavity upper bound plus log prior is `prune_margin` nats below the best class's
 // lower bound under every prior is not refined (its mass is below e^-30 of the best's).
+// A space that sums unseen features out needs each prior's UnseenSum in `unseen` (one per
+// prior, in order): the refinement test covers the summed features' marginals too.
 struct LikelihoodTable {
   std::vector<double> log_likelihood;  // per vector; NaN where every prior is zero
   std::vector<long> class_of;          // per vector; -1 where every prior is zero
@@ -110,13 +120,17 @@ struct LikelihoodTable {
 LikelihoodTable ComputeLikelihoodTable(
     const RobotModel& model, const RewardSpace& space, const std::vector<Demonstration>& demos,
     const PosteriorOptions& options, const std::vector<std::vector<double>>& log_priors,
-    const std::function<void(std::size_t, std::size_t)>& progress = {});
+    const std::function<void(std::size_t, std::size_t)>& progress = {},
+    const std::vector<const UnseenSum*>& unseen = {});
 // The posterior of one prior from a table (tau's posterior included).
 Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>& log_prior,
-                             const LikelihoodTable& table, double epsilon);
+                             const LikelihoodTable& table, double epsilon,
+                             const UnseenSum* unseen = nullptr);
 
 // The reward space ComputePosterior uses: W over the map's features, with the options' gauge
-// (or the automatic one) and the map's seen features.
+// (or the automatic one) and the map's seen features; the whole space when it has at most
+// max_vectors vectors, else the seen block with the unseen features summed out (refused when
+// the seen block alone is over max_vectors).
 RewardSpace MakeRewardSpace(const FeatureMap& map, const PosteriorOptions& options);
 
 // The whole computation on a map and demonstrations; features are the model map's, in order.

@@ -18,7 +18,9 @@ enum class PriorKind { kUniform, kDirichlet, kFlat };
 const char* PriorKindToString(PriorKind k);
 bool StringToPriorKind(const std::string& text, PriorKind* k);
 
-// log P(w) for every vector of the space (-inf for probability zero), normalised over R.
+// log P(w) for every vector of the space (-inf for probability zero), normalised over R. For a
+// space that sums its unseen features out (RewardSpace::SumUnseen): the seen block's prior,
+// P_S(b) = sum over the unseen weights of P(b, x) (unseen_sum.h).
 // Throws Error for a dirichlet prior whose alpha is missing, of the wrong size, or not > 1, and
 // for a uniform prior over a space with D = 1 (every vector has all weights equal).
 std::vector<double> LogPrior(const RewardSpace& space, PriorKind kind,

@@ -8,6 +8,12 @@
 // largest *seen* weight (a feature with cells on the training map) is max W. Unseen features
 // range over all of W relative to the seen ones. kNone is the paper's W^D.
 //
+// Unseen features summed out (RewardSpace::SumUnseen): the features without cells on the training
+// map enter no likelihood, so a space may enumerate the seen block only and leave the unseen
+// features to exact sums over W^U (unseen_sum.h). Their digit is then 0 and their weight in
+// vector() the placeholder min W, which changes no training cost. MakeRewardSpace
+// (posterior.h) does so when the whole space is over max_vectors.
+//
 // Vectors are enumerated like digits: w_k = W[digit_k], the first feature the most significant
 // digit, W sorted ascending, skipping the vectors the gauge leaves out. So with kNone vector 0
 // is all-lowest and vector |R|-1 all-highest.
@@ -41,6 +47,15 @@ class RewardSpace {
   const std::vector<std::string>& features() const { return features_; }
   const std::vector<double>& values() const { return values_; }  // ascending
   const std::vector<bool>& seen() const { return seen_; }
+  // The same space with the unseen features summed out (not enumerated; see above): only the
+  // seen block counts against max_vectors, and its size is refused in one line naming it.
+  static RewardSpace SumUnseen(std::vector<std::string> features, std::vector<double> values,
+                               std::vector<bool> seen, Gauge gauge, double max_vectors = 1e6);
+  // Per feature: summed out of the enumeration (an unseen feature of a SumUnseen space).
+  const std::vector<bool>& summed() const { return summed_; }
+  bool sums_unseen() const;
+  // Vectors of the whole space (the enumerated ones times |W| per summed feature), as a double.
+  double full_size() const;
   Gauge gauge() const { return gauge_; }
   int num_seen() const;
   int dimension() const { return static_cast<int>(features_.size()); }
@@ -53,9 +68,14 @@ class RewardSpace {
 
  private:
   void Enumerate(double max_vectors);
+  struct SumUnseenTag {};
+  RewardSpace(SumUnseenTag, std::vector<std::string> features, std::vector<double> values,
+              std::vector<bool> seen, Gauge gauge, double max_vectors);
+  void CheckAndSortValues();
   std::vector<std::string> features_;
   std::vector<double> values_;
   std::vector<bool> seen_;
+  std::vector<bool> summed_;
   Gauge gauge_ = Gauge::kNone;
   long size_ = 0;
   std::vector<std::uint16_t> digits_;  // size x D

@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# `rabrl learn` with many declared terrain classes, few of them in the training area
+# (docs/benchmarks.md, "Many classes").
+#   bench/many_classes.sh [BUILD] [OUT]
+# One 256 x 256 label map (8 x 8-cell blocks of grass, asphalt, gravel and dirt, 20% single-cell
+# buildings, seeded) and 5 demonstrations (`rabrl plan` paths between seeded random free cells
+# under grass -1, asphalt 0.5, gravel -0.5, dirt -1.5), with the same image declared through a
+# RUGD-style legend of 5, 13 and 24 classes (building an obstacle; 4, 12 and 23 features, 4 of
+# them seen, the rest summed out exactly), under the uniform and the Dirichlet prior. Timed: the
+# whole `rabrl learn` process, 2 threads, best of 3.
+set -euo pipefail
+BUILD=${1:-build}
+OUT=${2:-out/bench-many-classes}
+mkdir -p "$OUT"
+/usr/bin/python3 - "$OUT" <<'EOF'
+import os, random, struct, sys, zlib
+out = sys.argv[1]
+n, bs = 256, 8
+rng = random.Random(7)
+# The 24 RUGD classes (id name R G B), in the dataset's order.
+rugd = [("dirt", 108, 64, 20), ("sand", 255, 229, 204), ("grass", 0, 102, 0),
+        ("tree", 0, 255, 0), ("pole", 0, 153, 153), ("water", 0, 128, 255),
+        ("sky", 0, 0, 255), ("vehicle", 255, 255, 0), ("container", 255, 0, 127),
+        ("asphalt", 64, 64, 64), ("gravel", 255, 128, 0), ("building", 255, 0, 0),
+        ("mulch", 153, 76, 0), ("rock-bed", 102, 102, 0), ("log", 102, 0, 0),
+        ("bicycle", 0, 255, 128), ("person", 204, 153, 255), ("fence", 102, 0, 204),
+        ("bush", 255, 153, 204), ("sign", 0, 102, 102), ("rock", 153, 204, 255),
+        ("bridge", 102, 255, 255), ("concrete", 101, 101, 11), ("picnic-table", 114, 85, 47)]
+col = {name: (r, g, b) for name, r, g, b in rugd}
+present = ["grass", "asphalt", "gravel", "dirt"]
+block = [[rng.randrange(4) for _ in range(n // bs + 1)] for _ in range(n // bs + 1)]
+labels = [["building" if rng.random() < 0.2 else present[block[r // bs][c // bs]] for c in range(n)]
+          for r in range(n)]
+raw = b''.join(b'\x00' + bytes(v for c in range(n) for v in col[labels[r][c]]) for r in range(n))
+def chunk(t, d):
+    return struct.pack('>I', len(d)) + t + d + struct.pack('>I', zlib.crc32(t + d) & 0xffffffff)
+png = b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', n, n, 8, 2, 0, 0, 0))
+png += chunk(b'IDAT', zlib.compress(raw, 6)) + chunk(b'IEND', b'')
+open(os.path.join(out, 'map.png'), 'wb').write(png)
+# Legends of 5, 13 and 24 classes: the present ones and building first, then RUGD's order.
+rest = [c for c in rugd if c[0] not in present + ["building"]]
+for total in (5, 13, 24):
+    classes = [c for c in rugd if c[0] in present + ["building"]] + rest[:total - 5]
+    with open(os.path.join(out, f'legend{total}.txt'), 'w') as f:
+        f.write("# id name R G B\n")
+        for i, (name, r, g, b) in enumerate(classes):
+            f.write(f"{i + 1} {name} {r} {g} {b}\n")
+    open(os.path.join(out, f'map{total}.yaml'), 'w').write(
+        f"image: map.png\nresolution: 1.0\norigin: [0.0, 0.0, 0.0]\nlegend: legend{total}.txt\n"
+        "obstacle_classes: [building]\n")
+    # Dirichlet alpha for every feature: the present ones as in the paper's spirit, 1.5 else.
+    feats = [c[0] for c in classes if c[0] != "building"]
+    a = {"grass": 2.0, "asphalt": 4.0, "gravel": 1.5, "dirt": 1.2}
+    open(os.path.join(out, f'alpha{total}.txt'), 'w').write(
+        ",".join(f"{f}={a.get(f, 1.5)}" for f in feats))
+free = lambda: next((c, r) for c, r in iter(lambda: (rng.randrange(n), rng.randrange(n)), None)
+                    if labels[r][c] != "building")
+with open(os.path.join(out, 'pairs.txt'), 'w') as f:
+    for k in range(5):
+        (c0, r0), (c1, r1) = free(), free()
+        f.write(f'{c0 + 0.5},{n - 1 - r0 + 0.5} {c1 + 0.5},{n - 1 - r1 + 0.5}\n')
+EOF
+echo "demo,x,y" > "$OUT/demos.csv"
+k=0
+while read -r start goal; do
+  "$BUILD/rabrl" --quiet plan --map "$OUT/map5.yaml" \
+    --weights grass=-1,asphalt=0.5,gravel=-0.5,dirt=-1.5 --start "$start" --goal "$goal" \
+    --out "$OUT/plan$k.csv" > /dev/null
+  tail -n +2 "$OUT/plan$k.csv" | awk -F, -v d="d$k" '{print d "," $5 "," $6}' >> "$OUT/demos.csv"
+  k=$((k + 1))
+done < "$OUT/pairs.txt"
+best_of_3() {
+  local best=999999 start end ms
+  for _ in 1 2 3; do
+    start=$(date +%s%N)
+    "$BUILD/rabrl" --quiet --threads 2 learn --demos "$OUT/demos.csv" --method rabrl "$@" > /dev/null
+    end=$(date +%s%N)
+    ms=$(((end - start) / 1000000))
+    [ "$ms" -lt "$best" ] && best=$ms
+  done
+  echo "$best"
+}
+echo "| declared classes | features (seen) | prior | rabrl learn (best of 3) | posterior table |"
+echo "|---|---|---|---|---|"
+for total in 5 13 24; do
+  for prior in uniform dirichlet; do
+    extra=()
+    [ "$prior" = dirichlet ] && extra=(--alpha "$(cat "$OUT/alpha$total.txt")")
+    ms=$(best_of_3 --map "$OUT/map$total.yaml" --prior "$prior" "${extra[@]}" \
+      --out "$OUT/model-$total-$prior")
+    table=$(grep -o '"posterior_table": *"[^"]*"' "$OUT/model-$total-$prior/model.json" | cut -d'"' -f4)
+    echo "| $total | $((total - 1)) (4) | $prior | $ms ms | $table |"
+  done
+done
