@@ -11,6 +11,7 @@ endif()
 option(RABRL_WERROR "Treat warnings as errors" OFF)
 option(RABRL_BUILD_TESTS "Build the tests" ON)
 option(RABRL_BUILD_BENCH "Build the benchmarks" ON)
+option(RABRL_BUILD_PYTHON "Build the Python package (needs pybind11-dev and python3-dev)" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # No implicit fused multiply-adds: the lane-batched solver is bit for bit equal to single solves
@@ -88,6 +89,20 @@ target_link_libraries(rabrl_cli PRIVATE rabrl_io CLI11::CLI11)
 
 if(RABRL_BUILD_TESTS)
   enable_testing()
+endif()
+if(RABRL_BUILD_PYTHON)
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.6 CONFIG QUIET)
+  if(Python3_Development.Module_FOUND AND pybind11_FOUND)
+    # The extension module links the static libraries into a shared object.
+    set_target_properties(rabrl rabrl_io PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    add_subdirectory(python)
+  else()
+    message(WARNING "python3-dev or pybind11-dev not found: the Python package is not built "
+                    "(scripts/install-deps.sh installs them; -DRABRL_BUILD_PYTHON=OFF silences this)")
+  endif()
+endif()
+if(RABRL_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(RABRL_BUILD_BENCH)

@@ -7,5 +7,6 @@ BUILD=${1:-build}
 /usr/bin/python3 bench/reference/compare.py "$BUILD" 128 256 512
 /usr/bin/python3 bench/reference/relaxation_maps.py "$BUILD"
 bench/learn_512.sh "$BUILD"
+/usr/bin/python3 bench/python_vs_cli.py "$BUILD"
 bench/many_classes.sh "$BUILD"
 "$BUILD/rabrl" reproduce --out out/bench-reproduce --quiet | sed -n '/## Timings/,$p'

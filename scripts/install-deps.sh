@@ -16,6 +16,8 @@ PACKAGES=(
   libbenchmark-dev
   python3-numpy          # reference solver (bench/reference) and figures
   python3-matplotlib     # figures of `rabrl reproduce`
+  python3-dev pybind11-dev  # the Python package (python/, docs/python.md)
+  python3-pytest         # its tests
 )
 
 missing=()

@@ -78,12 +78,15 @@ class FeatureMap {
     return contains(col, row) && !is_obstacle(index(col, row));
   }
   void set_obstacle(int cell, bool obstacle) { obstacle_[cell] = obstacle ? 1 : 0; }
+  // Per cell (linear index): 1 for an obstacle (the Python package's zero-copy views).
+  const std::vector<std::uint8_t>& obstacle_mask() const { return obstacle_; }
   int num_free_cells() const;
 
   // Label maps: one class per cell. For a layered map has_labels() is false.
   bool has_labels() const { return !labels_.empty(); }
   const std::vector<TerrainClass>& classes() const { return classes_; }
   int label(int cell) const { return labels_.empty() ? -1 : labels_[cell]; }
+  const std::vector<int>& labels() const { return labels_; }  // empty for a layered map
   // Changes a cell's class and keeps features and obstacle mask consistent.
   void set_label(int cell, int class_id);
   int class_index(std::string_view name) const;
