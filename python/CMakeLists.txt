@@ -26,7 +26,7 @@ if(RABRL_BUILD_TESTS)
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set_tests_properties(python.pytest PROPERTIES TIMEOUT 600 ENVIRONMENT
-    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;RABRL_BINARY=$<TARGET_FILE:rabrl_cli>;MPLBACKEND=Agg")
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;RABRL_BINARY=$<TARGET_FILE:rabrl_cli>;MPLBACKEND=Agg;PYTHONDONTWRITEBYTECODE=1")
   add_test(NAME python.install
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_test.sh ${CMAKE_BINARY_DIR}
                    ${Python3_EXECUTABLE})
