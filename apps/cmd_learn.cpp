@@ -103,18 +103,8 @@ void AddLearn(CLI::App& root) {
            // Select and order features: rebuild the layers in the requested order.
            std::vector<std::string> names;
            std::stringstream ss(features);
-           for (std::string f; std::getline(ss, f, ',');) {
-             if (full.feature_index(f) < 0)
-               throw Error("--features: the map has no feature '" + f + "'");
-             names.push_back(f);
-           }
-           map = FeatureMap(full.width(), full.height(), full.resolution(), full.origin(), names);
-           for (int i = 0; i < full.num_cells(); ++i) {
-             map.set_obstacle(i, full.is_obstacle(i));
-             for (std::size_t k = 0; k < names.size(); ++k)
-               map.set_feature(static_cast<int>(k), i,
-                               full.feature(full.feature_index(names[k]), i));
-           }
+           for (std::string f; std::getline(ss, f, ',');) names.push_back(f);
+           map = SelectFeatures(full, names);
          }
          const auto demos = io::ReadDemonstrations(demos_path, map);
          SolverOptions so;

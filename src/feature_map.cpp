@@ -106,4 +106,16 @@ std::vector<std::pair<std::string, long>> FeatureMap::class_cell_counts() const 
   return out;
 }
 
+FeatureMap SelectFeatures(const FeatureMap& full, const std::vector<std::string>& names) {
+  for (const auto& f : names)
+    if (full.feature_index(f) < 0) throw Error("--features: the map has no feature '" + f + "'");
+  FeatureMap map(full.width(), full.height(), full.resolution(), full.origin(), names);
+  for (int i = 0; i < full.num_cells(); ++i) {
+    map.set_obstacle(i, full.is_obstacle(i));
+    for (std::size_t k = 0; k < names.size(); ++k)
+      map.set_feature(static_cast<int>(k), i, full.feature(full.feature_index(names[k]), i));
+  }
+  return map;
+}
+
 }  // namespace rabrl

@@ -105,4 +105,8 @@ class FeatureMap {
   std::vector<int> labels_;
 };
 
+// The map with only the named features, in that order (a map of feature layers; obstacles kept):
+// `rabrl learn --features`. Throws Error naming a feature the map does not have.
+FeatureMap SelectFeatures(const FeatureMap& map, const std::vector<std::string>& names);
+
 }  // namespace rabrl

@@ -452,12 +452,15 @@ PYBIND11_MODULE(_rabrl, m) {
 
   m.def(
       "learn",
-      [](const FeatureMap& map, const std::vector<Demonstration>& demos, const std::string& method,
+      [](const FeatureMap& full, const std::vector<Demonstration>& demos, const std::string& method,
          const std::string& prior, py::object alpha, std::vector<double> values,
          const std::string& likelihood, double beta, double epsilon, const std::string& gauge,
          double tau_min, double tau_max, std::optional<double> tau, double max_vectors,
          double base_cost, int threads, py::object progress, py::object init, double l2,
-         int iterations) -> py::object {
+         int iterations, std::optional<std::vector<std::string>> features) -> py::object {
+        // features: select and order the map's features (`rabrl learn --features`).
+        const FeatureMap selected = features ? SelectFeatures(full, *features) : FeatureMap{};
+        const FeatureMap& map = features ? selected : full;
         SolverOptions so;
         so.base_cost = base_cost;
         RationalityOptions ro;
@@ -523,7 +526,7 @@ PYBIND11_MODULE(_rabrl, m) {
       py::arg("gauge") = "auto", py::arg("tau_min") = 1.0, py::arg("tau_max") = 64.0,
       py::arg("tau") = std::nullopt, py::arg("max_vectors") = 1e6, py::arg("base_cost") = 2.0,
       py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("init") = py::none(),
-      py::arg("l2") = 0.0, py::arg("iterations") = 200,
+      py::arg("l2") = 0.0, py::arg("iterations") = 200, py::arg("features") = std::nullopt,
       "`rabrl learn`: method 'rabrl' returns a Posterior, 'maxent' a MaxEntResult. Every option "
       "of the command line (docs/cli.md); alpha and init as {feature: value}. progress(done, "
       "total) is called from the computation (with the GIL) as solves finish.");

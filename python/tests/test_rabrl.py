@@ -131,6 +131,20 @@ def test_learn_gives_what_the_command_line_writes(tmp_path):
     assert abs(p.posterior.sum() - 1.0) < 1e-12
 
 
+def test_learn_on_selected_features_is_the_command_lines(tmp_path):
+    m = rabrl.read_map(SMALL_MAP)
+    demos = rabrl.read_demonstrations(SMALL_DEMOS, m)
+    p = rabrl.learn(m, demos, features=["asphalt", "grass"], tau=2.0)
+    assert p.features == ["asphalt", "grass"]
+    subprocess.run([RABRL, "--quiet", "learn", "--map", SMALL_MAP, "--demos", SMALL_DEMOS,
+                    "--features", "asphalt,grass", "--tau", "2", "--out", str(tmp_path / "m")],
+                   check=True)
+    model = json.load(open(tmp_path / "m" / "model.json"))
+    assert p.selected == model["weights"]
+    with pytest.raises(ValueError, match="no feature 'gravel'"):
+        rabrl.learn(m, demos, features=["gravel"])
+
+
 def test_views_share_memory_with_the_cxx_result():
     m = rabrl.read_map(SMALL_MAP)
     a, b = m.labels(), m.labels()
