@@ -65,6 +65,7 @@ add_library(rabrl_io
   src/io/costmap_io.cpp
   src/io/model_io.cpp
   src/io/text.cpp
+  src/io/output_files.cpp
 )
 target_include_directories(rabrl_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json PRIVATE yaml-cpp PkgConfig::STB)

@@ -26,7 +26,6 @@ void AddCostmap(CLI::App& root) {
          Costmap cm;
          if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm))
            throw Error("costmap needs --weights or --model");
-         io::MakeDirs(io::DirName(out));
          const auto files = io::WriteCostmap(cm, out);
          const auto [lo, hi] = cm.finite_range();
          std::printf("costmap: %s %s %s %s\n", files.yaml.c_str(), files.pgm.c_str(),

@@ -97,6 +97,9 @@ void AddLearn(CLI::App& root) {
   commands().push_back(
       {app, [] {
          const auto t0 = std::chrono::steady_clock::now();
+         // model.json and posterior.csv replace the previous ones together, or not at all; --out
+         // is created only then.
+         io::OutputBatch batch;
          FeatureMap full = io::ReadMap(map_path);
          FeatureMap map = full;
          if (!features.empty()) {
@@ -130,7 +133,6 @@ void AddLearn(CLI::App& root) {
                                        {"max", ro.tau_max}};
          const std::vector<bool> seen = FeaturesWithCells(map);
          j["seen"] = seen;
-         io::MakeDirs(out);
          if (method == "maxent") {
            MaxEntIrlOptions mo;
            mo.max_iterations = iterations;
@@ -226,12 +228,13 @@ void AddLearn(CLI::App& root) {
            j["sweeps"] = p.sweeps;
            j["timings"]["likelihood_s"] = p.seconds_likelihood;
            j["timings"]["posterior_s"] = p.seconds_total;
-           io::WriteTextAtomic(out + "/posterior.csv", PosteriorCsv(p));
+           io::WriteTextAtomic(out + "/posterior.csv", PosteriorCsv(p));  // staged (batch)
            std::printf("%s", p.FullReport().c_str());
          }
          j["timings"]["total_s"] =
              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
          io::WriteTextAtomic(out + "/model.json", j.dump(2) + "\n");
+         batch.Commit();
          Note("wrote " + out + "/model.json");
          return 0;
        }});

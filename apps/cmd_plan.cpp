@@ -40,7 +40,6 @@ void AddPlan(CLI::App& root) {
          const Cell s = ParseCell(map, start, "--start"), g = ParseCell(map, goal, "--goal");
          const PlanResult plan = PlanPath(cm, s, g);
          if (!out.empty()) {
-           io::MakeDirs(io::DirName(out));
            io::WritePaths(out, map, {Demonstration{name, plan.cells}});
          }
          // YAML: one figure per key, its unit in the key or a comment.

@@ -1,9 +1,12 @@
 // `rabrl reproduce`: the paper's Section IV on a generated village (docs/experiment.md).
+#include <stdlib.h>  // mkdtemp
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #include "cli_common.h"
@@ -248,25 +251,50 @@ void AddReproduce(CLI::App& root) {
          const ExperimentResult r =
              RunExperiment(o, [](const std::string& s) { Note("reproduce: " + s); });
          namespace fs = std::filesystem;
-         io::MakeDirs(out + "/world");
+         // Every output replaces the previous run's together, or not at all (OutputBatch).
+         io::OutputBatch batch;
          io::WriteMap(r.world.map, out + "/world/" + r.world.name);
          io::WriteMap(r.world.training, out + "/world/training");
          io::WriteMap(r.observed_training, out + "/world/training_observed");
          io::WritePaths(out + "/world/demos.csv", r.world.training, r.demos);
-         io::WriteTextAtomic(out + "/results.json", Results(r).dump(1) + "\n");
+         const std::string results = Results(r).dump(1) + "\n";
+         io::WriteTextAtomic(out + "/results.json", results);
          double figures_s = 0.0;
          if (!no_figures) {
+           // The figures script reads results.json and writes its PNGs in a private temporary
+           // folder (a name of safe characters for the shell); they join the batch from there.
            Note("reproduce: figures");
            const auto tf = std::chrono::steady_clock::now();
-           const std::string cmd = std::string(RABRL_PYTHON) + " " + RABRL_SOURCE_DIR +
-                                   "/scripts/figures.py '" + out + "'";
+           std::string tmpl = (fs::temp_directory_path() / "rabrl_figures_XXXXXX").string();
+           if (!::mkdtemp(tmpl.data())) throw Error("figures: cannot create a temporary folder");
+           struct Cleanup {
+             std::string dir;
+             ~Cleanup() {
+               std::error_code ec;
+               fs::remove_all(dir, ec);
+             }
+           } cleanup{tmpl};
+           {
+             // The script's inputs, written at once (not staged): it reads them before the
+             // batch commits.
+             io::DirectWrites direct;
+             io::WriteMap(r.world.map, tmpl + "/world/" + r.world.name);
+             io::WriteTextAtomic(tmpl + "/results.json", results);
+           }
+           const std::string cmd =
+               std::string(RABRL_PYTHON) + " " + RABRL_SOURCE_DIR + "/scripts/figures.py " + tmpl;
            if (std::system(cmd.c_str()) != 0) throw Error("figures: '" + cmd + "' failed");
+           for (const auto& e : fs::directory_iterator(tmpl))
+             if (e.path().extension() == ".png")
+               io::WriteTextAtomic(out + "/" + e.path().filename().string(),
+                                   io::ReadText(e.path().string()));
            figures_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
          }
          const double total =
              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
          const std::string report = Report(r, figures_s, total);
          io::WriteTextAtomic(out + "/report.md", report);
+         batch.Commit();
          std::printf("%s", report.c_str());
          Note("wrote " + out + "/report.md, results.json and figures");
          return 0;

@@ -2,6 +2,7 @@ find_package(GTest REQUIRED)
 set(RABRL_TESTS
   feature_map_test
   map_io_test
+  output_files_test
   demonstration_test
   costmap_test
   planner_test

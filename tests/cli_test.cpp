@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "rabrl/io.h"
@@ -189,6 +190,54 @@ TEST(Cli, ReproduceWritesEveryOutput) {
                   &info),
             0)
       << info;
+}
+
+// Outputs are replaced as a set or not at all: a command that fails while writing (here: the
+// file size limit, as a full disk would) leaves the previous run's files byte for byte, and a
+// command refused before writing creates no --out folder (docs/security.md).
+TEST(Cli, AFailedRunLeavesThePreviousOutputSet) {
+  const std::string dir = test::TempDir("cli_sets");
+  std::string out;
+  ASSERT_EQ(
+      Rabrl("costmap --map " + kMap + " --weights grass=0,mud=-1,asphalt=1 --out " + dir + "/c",
+            &out),
+      0)
+      << out;
+  ASSERT_EQ(
+      Rabrl("learn --quiet --map " + kMap + " --demos " + kDemos + " --tau 2 --out " + dir + "/m",
+            &out),
+      0)
+      << out;
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+  };
+  std::map<std::string, std::string> before;
+  for (const char* f : {"c.yaml", "c.pgm", "c.npy", "c.png", "m/model.json", "m/posterior.csv"})
+    before[f] = slurp(dir + "/" + f);
+  // 1 KiB (bash counts 1024-byte blocks): the first write of each command fails (SIGXFSZ
+  // ignored: EFBIG).
+  const std::string limit = "trap '' XFSZ; ulimit -f 1; ";
+  EXPECT_NE(test::Run("bash -c \"" + limit + kBin + " costmap --map " + kMap +
+                          " --weights grass=-2,mud=-2,asphalt=1 --out " + dir + "/c\"",
+                      &out),
+            0)
+      << out;
+  EXPECT_NE(test::Run("bash -c \"" + limit + kBin + " learn --quiet --map " + kMap + " --demos " +
+                          kDemos + " --tau 3 --out " + dir + "/m\"",
+                      &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("write failed"), std::string::npos) << out;
+  for (const auto& [f, bytes] : before) EXPECT_EQ(slurp(dir + "/" + f), bytes) << f;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+  // Refused before writing: no folder.
+  EXPECT_NE(Rabrl("learn --quiet --map " + kMap + " --demos " + dir + "/missing.csv --out " + dir +
+                      "/never",
+                  &out),
+            0);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/never"));
 }
 
 TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {

@@ -57,8 +57,41 @@ void WritePng(const std::string& path, const Image& image);
 // ---- small text helpers ----
 // Reads a whole file; throws Error naming it when it cannot be read.
 std::string ReadText(const std::string& path);
-// Writes via a temporary file and rename.
+// Writes a file whole or not at all (docs/security.md): to a temporary created exclusively with
+// a random name in the destination folder (missing folders are created), fsynced, then renamed
+// over the path. A path that is a character device or FIFO (/dev/null, /dev/stdout) is written
+// through instead, never replaced; a directory or other special file is refused. Inside an
+// OutputBatch the rename waits for its Commit.
 void WriteTextAtomic(const std::string& path, const std::string& contents);
+// The files one command writes, replaced together: while a batch is open on this thread, every
+// WriteTextAtomic only writes its temporary; Commit renames them all into place. A batch that
+// is destroyed uncommitted (an error before the end) removes its temporaries and the folders it
+// created, so the previous files stay as they were and no partial set or empty folder is left.
+// The writes (where a full disk fails) all come before the first rename. A batch opened inside
+// another joins it (the outermost commits).
+class OutputBatch {
+ public:
+  OutputBatch();
+  ~OutputBatch();
+  OutputBatch(const OutputBatch&) = delete;
+  OutputBatch& operator=(const OutputBatch&) = delete;
+  void Commit();
+
+ private:
+  bool owner_ = false, committed_ = false;
+};
+// While one lives, this thread's writes bypass an open OutputBatch and land at once (files a
+// helper must read before the batch commits, in a private temporary folder).
+class DirectWrites {
+ public:
+  DirectWrites();
+  ~DirectWrites();
+  DirectWrites(const DirectWrites&) = delete;
+  DirectWrites& operator=(const DirectWrites&) = delete;
+
+ private:
+  void* saved_;
+};
 // Parses "grass=-0.7,mud=-1.25,asphalt=1" into one weight per feature (every feature named once;
 // unknown names are errors).
 std::vector<double> ParseNamedValues(const std::string& spec, const std::vector<std::string>& names,

@@ -91,15 +91,13 @@ CostmapFiles WriteCostmap(const Costmap& cm, const std::string& prefix) {
     for (int k = 0; k < 3; ++k) img.pixels[3 * i + k] = c[k];
   }
   const std::string npy = NpyFloat32(cm.width, cm.height, cm.cost);
-  try {
-    WriteTextAtomic(files.pgm, pgm);
-    WriteTextAtomic(files.npy, npy);
-    WritePng(files.png, img);
-    WriteTextAtomic(files.yaml, y.str());
-  } catch (...) {
-    for (const auto* f : {&files.pgm, &files.npy, &files.png, &files.yaml}) std::remove(f->c_str());
-    throw;
-  }
+  // The four files together: a failure leaves the previous set as it was (OutputBatch).
+  OutputBatch batch;
+  WriteTextAtomic(files.pgm, pgm);
+  WriteTextAtomic(files.npy, npy);
+  WritePng(files.png, img);
+  WriteTextAtomic(files.yaml, y.str());
+  batch.Commit();
   return files;
 }
 

@@ -274,6 +274,7 @@ FeatureMap ReadMovingAiMap(const std::string& path) {
 }
 
 void WriteMap(const FeatureMap& map, const std::string& prefix) {
+  OutputBatch batch;  // the YAML and its images together
   const std::string base = fs::path(prefix).filename().string();
   std::ostringstream y;
   y.precision(17);
@@ -308,6 +309,7 @@ void WriteMap(const FeatureMap& map, const std::string& prefix) {
     WritePng(prefix + "_obstacles.png", img);
   }
   WriteTextAtomic(prefix + ".yaml", y.str());
+  batch.Commit();
 }
 
 }  // namespace rabrl::io

@@ -21,24 +21,6 @@ std::string ReadText(const std::string& path) {
   return ss.str();
 }
 
-void WriteTextAtomic(const std::string& path, const std::string& contents) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(path + ": cannot write file");
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw Error(path + ": write failed");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw Error(path + ": cannot rename temporary file into place");
-  }
-}
-
 double ParseNumber(const std::string& text, const std::string& where) {
   std::size_t a = text.find_first_not_of(" \t\r\n");
   std::size_t b = text.find_last_not_of(" \t\r\n");
