@@ -1,9 +1,39 @@
 // rabrl: learn risk-averse terrain costmaps from demonstrations (docs/cli.md).
+#include <cstdio>
 #include <iostream>
+#include <string>
 
 #include "cli_common.h"
 #include "process_memory.h"
 #include "rabrl/error.h"
+
+namespace {
+// Errors are one line of at most ~300 characters: control characters escaped (\n, \xNN), and a
+// long message (a 1 MB field quoted back) cut in the middle.
+std::string OneLine(const std::string& m) {
+  std::string out;
+  for (unsigned char c : m) {
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  constexpr std::size_t kMax = 300;
+  if (out.size() > kMax)
+    out = out.substr(0, kMax / 2 - 10) + " [...] " + out.substr(out.size() - kMax / 2 + 10);
+  return out;
+}
+
+int Fail(const std::string& message, int status = 1) {
+  std::cerr << "rabrl: error: " << OneLine(message) << "\n";
+  return status;
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace rabrl::cli;
@@ -13,9 +43,11 @@ int main(int argc, char** argv) {
   app.fallthrough();
   auto& g = globals();
   app.add_flag("-q,--quiet", g.quiet, "No progress bar or notes on stderr");
-  app.add_option("--threads", g.threads, "Worker threads (0 = all cores)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--seed", g.seed, "Seed of every random choice");
+  app.add_option("--threads", g.threads, "Worker threads (0 = all cores, at most 1024)")
+      ->check(CLI::Range(0, 1024));
+  // A seed is a whole number 0 .. 2^64 - 1, read as text: CLI11 would wrap "-1" silently.
+  static std::string seed_text;
+  app.add_option("--seed", seed_text, "Seed of every random choice (0 .. 2^64 - 1, default 1)");
   AddInfo(app);
   AddCostmap(app);
   AddPlan(app);
@@ -25,17 +57,36 @@ int main(int argc, char** argv) {
   AddReproduce(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // The same form and status as every other error (CLI11's own: two lines, status 104-109).
+    return Fail(std::string(e.what()) + " (rabrl <command> --help)");
+  }
+  if (!seed_text.empty()) {
+    std::size_t used = 0;
+    unsigned long long v = 0;
+    try {
+      if (seed_text.find_first_not_of("0123456789") == std::string::npos)
+        v = std::stoull(seed_text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != seed_text.size())
+      return Fail("--seed: '" + seed_text + "' is not a whole number from 0 to 2^64 - 1");
+    g.seed = v;
   }
   try {
     for (auto& c : commands())
       if (c.app->parsed()) return c.run();
   } catch (const rabrl::Error& e) {
-    std::cerr << "rabrl: error: " << e.what() << "\n";
-    return 1;
+    return Fail(e.what());
+  } catch (const std::bad_alloc&) {
+    return Fail("out of memory (docs/security.md lists the size limits)");
   } catch (const std::exception& e) {
-    std::cerr << "rabrl: internal error: " << e.what() << "\n";
+    std::cerr << "rabrl: internal error: " << OneLine(e.what()) << "\n";
     return 2;
   }
   return 0;

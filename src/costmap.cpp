@@ -44,8 +44,14 @@ Costmap MakeCostmap(const FeatureMap& map, const std::vector<double>& weights, d
   if (!std::isfinite(r_max)) throw Error("the map has no free cell");
   Costmap cm{map.width(), map.height(), map.resolution(), map.origin(), {}, base_cost, r_max};
   cm.cost.resize(map.num_cells());
-  for (int i = 0; i < map.num_cells(); ++i)
+  for (int i = 0; i < map.num_cells(); ++i) {
     cm.cost[i] = map.is_obstacle(i) ? Costmap::kLethal : r_max - r[i] + base_cost;
+    // A free cell's cost overflowing (weights near 1e308) would read as an obstacle.
+    if (!map.is_obstacle(i) && !std::isfinite(cm.cost[i]))
+      throw Error("the cost of free cell (col " + std::to_string(i % map.width()) + ", row " +
+                  std::to_string(i / map.width()) +
+                  ") is not a finite number: the weights' spread is too large");
+  }
   return cm;
 }
 

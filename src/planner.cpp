@@ -91,6 +91,9 @@ PlanResult AStarPlanner::Plan(Cell start, Cell goal) {
   for (int c = t; c != -1; c = parent_[c]) out.cells.push_back(c);
   std::reverse(out.cells.begin(), out.cells.end());
   out.cost = g_[t];
+  // Costs near the double's range add up to inf, and A* cannot rank such paths.
+  if (!std::isfinite(out.cost))
+    throw Error("the path's cost overflows a double: the costs are too large (lower the weights)");
   auto cell = [&](int i) { return Cell{i % cm_.width, i / cm_.width}; };
   for (std::size_t k = 1; k < out.cells.size(); ++k)
     out.length += StepLength(cell(out.cells[k - 1]), cell(out.cells[k]));

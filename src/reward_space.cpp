@@ -133,7 +133,8 @@ void RewardSpace::Enumerate(double max_vectors) {
       << " (--max-vectors): use fewer values in W, merge seen classes, or raise --max-vectors";
     throw Error(o.str());
   }
-  if (n > max_vectors) {
+  // Whatever max_vectors says, an index must fit (2^40 vectors would need terabytes anyway).
+  if (n > max_vectors || n > 1099511627776.0) {
     std::ostringstream o;
     o.setf(std::ios::fixed);
     o.precision(0);

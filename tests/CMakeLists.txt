@@ -3,6 +3,7 @@ set(RABRL_TESTS
   feature_map_test
   map_io_test
   output_files_test
+  input_limits_test
   demonstration_test
   costmap_test
   planner_test

@@ -240,6 +240,38 @@ TEST(Cli, AFailedRunLeavesThePreviousOutputSet) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/never"));
 }
 
+// The argument parser's errors have every other error's form and status; numbers out of range
+// are refused; a huge or binary field quoted back stays one short line (docs/security.md).
+TEST(Cli, ParserErrorsAndMessagesHaveOneForm) {
+  const std::string dir = test::TempDir("cli_forms");
+  std::string out;
+  for (const std::string& args :
+       std::vector<std::string>{"learn --bogus", "learn --map", "--threads 100000 info " + kMap,
+                                "--seed -1 info " + kMap, "--seed 1e23 info " + kMap}) {
+    EXPECT_EQ(Rabrl(args, &out), 1) << args << "\n" << out;
+    EXPECT_EQ(out.rfind("rabrl: error: ", 0), 0u) << out;
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  }
+  EXPECT_EQ(Rabrl("--seed 18446744073709551615 info " + kMap, &out), 0) << out;
+  // A 1 MB demonstration name with control characters in it.
+  {
+    std::ofstream d(dir + "/d.csv");
+    d << "demo,x,y\n" << std::string(1 << 20, 'n') << "\x01\x1b,500,500\n";
+  }
+  EXPECT_EQ(Rabrl("learn --map " + kMap + " --demos " + dir + "/d.csv --out " + dir + "/m", &out),
+            1);
+  EXPECT_LT(out.size(), 340u) << out.size();
+  EXPECT_EQ(out.find('\x1b'), std::string::npos);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1);
+  // Weights whose costs overflow are refused, not turned into obstacles.
+  ExpectOneLineError(
+      "costmap --map " + kMap + " --weights grass=1e308,mud=-1e308,asphalt=0 --out " + dir + "/c",
+      "not a finite number");
+  ExpectOneLineError(
+      "costmap --map " + kMap + " --weights grass=1e39,mud=0,asphalt=0 --out " + dir + "/c",
+      "outside float32");
+}
+
 TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {
   const std::string dir = test::TempDir("cli_err");
   ExpectOneLineError("info " + dir + "/nope.yaml", "cannot open");

@@ -2,6 +2,7 @@
 // File formats (the adapter layer over the core). Every reader throws rabrl::Error with one line
 // that names the file and the place; every writer writes to a temporary file and renames it, so
 // a failure leaves no partial output.
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -51,11 +52,19 @@ struct Image {
   int width = 0, height = 0, channels = 0;
   std::vector<unsigned char> pixels;  // row 0 = top
 };
-Image ReadImage(const std::string& path);  // PNG, PGM, ... (stb_image)
+// PNG or binary PGM (P5), recognised by signature, every PNG chunk's CRC checked, at most
+// kMaxImageSide pixels a side and kMaxImagePixels in all (checked before decoding).
+constexpr int kMaxImageSide = 32768;
+constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 28;
+Image ReadImage(const std::string& path);
 void WritePng(const std::string& path, const Image& image);
 
 // ---- small text helpers ----
-// Reads a whole file; throws Error naming it when it cannot be read.
+// Input files are regular files of at most this many bytes (1 GiB; docs/security.md).
+constexpr std::uint64_t kMaxInputBytes = std::uint64_t{1} << 30;
+// Reads a whole regular file of at most kMaxInputBytes; throws Error naming it otherwise.
+std::string ReadBytes(const std::string& path);
+// The same for text, without a leading UTF-8 byte order mark.
 std::string ReadText(const std::string& path);
 // Writes a file whole or not at all (docs/security.md): to a temporary created exclusively with
 // a random name in the destination folder (missing folders are created), fsynced, then renamed

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "rabrl/error.h"
@@ -42,6 +43,13 @@ std::string NpyFloat32(int width, int height, const std::vector<double>& values)
   const std::size_t off = out.size();
   out.resize(off + values.size() * 4);
   for (std::size_t i = 0; i < values.size(); ++i) {
+    // Free cells' costs must survive float32: 0 or inf there would read back as an obstacle.
+    if (std::isfinite(values[i]) &&
+        !(std::abs(values[i]) <= std::numeric_limits<float>::max() &&
+          (values[i] == 0.0 || std::abs(values[i]) >= std::numeric_limits<float>::min())))
+      throw Error("costmap: the cost " + std::to_string(values[i]) + " of cell (col " +
+                  std::to_string(i % width) + ", row " + std::to_string(i / width) +
+                  ") is outside float32's range (the .npy format); lower the weights' spread");
     const float f = static_cast<float>(values[i]);
     std::memcpy(&out[off + 4 * i], &f, 4);  // x86-64 is little-endian, as '<f4' says
   }
@@ -104,7 +112,7 @@ CostmapFiles WriteCostmap(const Costmap& cm, const std::string& prefix) {
 Costmap ReadCostmap(const std::string& path) {
   std::string npy_path = path;
   if (fs::path(path).extension() == ".yaml") npy_path = fs::path(path).replace_extension(".npy");
-  const std::string bytes = ReadText(npy_path);
+  const std::string bytes = ReadBytes(npy_path);
   if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0)
     throw Error(npy_path + ": not a .npy file");
   const std::size_t hlen =

@@ -208,25 +208,51 @@ FeatureMap ReadMap(const std::string& path) {
 }
 
 FeatureMap ReadMovingAiMap(const std::string& path) {
-  std::istringstream in(ReadText(path));
+  const std::string text = ReadText(path);
+  std::istringstream in(text);
   std::string line, key;
   int width = -1, height = -1, lineno = 0;
+  bool body = false;
   while (std::getline(in, line)) {
     ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     std::istringstream ls(line);
+    key.clear();
     ls >> key;
-    if (key == "map") break;
+    const std::string at = path + ":" + std::to_string(lineno);
+    if (key == "map") {
+      body = true;
+      break;
+    }
     if (key == "type") continue;
-    int v = -1;
-    ls >> v;
-    if (key == "height")
-      height = v;
-    else if (key == "width")
-      width = v;
-    else
-      throw Error(path + ":" + std::to_string(lineno) + ": unexpected header line '" + line + "'");
+    if (key != "height" && key != "width")
+      throw Error(at + ": unexpected header line '" + line.substr(0, 60) + "'");
+    // A whole positive integer and nothing after it ("64.5" and "64 x" are errors).
+    std::string value, rest;
+    ls >> value >> rest;
+    long v = 0;
+    std::size_t used = 0;
+    try {
+      v = std::stol(value, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (value.empty() || used != value.size() || !rest.empty() || v <= 0 || v > kMaxImageSide)
+      throw Error(at + ": " + key + " must be a whole number from 1 to " +
+                  std::to_string(kMaxImageSide) + ", got '" + line.substr(0, 60) + "'");
+    (key == "height" ? height : width) = static_cast<int>(v);
   }
   if (width <= 0 || height <= 0) throw Error(path + ": missing or invalid width/height header");
+  if (!body) throw Error(path + ": no 'map' line before the rows");
+  if (static_cast<std::int64_t>(width) * height > kMaxImagePixels)
+    throw Error(path + ": " + std::to_string(width) + " x " + std::to_string(height) +
+                " cells, over the limit of " + std::to_string(kMaxImagePixels));
+  // The rows must be there before anything is allocated for them.
+  const std::size_t left = text.size() - std::min<std::size_t>(text.size(), in.tellg());
+  if (left < static_cast<std::size_t>(width) * height)
+    throw Error(path + ": the header says " + std::to_string(width) + " x " +
+                std::to_string(height) + " cells but the file has only " + std::to_string(left) +
+                " bytes of rows");
   std::vector<TerrainClass> classes = {{"ground", {200, 200, 200}, false, -1},
                                        {"swamp", {90, 110, 60}, false, -1},
                                        {"water", {40, 90, 200}, false, -1},
@@ -268,6 +294,12 @@ FeatureMap ReadMovingAiMap(const std::string& path) {
       }
       labels[static_cast<std::size_t>(row) * width + col] = c;
     }
+  }
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.find_first_not_of(" \t\r") != std::string::npos)
+      throw Error(path + ":" + std::to_string(lineno) + ": a row past the header's height " +
+                  std::to_string(height));
   }
   return FeatureMap::FromLabels(width, height, 1.0, Origin{}, std::move(classes),
                                 std::move(labels));

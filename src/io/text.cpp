@@ -1,3 +1,4 @@
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -13,12 +14,29 @@
 
 namespace rabrl::io {
 
-std::string ReadText(const std::string& path) {
+std::string ReadBytes(const std::string& path) {
+  // Only regular files: a FIFO would block and a device (/dev/zero) never end. The size is
+  // checked before anything is read.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw Error(path + ": cannot open file");
+  if (!S_ISREG(st.st_mode)) throw Error(path + ": not a regular file");
+  if (static_cast<std::uint64_t>(st.st_size) > kMaxInputBytes)
+    throw Error(path + ": " + std::to_string(st.st_size) + " bytes, over the input limit of " +
+                std::to_string(kMaxInputBytes) + " (docs/security.md)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  std::string bytes(static_cast<std::size_t>(st.st_size), '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (in.gcount() != static_cast<std::streamsize>(bytes.size()))
+    throw Error(path + ": cannot read file");
+  return bytes;
+}
+
+std::string ReadText(const std::string& path) {
+  std::string text = ReadBytes(path);
+  // A UTF-8 byte order mark (spreadsheets write one) is not part of the first field.
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
+  return text;
 }
 
 double ParseNumber(const std::string& text, const std::string& where) {
