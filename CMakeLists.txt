@@ -66,9 +66,13 @@ add_library(rabrl_io
   src/io/model_io.cpp
   src/io/text.cpp
   src/io/output_files.cpp
+  src/io/stb_impl.cpp
 )
 target_include_directories(rabrl_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json PRIVATE yaml-cpp PkgConfig::STB)
+target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
+# stb's headers only: its implementation is compiled in src/io/stb_impl.cpp (not libstb.so).
+target_include_directories(rabrl_io PRIVATE ${STB_INCLUDE_DIRS})
+set_source_files_properties(src/io/stb_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
 
 add_executable(rabrl_cli
   apps/main.cpp
