@@ -1,6 +1,7 @@
 #include "rabrl/feature_map.h"
 
 #include <cmath>
+#include <unordered_set>
 
 #include "rabrl/error.h"
 
@@ -21,10 +22,10 @@ FeatureMap::FeatureMap(int width, int height, double resolution, Origin origin,
   if (origin.yaw != 0.0) throw Error("map origin yaw must be 0 (rotated maps are not supported)");
   layers_.assign(feature_names_.size(), std::vector<float>(num_cells(), 0.0f));
   obstacle_.assign(num_cells(), 0);
+  std::unordered_set<std::string> seen;
   for (std::size_t f = 0; f < feature_names_.size(); ++f) {
-    for (std::size_t g = 0; g < f; ++g)
-      if (feature_names_[f] == feature_names_[g])
-        throw Error("feature '" + feature_names_[f] + "' is declared twice");
+    if (!seen.insert(feature_names_[f]).second)
+      throw Error("feature '" + feature_names_[f] + "' is declared twice");
     classes_.push_back({feature_names_[f], {0, 0, 0}, false, static_cast<int>(f)});
   }
 }
@@ -32,9 +33,9 @@ FeatureMap::FeatureMap(int width, int height, double resolution, Origin origin,
 FeatureMap FeatureMap::FromLabels(int width, int height, double resolution, Origin origin,
                                   std::vector<TerrainClass> classes, std::vector<int> labels) {
   std::vector<std::string> features;
+  std::unordered_set<std::string> names;  // O(N), not O(N^2): legends may hold many classes
   for (auto& c : classes) {
-    for (auto& d : features)
-      if (d == c.name) throw Error("class '" + c.name + "' is declared twice");
+    if (!names.insert(c.name).second) throw Error("class '" + c.name + "' is declared twice");
     c.feature = c.obstacle ? -1 : static_cast<int>(features.size());
     if (!c.obstacle) features.push_back(c.name);
   }

@@ -331,9 +331,14 @@ class BatchEvaluator {
   void SolveGroup(const Task& task, Buffers* b);
   void RunTasks(const std::vector<Task>& tasks);
   std::vector<Task> GroupsOf(std::size_t gi, const std::vector<std::size_t>& order) const;
-  void Record(const std::exception& e) {
+  // The error of the first task (in task order) that failed: the same message whatever the
+  // threads' timing (the first to fail in time differed from run to run).
+  void Record(const std::exception& e, std::size_t task = 0) {
     std::lock_guard<std::mutex> lock(error_mutex_);
-    if (error_.empty()) error_ = e.what();
+    if (error_.empty() || task < error_task_) {
+      error_ = e.what();
+      error_task_ = task;
+    }
   }
 
   const RobotModel& model_;
@@ -356,6 +361,7 @@ class BatchEvaluator {
   std::atomic<long> done_{0}, sweeps_{0};
   BatchEvaluation out_;
   std::string error_;
+  std::size_t error_task_ = 0;
   std::mutex error_mutex_;
 };
 
@@ -471,14 +477,14 @@ void BatchEvaluator::RunTasks(const std::vector<Task>& tasks) {
         try {
           BuildOrder(tasks[t].goal);
         } catch (const std::exception& e) {
-          Record(e);
+          Record(e, t);
         }
         continue;
       }
       try {
         SolveGroup(tasks[t], &buffers);
       } catch (const std::exception& e) {
-        Record(e);
+        Record(e, t);
       }
       const long d = (done_ += static_cast<long>(tasks[t].vectors.size()));
       if (progress_ && omp_get_thread_num() == 0) progress_(d, units_);

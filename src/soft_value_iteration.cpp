@@ -300,10 +300,17 @@ std::vector<double> SoftValueSolver::RowCosts(const std::vector<double>& w, doub
 
 namespace {
 
+// %g, not std::to_string's fixed 6 decimals ("0.000000" for 1e-10).
+std::string FormatNumber(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", x);
+  return buf;
+}
+
 [[noreturn]] void ThrowDiverged(const MotionGraph& graph, const std::vector<double>& w, double b,
                                 const std::string& detail) {
   throw Error("soft value iteration diverged for w = " + FormatWeights(graph.feature_names, w) +
-              " with base cost " + std::to_string(b) + detail +
+              " with base cost " + FormatNumber(b) + detail +
               ": the partition function is infinite (raise --base-cost)");
 }
 
@@ -599,9 +606,11 @@ void LaneSolver<L>::Prepare(const std::vector<int>& batch, std::int32_t* j_out, 
         l = static_cast<int>(x % L);
         break;
       }
-    throw Error("soft value iteration: the cost-to-go of w = " +
-                FormatWeights(graph_.feature_names, *ws_[vector_of_lane(l)]) +
-                " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread");
+    throw Error(
+        "soft value iteration: the cost-to-go of w = " +
+        FormatWeights(graph_.feature_names, *ws_[vector_of_lane(l)]) +
+        " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread or the base "
+        "cost");
   }
 }
 

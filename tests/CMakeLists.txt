@@ -4,6 +4,7 @@ set(RABRL_TESTS
   map_io_test
   output_files_test
   input_limits_test
+  fuzz_readers_test
   demonstration_test
   costmap_test
   planner_test
@@ -29,6 +30,7 @@ foreach(t ${RABRL_TESTS})
       RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
       RABRL_BINARY="$<TARGET_FILE:rabrl_cli>"
       RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/.."
+      RABRL_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
       RABRL_PYTHON="${Python3_EXECUTABLE}")
     gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()

@@ -263,6 +263,9 @@ TEST(Cli, ParserErrorsAndMessagesHaveOneForm) {
   EXPECT_LT(out.size(), 340u) << out.size();
   EXPECT_EQ(out.find('\x1b'), std::string::npos);
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1);
+  // plan writes only paths that evaluate reads back.
+  ExpectOneLineError("plan --map " + kMap + " --start 1,1 --goal 1,1 --out " + dir + "/p.csv",
+                     "same cell");
   // Weights whose costs overflow are refused, not turned into obstacles.
   ExpectOneLineError(
       "costmap --map " + kMap + " --weights grass=1e308,mud=-1e308,asphalt=0 --out " + dir + "/c",

@@ -118,4 +118,29 @@ TEST(InputLimits, AByteOrderMarkDoesNotHideTheFirstColumn) {
   EXPECT_EQ(demos[1].name, "b");
 }
 
+TEST(InputLimits, AmbiguousYamlIsRefused) {
+  const std::string dir = test::TempDir("in_yaml");
+  io::WriteMap(test::CharMap({"g.", "m."}), dir + "/m");
+  std::ifstream in(dir + "/m.yaml");
+  const std::string yaml((std::istreambuf_iterator<char>(in)), {});
+  // A second resolution (yaml-cpp would keep the first, silently).
+  WriteFile(dir + "/dup.yaml", yaml + "resolution: 0.1\n");
+  EXPECT_NE(ErrorOf([&] { io::ReadMap(dir + "/dup.yaml"); }).find("key 'resolution' given twice"),
+            std::string::npos);
+  WriteFile(dir + "/both.yaml", yaml + "layers:\n  - {name: slope, image: m.png}\n");
+  EXPECT_NE(ErrorOf([&] { io::ReadMap(dir + "/both.yaml"); }).find("not several"),
+            std::string::npos);
+}
+
+TEST(InputLimits, ANpyCostmapMustBeTwoDimensional) {
+  const std::string dir = test::TempDir("in_npy");
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3, 4), }";
+  header.append(128 - 10 - header.size() - 1, ' ');  // magic + len + header = 128 bytes
+  header += '\n';
+  std::string npy = std::string("\x93NUMPY\x01\x00", 8) + static_cast<char>(header.size()) + '\0' +
+                    header + std::string(2 * 3 * 4 * 4, '\0');
+  WriteFile(dir + "/c.npy", npy);
+  EXPECT_NE(ErrorOf([&] { io::ReadCostmap(dir + "/c.npy"); }).find("2-D shape"), std::string::npos);
+}
+
 }  // namespace rabrl

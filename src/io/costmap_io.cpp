@@ -120,11 +120,16 @@ Costmap ReadCostmap(const std::string& path) {
   const std::string header = bytes.substr(10, hlen);
   if (header.find("'<f4'") == std::string::npos || header.find("False") == std::string::npos)
     throw Error(npy_path + ": expected a C-order float32 array");
-  int h = 0, w = 0;
+  int h = 0, w = 0, used = 0;
   const auto sp = header.find("'shape': (");
-  if (sp == std::string::npos || std::sscanf(header.c_str() + sp + 10, "%d, %d", &h, &w) != 2 ||
-      h <= 0 || w <= 0)
-    throw Error(npy_path + ": expected a 2-D shape");
+  // Exactly two dimensions: "(h, w)" with nothing after w but the closing parenthesis.
+  if (sp == std::string::npos ||
+      std::sscanf(header.c_str() + sp + 10, "%d, %d%n", &h, &w, &used) != 2 || h <= 0 || w <= 0 ||
+      header.compare(sp + 10 + used, 1, ")") != 0)
+    throw Error(npy_path + ": expected a 2-D shape (height, width)");
+  if (static_cast<std::int64_t>(w) * h > kMaxImagePixels)
+    throw Error(npy_path + ": " + std::to_string(w) + " x " + std::to_string(h) +
+                " cells, over the limit of " + std::to_string(kMaxImagePixels));
   if (bytes.size() != 10 + hlen + static_cast<std::size_t>(w) * h * 4)
     throw Error(npy_path + ": file size does not match its shape");
   Costmap cm;

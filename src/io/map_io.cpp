@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "rabrl/error.h"
@@ -147,6 +148,24 @@ std::vector<TerrainClass> ReadColorLegend(const std::string& path) {
   return classes;
 }
 
+namespace {
+// yaml-cpp keeps the first of two equal keys and says nothing: a second 'resolution' would be
+// ignored silently. Every mapping is walked once.
+void CheckNoDuplicateKeys(const std::string& path, const YAML::Node& node) {
+  if (node.IsMap()) {
+    std::set<std::string> keys;
+    for (const auto& kv : node) {
+      if (kv.first.IsScalar() && !keys.insert(kv.first.Scalar()).second)
+        throw Error(Where(path, kv.first) + ": key '" + kv.first.Scalar().substr(0, 60) +
+                    "' given twice");
+      CheckNoDuplicateKeys(path, kv.second);
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) CheckNoDuplicateKeys(path, item);
+  }
+}
+}  // namespace
+
 FeatureMap ReadMap(const std::string& path) {
   const auto ext = fs::path(path).extension().string();
   if (ext == ".map") return ReadMovingAiMap(path);
@@ -159,6 +178,13 @@ FeatureMap ReadMap(const std::string& path) {
     throw Error(path + ":" + std::to_string(e.mark.line + 1) + ": malformed YAML: " + e.msg);
   }
   if (!root.IsMap()) throw Error(path + ": expected a YAML mapping");
+  CheckNoDuplicateKeys(path, root);
+  {
+    int kinds = 0;
+    for (const char* k : {"classes", "legend", "layers"}) kinds += root[k] ? 1 : 0;
+    if (kinds > 1)
+      throw Error(path + ": give one of 'classes', 'legend' and 'layers', not several");
+  }
   const double res = Get<double>(path, root, "resolution");
   if (!(res > 0.0) || !std::isfinite(res))
     throw Error(Where(path, root["resolution"]) + ": resolution must be positive");

@@ -9,6 +9,10 @@ ModelWeights ReadModelWeights(const std::string& path) {
     j = nlohmann::json::parse(ReadText(path));
   } catch (const nlohmann::json::parse_error& e) {
     throw Error(path + ": malformed JSON (byte " + std::to_string(e.byte) + ")");
+  } catch (const nlohmann::json::out_of_range&) {
+    throw Error(path + ": a number out of a double's range (such as 1e309)");
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": malformed JSON (" + std::string(e.what()).substr(0, 120) + ")");
   }
   ModelWeights m;
   try {
