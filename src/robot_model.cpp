@@ -331,15 +331,15 @@ class BatchEvaluator {
   void SolveGroup(const Task& task, Buffers* b);
   void RunTasks(const std::vector<Task>& tasks);
   std::vector<Task> GroupsOf(std::size_t gi, const std::vector<std::size_t>& order) const;
-  // The error of the first task (in task order) that failed: the same message whatever the
-  // threads' timing (the first to fail in time differed from run to run).
-  void Record(const std::exception& e, std::size_t task = 0) {
+  // A failure, with the goal it came from; ThrowFirstError reports the first failing goal's.
+  void Record(const std::exception& e, std::size_t goal) {
     std::lock_guard<std::mutex> lock(error_mutex_);
-    if (error_.empty() || task < error_task_) {
+    if (error_.empty() || goal < error_goal_) {
       error_ = e.what();
-      error_task_ = task;
+      error_goal_ = goal;
     }
   }
+  [[noreturn]] void ThrowFirstError();
 
   const RobotModel& model_;
   const std::vector<std::vector<double>>& ws_;
@@ -361,7 +361,7 @@ class BatchEvaluator {
   std::atomic<long> done_{0}, sweeps_{0};
   BatchEvaluation out_;
   std::string error_;
-  std::size_t error_task_ = 0;
+  std::size_t error_goal_ = 0;
   std::mutex error_mutex_;
 };
 
@@ -404,10 +404,10 @@ void BatchEvaluator::BuildEarlyOrders() {
     try {
       BuildOrder(gi);
     } catch (const std::exception& e) {
-      Record(e);
+      Record(e, gi);
     }
   }
-  if (!error_.empty()) throw Error(error_);
+  if (!error_.empty()) ThrowFirstError();
 }
 
 // The cost field of w is fixed by the costs of the distinct feature rows (the solver's own
@@ -477,14 +477,14 @@ void BatchEvaluator::RunTasks(const std::vector<Task>& tasks) {
         try {
           BuildOrder(tasks[t].goal);
         } catch (const std::exception& e) {
-          Record(e, t);
+          Record(e, tasks[t].goal);
         }
         continue;
       }
       try {
         SolveGroup(tasks[t], &buffers);
       } catch (const std::exception& e) {
-        Record(e, t);
+        Record(e, tasks[t].goal);
       }
       const long d = (done_ += static_cast<long>(tasks[t].vectors.size()));
       if (progress_ && omp_get_thread_num() == 0) progress_(d, units_);
@@ -513,6 +513,25 @@ std::vector<BatchEvaluator::Task> BatchEvaluator::GroupsOf(
   return tasks;
 }
 
+// Which vector a failing group names depends on how the vectors were dealt into groups, and so
+// on the thread count. The first failing goal (the same whatever the threads) is solved again
+// as one group in enumeration order, on this thread: its first failure is the message, the same
+// for every thread count.
+void BatchEvaluator::ThrowFirstError() {
+  const std::size_t gi = error_goal_;
+  if (reps_.empty() || out_.log_likelihood.empty()) throw Error(error_);  // an order failed
+  std::vector<std::size_t> all(reps_.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+  try {
+    if (!orders_[gi]) BuildOrder(gi);
+    Buffers b;
+    SolveGroup(Task{gi, all}, &b);
+  } catch (const std::exception& e) {
+    throw Error(e.what());
+  }
+  throw Error(error_);
+}
+
 BatchEvaluation BatchEvaluator::Run() {
   GroupByGoal();
   BuildEarlyOrders();
@@ -537,7 +556,7 @@ BatchEvaluation BatchEvaluator::Run() {
       for (auto& t : GroupsOf(gi, order)) rest.push_back(std::move(t));
     RunTasks(rest);
   }
-  if (!error_.empty()) throw Error(error_);
+  if (!error_.empty()) ThrowFirstError();
   // Vectors that share a cost field share its results.
   for (std::size_t i = 0; i < ws_.size(); ++i)
     if (rep_of_[i] != i) {

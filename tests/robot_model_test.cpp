@@ -173,6 +173,29 @@ TEST(RobotModel, BatchedAndSingleSolvesAgree) {
     }
 }
 
+// Many vectors whose partition functions are infinite (base cost 0.3: 4 e^-b + 4 e^-sqrt2 b > 1
+// on open terrain): the error names the same vector whatever the thread count, and from run to
+// run (groups are dealt by thread count; the first failing goal is solved again in order).
+TEST(RobotModel, BatchErrorsNameTheSameVectorWhateverTheThreads) {
+  const FeatureMap m = test::CharMap(kRows);
+  SolverOptions so;
+  so.base_cost = 0.3;
+  const RobotModel model(m, so);
+  const std::vector<Demonstration> demos = {
+      Demo(m, {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {3, 1}, {4, 0}, {5, 0}}),
+      Demo(m, {{5, 4}, {4, 4}, {3, 4}, {2, 4}})};
+  std::vector<std::vector<double>> ws;
+  for (double g : {-1.0, -0.5, 0.0, 0.5, 1.0})
+    for (double a : {-1.0, -0.5, 0.5, 1.0}) ws.push_back({g, -1.0, a});
+  std::string first;
+  for (int threads : {1, 2, 3, 2, 1}) {
+    const std::string e = test::ErrorOf([&] { EvaluateBatch(model, ws, demos, false, threads); });
+    ASSERT_FALSE(e.empty()) << threads;
+    if (first.empty()) first = e;
+    EXPECT_EQ(e, first) << threads;
+  }
+}
+
 TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
   // Without expected counts a batch stops once V is accurate at the demonstrations' starts.
   // Its log-likelihoods must agree with full single solves to the solver's guarantee.
