@@ -131,6 +131,14 @@ py::array_t<double> SoftValueArray(const RobotModel& model, const SoftValues& sv
   return Owned(std::move(v), {map.height(), map.width()});
 }
 
+// A read-only view of one column of the posterior's table (the Posterior object is its base).
+auto TableColumn(std::vector<double> Posterior::*column) {
+  return [column](py::object self) {
+    const std::vector<double>& v = self.cast<const Posterior&>().*column;
+    return View(v.data(), {static_cast<py::ssize_t>(v.size())}, self);
+  };
+}
+
 py::dict TauDict(const TauPosterior& t) {
   py::dict d;
   d["marginalised"] = t.marginalised;
@@ -395,36 +403,14 @@ PYBIND11_MODULE(_rabrl, m) {
       .def_property_readonly(
           "vectors", [](const Posterior& p) { return Matrix(p.vectors, p.features.size()); },
           "(n, features): the table's vectors (summed features: placeholders)")
-      .def_property_readonly(
-          "log_prior",
-          [](py::object self) {
-            const auto& p = self.cast<const Posterior&>();
-            return View(p.log_prior.data(), {static_cast<py::ssize_t>(p.log_prior.size())}, self);
-          },
-          "per table row: a read-only view")
-      .def_property_readonly(
-          "log_likelihood",
-          [](py::object self) {
-            const auto& p = self.cast<const Posterior&>();
-            return View(p.log_likelihood.data(),
-                        {static_cast<py::ssize_t>(p.log_likelihood.size())}, self);
-          },
-          "per table row (NaN where the prior is zero): a read-only view")
-      .def_property_readonly(
-          "log_posterior",
-          [](py::object self) {
-            const auto& p = self.cast<const Posterior&>();
-            return View(p.log_posterior.data(), {static_cast<py::ssize_t>(p.log_posterior.size())},
-                        self);
-          },
-          "per table row: a read-only view")
-      .def_property_readonly(
-          "posterior",
-          [](py::object self) {
-            const auto& p = self.cast<const Posterior&>();
-            return View(p.posterior.data(), {static_cast<py::ssize_t>(p.posterior.size())}, self);
-          },
-          "per table row: a read-only view")
+      .def_property_readonly("log_prior", TableColumn(&Posterior::log_prior),
+                             "per table row: a read-only view")
+      .def_property_readonly("log_likelihood", TableColumn(&Posterior::log_likelihood),
+                             "per table row (NaN where the prior is zero): a read-only view")
+      .def_property_readonly("log_posterior", TableColumn(&Posterior::log_posterior),
+                             "per table row: a read-only view")
+      .def_property_readonly("posterior", TableColumn(&Posterior::posterior),
+                             "per table row: a read-only view")
       .def_readonly("distinct_vectors", &Posterior::distinct_vectors)
       .def_readonly("solves", &Posterior::solves)
       .def_readonly("sweeps", &Posterior::sweeps)
