@@ -55,10 +55,19 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
 }
 
 bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const std::string& model,
-                        double base, bool base_given, Costmap* out) {
+                        double base, bool base_given, Costmap* out, const std::string& uncertain) {
+  UncertainPolicy policy;
+  std::string err;
+  if (!ParseUncertainPolicy(uncertain, &policy, &err)) throw Error("--uncertain: " + err);
+  if (policy.kind != UncertainTerrain::kLowest && model.empty())
+    throw Error("--uncertain needs --model (the uncertain features are the model's)");
   if (!model.empty()) {
     const auto m = io::ReadModelWeights(model);
     *out = MakeCostmap(map, io::WeightsForMap(m, map, model), base_given ? base : m.base_cost);
+    std::vector<bool> flags(map.num_features(), false);
+    for (const auto& name : m.uncertain)
+      if (map.feature_index(name) >= 0) flags[map.feature_index(name)] = true;
+    ApplyUncertainPolicy(map, flags, policy, out);
     return true;
   }
   if (!weights.empty()) {

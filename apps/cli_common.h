@@ -45,8 +45,11 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
 
 // The costmap that --model (with the model's base cost unless --base-cost was given) or
 // --weights asks for; false when neither was given.
+// With --model, `uncertain` (--uncertain lowest|lethal|inflate:K) says what the model's uncertain
+// features become (costmap.h); it needs --model.
 bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const std::string& model,
-                        double base, bool base_given, Costmap* out);
+                        double base, bool base_given, Costmap* out,
+                        const std::string& uncertain = "lowest");
 
 void AddInfo(CLI::App& root);
 void AddCostmap(CLI::App& root);

@@ -9,10 +9,14 @@ namespace rabrl::cli {
 void AddCostmap(CLI::App& root) {
   auto* app =
       root.add_subcommand("costmap", "Write a ROS costmap (YAML+PGM), .npy and .png from weights");
-  static std::string map_path, weights, model, out;
+  static std::string map_path, weights, model, out, uncertain = "lowest";
   static double base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights, e.g. grass=-0.7,mud=-1.25,asphalt=1");
+  app->add_option("--uncertain", uncertain,
+                  "With --model: the uncertain terrain (H >= 1 - epsilon) at its lowest weight "
+                  "(lowest, the paper), as obstacles (lethal), or its costs times K (inflate:K)")
+      ->capture_default_str();
   app->add_option("--model", model, "model.json written by `rabrl learn`")->excludes(w);
   static CLI::Option* base_opt;
   base_opt =
@@ -24,7 +28,7 @@ void AddCostmap(CLI::App& root) {
       {app, [] {
          const FeatureMap map = io::ReadMap(map_path);
          Costmap cm;
-         if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm))
+         if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm, uncertain))
            throw Error("costmap needs --weights or --model");
          const auto files = io::WriteCostmap(cm, out);
          const auto [lo, hi] = cm.finite_range();

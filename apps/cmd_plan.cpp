@@ -10,7 +10,8 @@ namespace rabrl::cli {
 
 void AddPlan(CLI::App& root) {
   auto* app = root.add_subcommand("plan", "Plan an A* path on a costmap");
-  static std::string map_path, weights, costmap, model, start, goal, out, name = "plan";
+  static std::string map_path, weights, costmap, model, start, goal, out, name = "plan",
+                                                                          uncertain = "lowest";
   static double base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights name=value,...");
@@ -18,6 +19,10 @@ void AddPlan(CLI::App& root) {
       app->add_option("--costmap", costmap, "Costmap .npy or .yaml written by `rabrl costmap`")
           ->excludes(w);
   app->add_option("--model", model, "model.json from `rabrl learn`")->excludes(w)->excludes(c);
+  app->add_option("--uncertain", uncertain,
+                  "With --model: the uncertain terrain (H >= 1 - epsilon) at its lowest weight "
+                  "(lowest, the paper), as obstacles (lethal), or its costs times K (inflate:K)")
+      ->capture_default_str();
   static CLI::Option* base_opt;
   base_opt = app->add_option("--base-cost", base, "Base cost")->check(CLI::PositiveNumber);
   app->add_option("--start", start, "Start x,y in world metres")->required();
@@ -34,7 +39,8 @@ void AddPlan(CLI::App& root) {
              throw Error(costmap + ": costmap size differs from the map's");
            cm.resolution = map.resolution();
            cm.origin = map.origin();
-         } else if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm)) {
+         } else if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm,
+                                        uncertain)) {
            cm = UniformCostmap(map);
          }
          const Cell s = ParseCell(map, start, "--start"), g = ParseCell(map, goal, "--goal");

@@ -1,6 +1,7 @@
 #include "rabrl/costmap.h"
 
 #include <cmath>
+#include <cstdlib>
 
 #include "rabrl/error.h"
 
@@ -61,6 +62,46 @@ Costmap UniformCostmap(const FeatureMap& map) {
   for (int i = 0; i < map.num_cells(); ++i)
     cm.cost[i] = map.is_obstacle(i) ? Costmap::kLethal : 1.0;
   return cm;
+}
+
+bool ParseUncertainPolicy(const std::string& text, UncertainPolicy* policy, std::string* error) {
+  if (text == "lowest" || text == "lethal") {
+    *policy = {text == "lowest" ? UncertainTerrain::kLowest : UncertainTerrain::kLethal, 1.0};
+    return true;
+  }
+  if (text.rfind("inflate:", 0) == 0) {
+    char* end = nullptr;
+    const double k = std::strtod(text.c_str() + 8, &end);
+    if (end && *end == '\0' && end != text.c_str() + 8 && std::isfinite(k) && k >= 1.0) {
+      *policy = {UncertainTerrain::kInflate, k};
+      return true;
+    }
+  }
+  if (error) *error = "expected lowest, lethal or inflate:K with K >= 1, got '" + text + "'";
+  return false;
+}
+
+void ApplyUncertainPolicy(const FeatureMap& map, const std::vector<bool>& uncertain,
+                          const UncertainPolicy& policy, Costmap* cm) {
+  if (policy.kind == UncertainTerrain::kLowest) return;
+  if (static_cast<int>(uncertain.size()) != map.num_features())
+    throw Error("uncertain terrain: one flag per feature expected");
+  bool any_free = false;
+  for (int i = 0; i < map.num_cells(); ++i) {
+    if (map.is_obstacle(i)) continue;
+    bool hit = false;
+    for (int k = 0; k < map.num_features() && !hit; ++k)
+      hit = uncertain[k] && map.feature(k, i) > 0.5f;
+    if (hit) {
+      cm->cost[i] =
+          policy.kind == UncertainTerrain::kLethal ? Costmap::kLethal : cm->cost[i] * policy.factor;
+      if (!std::isfinite(cm->cost[i]) && policy.kind == UncertainTerrain::kInflate)
+        throw Error("uncertain terrain: inflate:" + std::to_string(policy.factor) +
+                    " makes a cost overflow");
+    }
+    any_free = any_free || cm->cost[i] != Costmap::kLethal;
+  }
+  if (!any_free) throw Error("uncertain terrain: lethal leaves no free cell");
 }
 
 }  // namespace rabrl

@@ -106,3 +106,47 @@ TEST(Costmap, ReadingABadNpyNamesTheFile) {
 }
 
 }  // namespace rabrl
+
+namespace rabrl {
+
+TEST(Costmap, UncertainTerrainPolicies) {
+  const FeatureMap m = test::CharMap({"gm.#", "mm.g"});
+  const Costmap base = MakeCostmap(m, {-1.0, -2.0, 1.0});
+  const std::vector<bool> mud = {false, true, false};
+  UncertainPolicy p;
+  std::string err;
+  ASSERT_TRUE(ParseUncertainPolicy("lowest", &p, &err));
+  Costmap c = base;
+  ApplyUncertainPolicy(m, mud, p, &c);
+  EXPECT_EQ(c.cost, base.cost);
+  ASSERT_TRUE(ParseUncertainPolicy("lethal", &p, &err));
+  c = base;
+  ApplyUncertainPolicy(m, mud, p, &c);
+  for (int i = 0; i < m.num_cells(); ++i) {
+    const bool is_mud = !m.is_obstacle(i) && m.feature(1, i) == 1.0f;
+    if (is_mud || m.is_obstacle(i)) {
+      EXPECT_TRUE(c.is_lethal(i)) << i;
+    } else {
+      EXPECT_EQ(c.cost[i], base.cost[i]) << i;
+    }
+  }
+  ASSERT_TRUE(ParseUncertainPolicy("inflate:3.5", &p, &err));
+  c = base;
+  ApplyUncertainPolicy(m, mud, p, &c);
+  for (int i = 0; i < m.num_cells(); ++i) {
+    if (!m.is_obstacle(i)) {
+      EXPECT_EQ(c.cost[i], m.feature(1, i) == 1.0f ? 3.5 * base.cost[i] : base.cost[i]) << i;
+    }
+  }
+  for (const char* bad : {"inflate:0.5", "inflate:", "inflate:2x", "lethally", ""})
+    EXPECT_FALSE(ParseUncertainPolicy(bad, &p, &err)) << bad;
+  // Every free cell uncertain and lethal: nothing left to plan on.
+  ASSERT_TRUE(ParseUncertainPolicy("lethal", &p, &err));
+  c = base;
+  EXPECT_NE(test::ErrorOf([&] {
+              ApplyUncertainPolicy(m, {true, true, true}, p, &c);
+            }).find("no free cell"),
+            std::string::npos);
+}
+
+}  // namespace rabrl

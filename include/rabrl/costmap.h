@@ -41,4 +41,21 @@ Costmap MakeCostmap(const FeatureMap& map, const std::vector<double>& weights,
 // Unit costs on every free cell: planning on it gives the geometric shortest path.
 Costmap UniformCostmap(const FeatureMap& map);
 
+// What a costmap does with the uncertain terrain of a RABRL model (the features at
+// H >= 1 - epsilon, which the paper's rule gives the lowest weight): kLowest leaves the costs as
+// the weights make them (the paper); kLethal makes their cells obstacles; kInflate multiplies
+// their cells' costs by `factor` (>= 1). A cell is the feature's when its value there is above
+// 0.5 (on a label map: its class). `--uncertain lowest|lethal|inflate:K`.
+enum class UncertainTerrain { kLowest, kLethal, kInflate };
+struct UncertainPolicy {
+  UncertainTerrain kind = UncertainTerrain::kLowest;
+  double factor = 1.0;
+};
+// Parses "lowest", "lethal" or "inflate:K"; false (and *error) otherwise.
+bool ParseUncertainPolicy(const std::string& text, UncertainPolicy* policy, std::string* error);
+// Applies the policy to the features in `uncertain` (one flag per map feature). Throws Error when
+// lethal leaves no free cell.
+void ApplyUncertainPolicy(const FeatureMap& map, const std::vector<bool>& uncertain,
+                          const UncertainPolicy& policy, Costmap* costmap);
+
 }  // namespace rabrl
