@@ -520,13 +520,28 @@ PYBIND11_MODULE(_rabrl, m) {
   // --- Costmaps, planning, the robot model ------------------------------------------------
   m.def(
       "costmap",
-      [](const FeatureMap& map, py::object weights, double base_cost) {
+      [](const FeatureMap& map, py::object weights, double base_cost,
+         const std::vector<std::string>& uncertain, const std::string& policy) {
         const auto w = WeightsOf(map, weights, "weights");
-        return CostArray(MakeCostmap(map, w, base_cost));
+        Costmap cm = MakeCostmap(map, w, base_cost);
+        UncertainPolicy p;
+        std::string err;
+        if (!ParseUncertainPolicy(policy, &p, &err)) throw Error("policy: " + err);
+        std::vector<bool> flags(map.num_features(), false);
+        for (const auto& name : uncertain) {
+          const int k = map.feature_index(name);
+          if (k < 0) throw Error("uncertain: the map has no feature '" + name + "'");
+          flags[k] = true;
+        }
+        ApplyUncertainPolicy(map, flags, p, &cm);
+        return CostArray(std::move(cm));
       },
       py::arg("map"), py::arg("weights"), py::arg("base_cost") = 2.0,
+      py::arg("uncertain") = std::vector<std::string>{}, py::arg("policy") = "lowest",
       "(height, width) float64 costs per cell length, r_max - w.phi + b, inf at obstacles "
-      "(owned: the C++ costmap's buffer, no copy).");
+      "(owned: the C++ costmap's buffer, no copy). `uncertain` names features (e.g. those of "
+      "a Posterior whose rule is 'lowest') and `policy` what they become: 'lowest' (as the "
+      "weights make them), 'lethal' (obstacles) or 'inflate:K' (costs times K).");
   m.def(
       "plan",
       [](const FeatureMap& map,

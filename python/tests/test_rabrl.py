@@ -235,6 +235,24 @@ def test_the_gil_is_released_during_learn():
     assert len(ticks) > 3  # the other thread ran while learn computed
 
 
+def test_uncertain_terrain_policy_matches_the_command_line(tmp_path):
+    m = rabrl.read_map(SMALL_MAP)
+    demos = rabrl.read_demonstrations(SMALL_DEMOS, m)
+    subprocess.run([RABRL, "--quiet", "learn", "--map", SMALL_MAP, "--demos", SMALL_DEMOS,
+                    "--out", str(tmp_path / "m")], check=True)
+    p = rabrl.learn(m, demos)
+    uncertain = [f for f, r in zip(p.features, p.rules) if r == "lowest"]
+    assert uncertain == ["mud"]
+    c = rabrl.costmap(m, p.selected, uncertain=uncertain, policy="lethal")
+    subprocess.run([RABRL, "costmap", "--map", SMALL_MAP, "--model", str(tmp_path / "m" / "model.json"),
+                    "--uncertain", "lethal", "--out", str(tmp_path / "c")], check=True,
+                   stdout=subprocess.DEVNULL)
+    cli = np.load(tmp_path / "c.npy")
+    np.testing.assert_array_equal(np.isinf(cli), np.isinf(c))
+    np.testing.assert_allclose(cli[np.isfinite(cli)], c[np.isfinite(c)], rtol=1e-7)
+    assert np.isinf(c[m.layer("mud") > 0.5]).all()
+
+
 def test_plan_and_costmap_agree_with_the_command_line():
     m = rabrl.read_map(SMALL_MAP)
     c = rabrl.costmap(m, {"grass": -0.7, "mud": -1.25, "asphalt": 1})
