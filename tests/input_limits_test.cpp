@@ -79,10 +79,15 @@ TEST(InputLimits, PngCrcErrorsAndTruncationAreRefused) {
 
 TEST(InputLimits, DeclaredImageSizesAreCheckedBeforeDecoding) {
   const std::string dir = test::TempDir("in_size");
-  // 16000 x 16000 RGB declared, a few bytes of data: refused on the header alone.
-  WriteFile(dir + "/big.png", kSig + Ihdr(40000, 40000) + Chunk("IDAT", "x") + Chunk("IEND", ""));
-  const std::string e = ErrorOf([&] { io::ReadImage(dir + "/big.png"); });
-  EXPECT_NE(e.find("40000 x 40000 pixels, over the limit"), std::string::npos) << e;
+  // Declared sizes over the limits, a few bytes of data: refused on the header alone (a 16000^2
+  // one took 6 GB before the first pixel was checked).
+  for (const auto& [w, h] : std::vector<std::pair<int, int>>{{40000, 1}, {16000, 16000}}) {
+    WriteFile(dir + "/big.png", kSig + Ihdr(w, h) + Chunk("IDAT", "x") + Chunk("IEND", ""));
+    const std::string e = ErrorOf([&] { io::ReadImage(dir + "/big.png"); });
+    EXPECT_NE(e.find(std::to_string(w) + " x " + std::to_string(h) + " pixels, over the limit"),
+              std::string::npos)
+        << e;
+  }
 }
 
 TEST(InputLimits, MovingAiHeadersAreStrictAndBackedByData) {

@@ -53,9 +53,11 @@ struct Image {
   std::vector<unsigned char> pixels;  // row 0 = top
 };
 // PNG or binary PGM (P5), recognised by signature, every PNG chunk's CRC checked, at most
-// kMaxImageSide pixels a side and kMaxImagePixels in all (checked before decoding).
+// kMaxImageSide pixels a side and kMaxImagePixels in all (checked before decoding). 2^26 cells
+// (8192^2) is already ~55 GB for `learn` at ~860 B per cell (docs/benchmarks.md); a 16000^2
+// PNG of 769 KB took 6 GB before the first pixel was checked.
 constexpr int kMaxImageSide = 32768;
-constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 28;
+constexpr std::int64_t kMaxImagePixels = std::int64_t{1} << 26;
 Image ReadImage(const std::string& path);
 void WritePng(const std::string& path, const Image& image);
 
