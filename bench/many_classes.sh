@@ -2,9 +2,11 @@
 # `rabrl learn` with many declared terrain classes, few of them in the training area
 # (docs/benchmarks.md, "Many classes").
 #   bench/many_classes.sh [BUILD] [OUT]
+# Environment: PRESENT (terrain classes in the image, 4 or up to 8; default 4), TOTALS (declared
+# legend sizes, default "5 13 24"), PRIORS (default "uniform dirichlet"), RUNS (default 3).
 # One 256 x 256 label map (8 x 8-cell blocks of grass, asphalt, gravel and dirt, 20% single-cell
 # buildings, seeded) and 5 demonstrations (`rabrl plan` paths between seeded random free cells
-# under grass -1, asphalt 0.5, gravel -0.5, dirt -1.5), with the same image declared through a
+# under grass -1, asphalt 0.5, gravel -0.5, dirt -1.5, ...), with the same image declared through a
 # RUGD-style legend of 5, 13 and 24 classes (building an obstacle; 4, 12 and 23 features, 4 of
 # them seen, the rest summed out exactly), under the uniform and the Dirichlet prior. Timed: the
 # whole `rabrl learn` process, 2 threads, best of 3.
@@ -12,7 +14,11 @@ set -euo pipefail
 BUILD=${1:-build}
 OUT=${2:-out/bench-many-classes}
 mkdir -p "$OUT"
-/usr/bin/python3 - "$OUT" <<'EOF'
+PRESENT=${PRESENT:-4}
+TOTALS=${TOTALS:-"5 13 24"}
+PRIORS=${PRIORS:-"uniform dirichlet"}
+RUNS=${RUNS:-3}
+/usr/bin/python3 - "$OUT" "$PRESENT" <<'EOF'
 import os, random, struct, sys, zlib
 out = sys.argv[1]
 n, bs = 256, 8
@@ -27,8 +33,9 @@ rugd = [("dirt", 108, 64, 20), ("sand", 255, 229, 204), ("grass", 0, 102, 0),
         ("bush", 255, 153, 204), ("sign", 0, 102, 102), ("rock", 153, 204, 255),
         ("bridge", 102, 255, 255), ("concrete", 101, 101, 11), ("picnic-table", 114, 85, 47)]
 col = {name: (r, g, b) for name, r, g, b in rugd}
-present = ["grass", "asphalt", "gravel", "dirt"]
-block = [[rng.randrange(4) for _ in range(n // bs + 1)] for _ in range(n // bs + 1)]
+present = ["grass", "asphalt", "gravel", "dirt", "sand", "mulch", "concrete", "rock-bed"]
+present = present[:int(sys.argv[2])]
+block = [[rng.randrange(len(present)) for _ in range(n // bs + 1)] for _ in range(n // bs + 1)]
 labels = [["building" if rng.random() < 0.2 else present[block[r // bs][c // bs]] for c in range(n)]
           for r in range(n)]
 raw = b''.join(b'\x00' + bytes(v for c in range(n) for v in col[labels[r][c]]) for r in range(n))
@@ -39,8 +46,8 @@ png += chunk(b'IDAT', zlib.compress(raw, 6)) + chunk(b'IEND', b'')
 open(os.path.join(out, 'map.png'), 'wb').write(png)
 # Legends of 5, 13 and 24 classes: the present ones and building first, then RUGD's order.
 rest = [c for c in rugd if c[0] not in present + ["building"]]
-for total in (5, 13, 24):
-    classes = [c for c in rugd if c[0] in present + ["building"]] + rest[:total - 5]
+for total in (len(present) + 1, 13, 24):
+    classes = [c for c in rugd if c[0] in present + ["building"]] + rest[:total - len(present) - 1]
     with open(os.path.join(out, f'legend{total}.txt'), 'w') as f:
         f.write("# id name R G B\n")
         for i, (name, r, g, b) in enumerate(classes):
@@ -53,6 +60,9 @@ for total in (5, 13, 24):
     a = {"grass": 2.0, "asphalt": 4.0, "gravel": 1.5, "dirt": 1.2}
     open(os.path.join(out, f'alpha{total}.txt'), 'w').write(
         ",".join(f"{f}={a.get(f, 1.5)}" for f in feats))
+demo_w = {"grass": -1, "asphalt": 0.5, "gravel": -0.5, "dirt": -1.5, "sand": -0.8, "mulch": -1.2,
+          "concrete": 0.2, "rock-bed": -1.8}
+open(os.path.join(out, 'weights.txt'), 'w').write(",".join(f"{p}={demo_w[p]}" for p in present))
 free = lambda: next((c, r) for c, r in iter(lambda: (rng.randrange(n), rng.randrange(n)), None)
                     if labels[r][c] != "building")
 with open(os.path.join(out, 'pairs.txt'), 'w') as f:
@@ -63,15 +73,15 @@ EOF
 echo "demo,x,y" > "$OUT/demos.csv"
 k=0
 while read -r start goal; do
-  "$BUILD/rabrl" --quiet plan --map "$OUT/map5.yaml" \
-    --weights grass=-1,asphalt=0.5,gravel=-0.5,dirt=-1.5 --start "$start" --goal "$goal" \
+  "$BUILD/rabrl" --quiet plan --map "$OUT/map$((PRESENT + 1)).yaml" \
+    --weights "$(cat "$OUT/weights.txt")" --start "$start" --goal "$goal" \
     --out "$OUT/plan$k.csv" > /dev/null
   tail -n +2 "$OUT/plan$k.csv" | awk -F, -v d="d$k" '{print d "," $5 "," $6}' >> "$OUT/demos.csv"
   k=$((k + 1))
 done < "$OUT/pairs.txt"
-best_of_3() {
+best_of_runs() {
   local best=999999 start end ms
-  for _ in 1 2 3; do
+  for _ in $(seq "$RUNS"); do
     start=$(date +%s%N)
     "$BUILD/rabrl" --quiet --threads 2 learn --demos "$OUT/demos.csv" --method rabrl "$@" > /dev/null
     end=$(date +%s%N)
@@ -80,15 +90,15 @@ best_of_3() {
   done
   echo "$best"
 }
-echo "| declared classes | features (seen) | prior | rabrl learn (best of 3) | posterior table |"
+echo "| declared classes | features (seen) | prior | rabrl learn (best of $RUNS) | posterior table |"
 echo "|---|---|---|---|---|"
-for total in 5 13 24; do
-  for prior in uniform dirichlet; do
+for total in $TOTALS; do
+  for prior in $PRIORS; do
     extra=()
     [ "$prior" = dirichlet ] && extra=(--alpha "$(cat "$OUT/alpha$total.txt")")
-    ms=$(best_of_3 --map "$OUT/map$total.yaml" --prior "$prior" "${extra[@]}" \
+    ms=$(best_of_runs --map "$OUT/map$total.yaml" --prior "$prior" "${extra[@]}" \
       --out "$OUT/model-$total-$prior")
     table=$(grep -o '"posterior_table": *"[^"]*"' "$OUT/model-$total-$prior/model.json" | cut -d'"' -f4)
-    echo "| $total | $((total - 1)) (4) | $prior | $ms ms | $table |"
+    echo "| $total | $((total - 1)) ($PRESENT) | $prior | $ms ms | $table |"
   done
 done
