@@ -50,6 +50,7 @@ add_library(rabrl
   src/rationality.cpp
   src/posterior.cpp
   src/risk.cpp
+  src/cost_distribution.cpp
   src/statistics.cpp
   src/village.cpp
   src/experiment.cpp

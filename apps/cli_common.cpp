@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "rabrl/cost_distribution.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 
@@ -55,7 +56,37 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
 }
 
 bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const std::string& model,
-                        double base, bool base_given, Costmap* out, const std::string& uncertain) {
+                        double base, bool base_given, Costmap* out, const std::string& uncertain,
+                        const std::string& risk) {
+  if (risk != "rabrl") {
+    RiskSpec spec;
+    std::string why;
+    if (!ParseRiskSpec(risk, &spec, &why)) throw Error("--risk: rabrl or " + why);
+    if (model.empty()) throw Error("--risk needs --model (and its posterior.csv)");
+    if (uncertain != "lowest") throw Error("--uncertain applies to --risk rabrl only");
+    const auto m = io::ReadModelWeights(model);
+    const std::string table_path = io::DirName(model) + "/posterior.csv";
+    const io::PosteriorTable t = io::ReadPosteriorTable(table_path);
+    // The table's columns in the map's feature order; a table with unseen classes summed out
+    // lacks their columns.
+    std::vector<int> column(map.num_features(), -1);
+    for (int f = 0; f < map.num_features(); ++f) {
+      for (std::size_t k = 0; k < t.features.size(); ++k)
+        if (t.features[k] == map.feature_names()[f]) column[f] = static_cast<int>(k);
+      if (column[f] < 0)
+        throw Error(table_path + ": no column for the map's feature '" + map.feature_names()[f] +
+                    "' (a table with unseen classes summed out: learn again with a larger "
+                    "--max-vectors for --risk)");
+    }
+    std::vector<std::vector<double>> vectors;
+    for (const auto& v : t.vectors) {
+      std::vector<double> w(map.num_features());
+      for (int f = 0; f < map.num_features(); ++f) w[f] = v[column[f]];
+      vectors.push_back(std::move(w));
+    }
+    *out = PosteriorRiskCostmap(map, vectors, t.posterior, spec, base_given ? base : m.base_cost);
+    return true;
+  }
   UncertainPolicy policy;
   std::string err;
   if (!ParseUncertainPolicy(uncertain, &policy, &err)) throw Error("--uncertain: " + err);

@@ -47,9 +47,12 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
 // --weights asks for; false when neither was given.
 // With --model, `uncertain` (--uncertain lowest|lethal|inflate:K) says what the model's uncertain
 // features become (costmap.h); it needs --model.
+// With --model, `risk` (--risk rabrl|mean|var:A|cvar:A|mean-std:K|worst) picks the costs: the
+// model's selected weights (rabrl, the paper) or a measure of each cell's cost distribution under
+// the posterior in posterior.csv next to model.json (cost_distribution.h).
 bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const std::string& model,
                         double base, bool base_given, Costmap* out,
-                        const std::string& uncertain = "lowest");
+                        const std::string& uncertain = "lowest", const std::string& risk = "rabrl");
 
 void AddInfo(CLI::App& root);
 void AddCostmap(CLI::App& root);

@@ -9,13 +9,18 @@ namespace rabrl::cli {
 void AddCostmap(CLI::App& root) {
   auto* app =
       root.add_subcommand("costmap", "Write a ROS costmap (YAML+PGM), .npy and .png from weights");
-  static std::string map_path, weights, model, out, uncertain = "lowest";
+  static std::string map_path, weights, model, out, uncertain = "lowest", risk = "rabrl";
   static double base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights, e.g. grass=-0.7,mud=-1.25,asphalt=1");
   app->add_option("--uncertain", uncertain,
                   "With --model: the uncertain terrain (H >= 1 - epsilon) at its lowest weight "
                   "(lowest, the paper), as obstacles (lethal), or its costs times K (inflate:K)")
+      ->capture_default_str();
+  app->add_option("--risk", risk,
+                  "With --model: the model's selected weights (rabrl, the paper) or each cell's "
+                  "cost under the posterior (posterior.csv) by mean, var:A, cvar:A, mean-std:K or "
+                  "worst")
       ->capture_default_str();
   app->add_option("--model", model, "model.json written by `rabrl learn`")->excludes(w);
   static CLI::Option* base_opt;
@@ -24,20 +29,20 @@ void AddCostmap(CLI::App& root) {
           ->check(CLI::PositiveNumber);
   app->add_option("--out", out, "Output prefix DIR/NAME (writes NAME.yaml/.pgm/.npy/.png)")
       ->required();
-  commands().push_back(
-      {app, [] {
-         const FeatureMap map = io::ReadMap(map_path);
-         Costmap cm;
-         if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm, uncertain))
-           throw Error("costmap needs --weights or --model");
-         const auto files = io::WriteCostmap(cm, out);
-         const auto [lo, hi] = cm.finite_range();
-         std::printf("costmap: %s %s %s %s\n", files.yaml.c_str(), files.pgm.c_str(),
-                     files.npy.c_str(), files.png.c_str());
-         std::printf("cost range: %.6g .. %.6g per cell length (base %.6g)\n", lo, hi,
-                     cm.base_cost);
-         return 0;
-       }});
+  commands().push_back({app, [] {
+                          const FeatureMap map = io::ReadMap(map_path);
+                          Costmap cm;
+                          if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0,
+                                                  &cm, uncertain, risk))
+                            throw Error("costmap needs --weights or --model");
+                          const auto files = io::WriteCostmap(cm, out);
+                          const auto [lo, hi] = cm.finite_range();
+                          std::printf("costmap: %s %s %s %s\n", files.yaml.c_str(),
+                                      files.pgm.c_str(), files.npy.c_str(), files.png.c_str());
+                          std::printf("cost range: %.6g .. %.6g per cell length (base %.6g)\n", lo,
+                                      hi, cm.base_cost);
+                          return 0;
+                        }});
 }
 
 }  // namespace rabrl::cli

@@ -10,8 +10,8 @@ namespace rabrl::cli {
 
 void AddPlan(CLI::App& root) {
   auto* app = root.add_subcommand("plan", "Plan an A* path on a costmap");
-  static std::string map_path, weights, costmap, model, start, goal, out, name = "plan",
-                                                                          uncertain = "lowest";
+  static std::string map_path, weights, costmap, model, start, goal, out,
+      name = "plan", uncertain = "lowest", risk = "rabrl";
   static double base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights name=value,...");
@@ -22,6 +22,11 @@ void AddPlan(CLI::App& root) {
   app->add_option("--uncertain", uncertain,
                   "With --model: the uncertain terrain (H >= 1 - epsilon) at its lowest weight "
                   "(lowest, the paper), as obstacles (lethal), or its costs times K (inflate:K)")
+      ->capture_default_str();
+  app->add_option("--risk", risk,
+                  "With --model: the model's selected weights (rabrl, the paper) or each cell's "
+                  "cost under the posterior (posterior.csv) by mean, var:A, cvar:A, mean-std:K or "
+                  "worst")
       ->capture_default_str();
   static CLI::Option* base_opt;
   base_opt = app->add_option("--base-cost", base, "Base cost")->check(CLI::PositiveNumber);
@@ -40,7 +45,7 @@ void AddPlan(CLI::App& root) {
            cm.resolution = map.resolution();
            cm.origin = map.origin();
          } else if (!CostmapFromOptions(map, weights, model, base, base_opt->count() > 0, &cm,
-                                        uncertain)) {
+                                        uncertain, risk)) {
            cm = UniformCostmap(map);
          }
          const Cell s = ParseCell(map, start, "--start"), g = ParseCell(map, goal, "--goal");

@@ -19,6 +19,7 @@ set(RABRL_TESTS
   rationality_test
   cli_test
   risk_test
+  cost_distribution_test
   experiment_test
 )
 foreach(t ${RABRL_TESTS})

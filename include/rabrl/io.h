@@ -129,5 +129,13 @@ ModelWeights ReadModelWeights(const std::string& path);
 // Weights of `model` reordered for `map`'s features; every map feature must be in the model.
 std::vector<double> WeightsForMap(const ModelWeights& model, const FeatureMap& map,
                                   const std::string& model_path);
+// posterior.csv as `rabrl learn` writes it: the weight columns (features), one vector per row,
+// and its posterior probability.
+struct PosteriorTable {
+  std::vector<std::string> features;
+  std::vector<std::vector<double>> vectors;
+  std::vector<double> posterior;
+};
+PosteriorTable ReadPosteriorTable(const std::string& path);
 
 }  // namespace rabrl::io

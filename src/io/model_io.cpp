@@ -1,3 +1,6 @@
+#include <algorithm>
+#include <sstream>
+
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 
@@ -46,6 +49,43 @@ std::vector<double> WeightsForMap(const ModelWeights& model, const FeatureMap& m
     w[f] = model.weights[k];
   }
   return w;
+}
+
+PosteriorTable ReadPosteriorTable(const std::string& path) {
+  std::istringstream in(ReadText(path));
+  std::string line;
+  if (!std::getline(in, line)) throw Error(path + ": empty file");
+  auto split = [](const std::string& l) {
+    std::vector<std::string> out;
+    std::stringstream ss(l);
+    for (std::string f; std::getline(ss, f, ',');) out.push_back(f);
+    if (!l.empty() && l.back() == ',') out.emplace_back();
+    return out;
+  };
+  const auto header = split(line);
+  const std::vector<std::string> tail = {"log_prior", "log_likelihood", "log_posterior",
+                                         "posterior"};
+  if (header.size() < 5 || !std::equal(tail.begin(), tail.end(), header.end() - 4))
+    throw Error(path + ":1: expected the weight columns then " +
+                "log_prior,log_likelihood,log_posterior,posterior");
+  PosteriorTable t;
+  t.features.assign(header.begin(), header.end() - 4);
+  const std::size_t D = t.features.size();
+  for (int lineno = 2; std::getline(in, line); ++lineno) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const auto f = split(line);
+    const std::string at = path + ":" + std::to_string(lineno);
+    if (f.size() != D + 4) throw Error(at + ": expected " + std::to_string(D + 4) + " fields");
+    std::vector<double> w(D);
+    for (std::size_t k = 0; k < D; ++k) w[k] = ParseNumber(f[k], at);
+    const double p = ParseNumber(f[D + 3], at);
+    if (p < 0.0 || p > 1.0) throw Error(at + ": posterior " + f[D + 3] + " is not in [0, 1]");
+    t.vectors.push_back(std::move(w));
+    t.posterior.push_back(p);
+  }
+  if (t.vectors.empty()) throw Error(path + ": no vectors");
+  return t;
 }
 
 }  // namespace rabrl::io

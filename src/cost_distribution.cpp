@@ -1,0 +1,136 @@
+#include "rabrl/cost_distribution.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <map>
+#include <numeric>
+
+#include "rabrl/error.h"
+
+namespace rabrl {
+
+bool ParseRiskSpec(const std::string& text, RiskSpec* spec, std::string* error) {
+  auto level = [&](const std::string& prefix, RiskMeasure m, bool unit) {
+    if (text.rfind(prefix, 0) != 0) return false;
+    const std::string v = text.substr(prefix.size());
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || !std::isfinite(x) || (unit && !(x >= 0.0 && x < 1.0)) ||
+        (!unit && x < 0.0))
+      return false;
+    *spec = {m, x};
+    return true;
+  };
+  if (text == "mean") {
+    *spec = {RiskMeasure::kMean, 0.0};
+    return true;
+  }
+  if (text == "worst") {
+    *spec = {RiskMeasure::kWorst, 0.0};
+    return true;
+  }
+  if (level("cvar:", RiskMeasure::kCVaR, true) || level("var:", RiskMeasure::kVaR, true) ||
+      level("mean-std:", RiskMeasure::kMeanStd, false))
+    return true;
+  if (error)
+    *error = "expected mean, var:A, cvar:A (A in [0, 1)), mean-std:K (K >= 0) or worst, got '" +
+             text + "'";
+  return false;
+}
+
+double ApplyRisk(const RiskSpec& spec, std::vector<double> costs, std::vector<double> p) {
+  // Sorted by cost, zero-probability entries dropped.
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < costs.size(); ++i)
+    if (p[i] > 0.0) order.push_back(i);
+  if (order.empty()) throw Error("risk: no cost with a non-zero probability");
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return costs[a] != costs[b] ? costs[a] < costs[b] : a < b;
+  });
+  double mean = 0.0, total = 0.0;
+  for (std::size_t i : order) {
+    mean += p[i] * costs[i];
+    total += p[i];
+  }
+  mean /= total;
+  switch (spec.measure) {
+    case RiskMeasure::kMean:
+      return mean;
+    case RiskMeasure::kWorst:
+      return costs[order.back()];
+    case RiskMeasure::kMeanStd: {
+      double var = 0.0;
+      for (std::size_t i : order) var += p[i] / total * (costs[i] - mean) * (costs[i] - mean);
+      return mean + spec.level * std::sqrt(var);
+    }
+    case RiskMeasure::kVaR: {
+      double cdf = 0.0;
+      for (std::size_t i : order) {
+        cdf += p[i] / total;
+        if (cdf >= spec.level - 1e-15) return costs[i];
+      }
+      return costs[order.back()];
+    }
+    case RiskMeasure::kCVaR: {
+      // (1 / (1 - a)) times the mass-weighted costs above the a-quantile: each atom contributes
+      // the part of its mass that lies in (a, 1].
+      const double a = spec.level;
+      double cdf = 0.0, tail = 0.0;
+      for (std::size_t i : order) {
+        const double q = p[i] / total;
+        const double above = std::min(q, std::max(0.0, cdf + q - a));
+        tail += above * costs[i];
+        cdf += q;
+      }
+      return tail / (1.0 - a);
+    }
+  }
+  return mean;
+}
+
+Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vector<double>>& vectors,
+                             const std::vector<double>& posterior, const RiskSpec& spec,
+                             double base_cost) {
+  if (vectors.size() != posterior.size() || vectors.empty())
+    throw Error("risk costmap: one posterior probability per vector expected");
+  const double sum = std::accumulate(posterior.begin(), posterior.end(), 0.0);
+  if (!(std::abs(sum - 1.0) <= 1e-9))
+    throw Error("risk costmap: the posterior sums to " + std::to_string(sum) + ", not 1");
+  const int D = map.num_features();
+  // Per vector: r_max over the map's free cells (a maximum over its distinct feature rows).
+  std::map<std::vector<float>, std::vector<int>> rows;  // feature row -> its free cells
+  std::vector<float> row(D);
+  for (int i = 0; i < map.num_cells(); ++i) {
+    if (map.is_obstacle(i)) continue;
+    for (int k = 0; k < D; ++k) row[k] = map.feature(k, i);
+    rows[row].push_back(i);
+  }
+  if (rows.empty()) throw Error("the map has no free cell");
+  std::vector<double> r_max(vectors.size(), -INFINITY);
+  for (std::size_t v = 0; v < vectors.size(); ++v) {
+    if (static_cast<int>(vectors[v].size()) != D)
+      throw Error("risk costmap: a vector has " + std::to_string(vectors[v].size()) +
+                  " weights for " + std::to_string(D) + " features");
+    for (const auto& [r, cells] : rows) {
+      double x = 0.0;
+      for (int k = 0; k < D; ++k) x += vectors[v][k] * r[k];
+      r_max[v] = std::max(r_max[v], x);
+    }
+  }
+  Costmap cm{map.width(), map.height(), map.resolution(), map.origin(), {}, base_cost, 0.0};
+  cm.cost.assign(map.num_cells(), Costmap::kLethal);
+  std::vector<double> costs(vectors.size());
+  for (const auto& [r, cells] : rows) {
+    for (std::size_t v = 0; v < vectors.size(); ++v) {
+      double x = 0.0;
+      for (int k = 0; k < D; ++k) x += vectors[v][k] * r[k];
+      costs[v] = r_max[v] - x + base_cost;
+    }
+    const double c = ApplyRisk(spec, costs, posterior);
+    for (int i : cells) cm.cost[i] = c;
+  }
+  return cm;
+}
+
+}  // namespace rabrl

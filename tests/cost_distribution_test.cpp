@@ -1,0 +1,110 @@
+// Costmaps from the whole posterior (cost_distribution.h): the risk measures by hand on a small
+// distribution, and a cell of `rabrl costmap --risk` against a direct computation from the
+// posterior.csv that `rabrl learn` wrote.
+#include "rabrl/cost_distribution.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "rabrl/io.h"
+#include "test_util.h"
+
+namespace rabrl {
+
+TEST(CostDistribution, MeasuresByHand) {
+  // Costs 1..4 with probabilities 0.1..0.4, and a cost of 100 with probability 0 (ignored).
+  const std::vector<double> c = {3, 1, 100, 4, 2}, p = {0.3, 0.1, 0.0, 0.4, 0.2};
+  auto risk = [&](const std::string& s) {
+    RiskSpec spec;
+    std::string e;
+    EXPECT_TRUE(ParseRiskSpec(s, &spec, &e)) << s;
+    return ApplyRisk(spec, c, p);
+  };
+  EXPECT_NEAR(risk("mean"), 3.0, 1e-12);
+  EXPECT_NEAR(risk("var:0.5"), 3.0, 1e-12);  // cdf 0.1, 0.3, 0.6: the 0.5-quantile is 3
+  EXPECT_NEAR(risk("var:0.95"), 4.0, 1e-12);
+  EXPECT_NEAR(risk("cvar:0.5"), (0.1 * 3 + 0.4 * 4) / 0.5, 1e-12);  // the worst half
+  EXPECT_NEAR(risk("cvar:0.9"), 4.0, 1e-12);
+  EXPECT_NEAR(risk("cvar:0"), 3.0, 1e-12);            // the whole distribution: the mean
+  EXPECT_NEAR(risk("mean-std:1"), 3.0 + 1.0, 1e-12);  // variance 0.4 + 0.2 + 0 + 0.4 = 1
+  EXPECT_NEAR(risk("worst"), 4.0, 1e-12);
+  RiskSpec spec;
+  std::string e;
+  for (const char* bad : {"cvar:1", "var:-0.1", "mean-std:-1", "cvar", "median", "cvar:0.9x"})
+    EXPECT_FALSE(ParseRiskSpec(bad, &spec, &e)) << bad;
+}
+
+TEST(CostDistribution, CostmapCellFromPosteriorCsv) {
+  const std::string dir = test::TempDir("risk_cli");
+  const std::string map = std::string(RABRL_SOURCE_DIR) + "/examples/small/map.yaml";
+  const std::string demos = std::string(RABRL_SOURCE_DIR) + "/examples/small/demos.csv";
+  ASSERT_EQ(test::Run(std::string(RABRL_BINARY) + " --quiet learn --map " + map + " --demos " +
+                      demos + " --out " + dir + "/m"),
+            0);
+  // The table, read here independently: weights (grass, mud, asphalt) and posterior.
+  std::ifstream csv(dir + "/m/posterior.csv");
+  std::string line;
+  std::getline(csv, line);
+  ASSERT_EQ(line.rfind("grass,mud,asphalt,", 0), 0u);
+  std::vector<std::array<double, 3>> w;
+  std::vector<double> post;
+  while (std::getline(csv, line)) {
+    std::stringstream ss(line);
+    std::string f[7];
+    for (auto& x : f) std::getline(ss, x, ',');
+    w.push_back({std::stod(f[0]), std::stod(f[1]), std::stod(f[2])});
+    post.push_back(std::stod(f[6]));
+  }
+  const FeatureMap m = io::ReadMap(map);  // every class is present: r_max = max of the weights
+  for (const char* spec : {"cvar:0.9", "var:0.95", "mean-std:1", "mean", "worst"}) {
+    ASSERT_EQ(test::Run(std::string(RABRL_BINARY) + " costmap --map " + map + " --model " + dir +
+                        "/m/model.json --risk " + spec + " --out " + dir + "/c"),
+              0)
+        << spec;
+    const Costmap cm = io::ReadCostmap(dir + "/c.npy");
+    for (int k = 0; k < 3; ++k) {
+      // Costs of class k per vector: max_j w_j - w_k + b, sorted with their probabilities.
+      std::vector<std::pair<double, double>> d;
+      for (std::size_t i = 0; i < w.size(); ++i)
+        if (post[i] > 0.0)
+          d.push_back({std::max({w[i][0], w[i][1], w[i][2]}) - w[i][k] + 2.0, post[i]});
+      std::sort(d.begin(), d.end());
+      double mean = 0.0, sq = 0.0, total = 0.0;
+      for (auto [c, p] : d) mean += c * p, sq += c * c * p, total += p;
+      mean /= total;
+      double want = mean;
+      const std::string s = spec;
+      if (s == "worst") want = d.back().first;
+      if (s == "mean-std:1") want = mean + std::sqrt(std::max(0.0, sq / total - mean * mean));
+      if (s == "var:0.95" || s == "cvar:0.9") {
+        const double a = s == "var:0.95" ? 0.95 : 0.9;
+        double cdf = 0.0, tail = 0.0;
+        bool found = false;
+        for (auto [c, p] : d) {
+          const double q = p / total;
+          if (!found && cdf + q >= a - 1e-15) {
+            if (s == "var:0.95") want = c;
+            found = true;
+          }
+          tail += c * std::min(q, std::max(0.0, cdf + q - a));
+          cdf += q;
+        }
+        if (s == "cvar:0.9") want = tail / (1.0 - a);
+      }
+      // A cell of class k (the .npy holds float32).
+      int cell = -1;
+      for (int i = 0; i < m.num_cells() && cell < 0; ++i)
+        if (!m.is_obstacle(i) && m.feature(k, i) == 1.0f) cell = i;
+      ASSERT_GE(cell, 0);
+      EXPECT_NEAR(cm.cost[cell], want, 1e-6 * want) << spec << " class " << k;
+    }
+  }
+}
+
+}  // namespace rabrl
