@@ -21,6 +21,7 @@ from ._rabrl import (  # noqa: F401
     read_demonstrations,
     read_map,
     reproduce,
+    risk_costmap,
     soft_values,
 )
 
@@ -28,5 +29,6 @@ __version__ = "0.1.0"
 __all__ = [
     "Demonstration", "FeatureMap", "MaxEntResult", "Posterior", "costmap", "demonstration",
     "demonstration_cells", "expected_visits", "learn", "likelihood", "map_from_labels",
-    "map_from_layers", "plan", "read_demonstrations", "read_map", "reproduce", "soft_values",
+    "map_from_layers", "plan", "read_demonstrations", "read_map", "reproduce", "risk_costmap",
+    "soft_values",
 ]

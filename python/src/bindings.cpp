@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "rabrl/cost_distribution.h"
 #include "rabrl/costmap.h"
 #include "rabrl/demonstration.h"
 #include "rabrl/error.h"
@@ -542,6 +543,29 @@ PYBIND11_MODULE(_rabrl, m) {
       "(owned: the C++ costmap's buffer, no copy). `uncertain` names features (e.g. those of "
       "a Posterior whose rule is 'lowest') and `policy` what they become: 'lowest' (as the "
       "weights make them), 'lethal' (obstacles) or 'inflate:K' (costs times K).");
+  m.def(
+      "risk_costmap",
+      [](const FeatureMap& map, const Posterior& post, const std::string& risk, double base_cost) {
+        RiskSpec spec;
+        std::string err;
+        if (!ParseRiskSpec(risk, &spec, &err)) throw Error("risk: " + err);
+        if (std::find(post.summed.begin(), post.summed.end(), true) != post.summed.end())
+          throw Error(
+              "risk_costmap: the posterior sums unseen classes out (learn with a larger "
+              "max_vectors)");
+        if (post.features != map.feature_names())
+          throw Error("risk_costmap: the posterior's features differ from the map's");
+        Costmap cm;
+        {
+          py::gil_scoped_release nogil;
+          cm = PosteriorRiskCostmap(map, post.vectors, post.posterior, spec, base_cost);
+        }
+        return CostArray(std::move(cm));
+      },
+      py::arg("map"), py::arg("posterior"), py::arg("risk") = "cvar:0.9",
+      py::arg("base_cost") = 2.0,
+      "`costmap --risk`: each cell's cost distribution under the posterior reduced by 'mean', "
+      "'var:A', 'cvar:A', 'mean-std:K' or 'worst', (height, width) float64, inf at obstacles.");
   m.def(
       "plan",
       [](const FeatureMap& map,

@@ -253,6 +253,23 @@ def test_uncertain_terrain_policy_matches_the_command_line(tmp_path):
     assert np.isinf(c[m.layer("mud") > 0.5]).all()
 
 
+def test_risk_costmap_matches_the_command_line(tmp_path):
+    m = rabrl.read_map(SMALL_MAP)
+    subprocess.run([RABRL, "--quiet", "learn", "--map", SMALL_MAP, "--demos", SMALL_DEMOS,
+                    "--out", str(tmp_path / "m")], check=True)
+    p = rabrl.learn(m, rabrl.read_demonstrations(SMALL_DEMOS, m))
+    c = rabrl.risk_costmap(m, p, "cvar:0.9")
+    subprocess.run([RABRL, "costmap", "--map", SMALL_MAP, "--model", str(tmp_path / "m" / "model.json"),
+                    "--risk", "cvar:0.9", "--out", str(tmp_path / "c")], check=True,
+                   stdout=subprocess.DEVNULL)
+    cli = np.load(tmp_path / "c.npy")
+    free = np.isfinite(c)
+    np.testing.assert_array_equal(np.isfinite(cli), free)
+    np.testing.assert_allclose(cli[free], c[free], rtol=1e-6)  # the .npy is float32
+    with pytest.raises(ValueError, match="cvar:A"):
+        rabrl.risk_costmap(m, p, "cvar:1")
+
+
 def test_plan_and_costmap_agree_with_the_command_line():
     m = rabrl.read_map(SMALL_MAP)
     c = rabrl.costmap(m, {"grass": -0.7, "mud": -1.25, "asphalt": 1})
