@@ -55,6 +55,30 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
   return *c;
 }
 
+void PosteriorForMap(const std::string& model, const FeatureMap& map,
+                     std::vector<std::vector<double>>* vectors, std::vector<double>* posterior) {
+  const std::string table_path = io::DirName(model) + "/posterior.csv";
+  const io::PosteriorTable t = io::ReadPosteriorTable(table_path);
+  // The table's columns in the map's feature order; a table with unseen classes summed out
+  // lacks their columns.
+  std::vector<int> column(map.num_features(), -1);
+  for (int f = 0; f < map.num_features(); ++f) {
+    for (std::size_t k = 0; k < t.features.size(); ++k)
+      if (t.features[k] == map.feature_names()[f]) column[f] = static_cast<int>(k);
+    if (column[f] < 0)
+      throw Error(table_path + ": no column for the map's feature '" + map.feature_names()[f] +
+                  "' (a table with unseen classes summed out: learn again with a larger "
+                  "--max-vectors)");
+  }
+  vectors->clear();
+  for (const auto& v : t.vectors) {
+    std::vector<double> w(map.num_features());
+    for (int f = 0; f < map.num_features(); ++f) w[f] = v[column[f]];
+    vectors->push_back(std::move(w));
+  }
+  *posterior = t.posterior;
+}
+
 bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const std::string& model,
                         double base, bool base_given, Costmap* out, const std::string& uncertain,
                         const std::string& risk) {
@@ -65,26 +89,10 @@ bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const
     if (model.empty()) throw Error("--risk needs --model (and its posterior.csv)");
     if (uncertain != "lowest") throw Error("--uncertain applies to --risk rabrl only");
     const auto m = io::ReadModelWeights(model);
-    const std::string table_path = io::DirName(model) + "/posterior.csv";
-    const io::PosteriorTable t = io::ReadPosteriorTable(table_path);
-    // The table's columns in the map's feature order; a table with unseen classes summed out
-    // lacks their columns.
-    std::vector<int> column(map.num_features(), -1);
-    for (int f = 0; f < map.num_features(); ++f) {
-      for (std::size_t k = 0; k < t.features.size(); ++k)
-        if (t.features[k] == map.feature_names()[f]) column[f] = static_cast<int>(k);
-      if (column[f] < 0)
-        throw Error(table_path + ": no column for the map's feature '" + map.feature_names()[f] +
-                    "' (a table with unseen classes summed out: learn again with a larger "
-                    "--max-vectors for --risk)");
-    }
     std::vector<std::vector<double>> vectors;
-    for (const auto& v : t.vectors) {
-      std::vector<double> w(map.num_features());
-      for (int f = 0; f < map.num_features(); ++f) w[f] = v[column[f]];
-      vectors.push_back(std::move(w));
-    }
-    *out = PosteriorRiskCostmap(map, vectors, t.posterior, spec, base_given ? base : m.base_cost);
+    std::vector<double> posterior;
+    PosteriorForMap(model, map, &vectors, &posterior);
+    *out = PosteriorRiskCostmap(map, vectors, posterior, spec, base_given ? base : m.base_cost);
     return true;
   }
   UncertainPolicy policy;

@@ -47,6 +47,11 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
 // --weights asks for; false when neither was given.
 // With --model, `uncertain` (--uncertain lowest|lethal|inflate:K) says what the model's uncertain
 // features become (costmap.h); it needs --model.
+// The posterior table (posterior.csv next to model.json) with its vectors in the map's feature
+// order; an error naming the file when it lacks a map feature (unseen classes summed out).
+void PosteriorForMap(const std::string& model, const FeatureMap& map,
+                     std::vector<std::vector<double>>* vectors, std::vector<double>* posterior);
+
 // With --model, `risk` (--risk rabrl|mean|var:A|cvar:A|mean-std:K|worst) picks the costs: the
 // model's selected weights (rabrl, the paper) or a measure of each cell's cost distribution under
 // the posterior in posterior.csv next to model.json (cost_distribution.h).

@@ -1,7 +1,9 @@
 #include <cstdio>
+#include <filesystem>
 #include <sstream>
 
 #include "cli_common.h"
+#include "rabrl/cost_distribution.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 #include "rabrl/risk.h"
@@ -38,6 +40,14 @@ void AddEvaluate(CLI::App& root) {
            if ((map.has_labels() ? map.class_index(c) : map.feature_index(c)) < 0)
              throw Error("--danger: the map " + map_path + " has no class '" + c + "'");
          const auto paths = io::ReadPaths(path, map);
+         // With --model and its posterior.csv: the distribution of each path's cost.
+         std::vector<std::vector<double>> vectors;
+         std::vector<double> posterior;
+         double base_cost = 2.0;
+         if (!model.empty() && std::filesystem::exists(io::DirName(model) + "/posterior.csv")) {
+           PosteriorForMap(model, map, &vectors, &posterior);
+           base_cost = io::ReadModelWeights(model).base_cost;
+         }
          for (const auto& p : paths) {
            // risk: the fraction of the path's cells on any dangerous class (Eq. 16); per class too.
            double total = 0.0;
@@ -49,6 +59,23 @@ void AddEvaluate(CLI::App& root) {
              std::printf("risk_%s: %.6f  # share on %s\n", c.c_str(), Risk(map, p.cells, c),
                          c.c_str());
            std::printf("length_m: %.6f\ncells: %zu\n", PathLength(map, p.cells), p.cells.size());
+           if (!vectors.empty()) {
+             // The path's cost C_w(xi) under the posterior: its distribution over the vectors.
+             const auto costs = PathCosts(map, vectors, p.cells, base_cost);
+             auto measure = [&](const char* spec) {
+               RiskSpec r;
+               ParseRiskSpec(spec, &r, nullptr);
+               return ApplyRisk(r, costs, posterior);
+             };
+             const double mean = measure("mean");
+             const char* unit = "  # C(xi) under the posterior (costmap units)";
+             std::printf("cost_mean: %.6f%s\ncost_std: %.6f%s\n", mean, unit,
+                         measure("mean-std:1") - mean, unit);
+             for (const char* level : {"0.9", "0.95"})
+               std::printf("cost_var_%s: %.6f%s\ncost_cvar_%s: %.6f%s\n", level,
+                           measure((std::string("var:") + level).c_str()), unit, level,
+                           measure((std::string("cvar:") + level).c_str()), unit);
+           }
          }
          return 0;
        }});

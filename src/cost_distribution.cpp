@@ -6,6 +6,7 @@
 #include <map>
 #include <numeric>
 
+#include "rabrl/demonstration.h"
 #include "rabrl/error.h"
 
 namespace rabrl {
@@ -131,6 +132,21 @@ Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vecto
     for (int i : cells) cm.cost[i] = c;
   }
   return cm;
+}
+
+std::vector<double> PathCosts(const FeatureMap& map,
+                              const std::vector<std::vector<double>>& vectors,
+                              const std::vector<int>& cells, double base_cost) {
+  std::vector<double> out;
+  out.reserve(vectors.size());
+  for (const auto& w : vectors) {
+    const Costmap cm = MakeCostmap(map, w, base_cost);
+    double c = 0.0;
+    for (std::size_t k = 1; k < cells.size(); ++k)
+      c += StepLength(map.cell(cells[k - 1]), map.cell(cells[k])) * cm.cost[cells[k]];
+    out.push_back(c);
+  }
+  return out;
 }
 
 }  // namespace rabrl

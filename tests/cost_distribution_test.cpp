@@ -107,4 +107,78 @@ TEST(CostDistribution, CostmapCellFromPosteriorCsv) {
   }
 }
 
+// evaluate --model: the path's cost under the posterior (mean, std, VaR, CVaR) against a direct
+// computation from posterior.csv and the path's cells.
+TEST(CostDistribution, PathCostDistributionFromPosteriorCsv) {
+  const std::string dir = test::TempDir("risk_path");
+  const std::string map = std::string(RABRL_SOURCE_DIR) + "/examples/small/map.yaml";
+  const std::string demos = std::string(RABRL_SOURCE_DIR) + "/examples/small/demos.csv";
+  const std::string bin = RABRL_BINARY;
+  ASSERT_EQ(
+      test::Run(bin + " --quiet learn --map " + map + " --demos " + demos + " --out " + dir + "/m"),
+      0);
+  ASSERT_EQ(test::Run(bin + " plan --map " + map +
+                      " --weights grass=0,mud=-1,asphalt=1 --start "
+                      "1,1 --goal 19,14 --out " +
+                      dir + "/p.csv"),
+            0);
+  std::string out;
+  ASSERT_EQ(test::Run(bin + " evaluate --map " + map + " --path " + dir + "/p.csv --model " + dir +
+                          "/m/model.json",
+                      &out),
+            0)
+      << out;
+  auto field = [&](const std::string& key) {
+    const auto at = out.find(key + ": ");
+    EXPECT_NE(at, std::string::npos) << key;
+    return std::stod(out.substr(at + key.size() + 2));
+  };
+  const FeatureMap m = io::ReadMap(map);
+  std::vector<int> cells;
+  {
+    std::ifstream csv(dir + "/p.csv");
+    std::string line;
+    std::getline(csv, line);  // demo,step,col,row,x,y
+    while (std::getline(csv, line)) {
+      std::stringstream ss(line);
+      std::string f[6];
+      for (auto& x : f) std::getline(ss, x, ',');
+      cells.push_back(m.index(std::stoi(f[2]), std::stoi(f[3])));
+    }
+  }
+  std::ifstream csv(dir + "/m/posterior.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::pair<double, double>> d;  // (path cost, posterior)
+  while (std::getline(csv, line)) {
+    std::stringstream ss(line);
+    std::string f[7];
+    for (auto& x : f) std::getline(ss, x, ',');
+    const double w[3] = {std::stod(f[0]), std::stod(f[1]), std::stod(f[2])};
+    const double p = std::stod(f[6]);
+    if (p == 0.0) continue;
+    const double top = std::max({w[0], w[1], w[2]});
+    double c = 0.0;
+    for (std::size_t k = 1; k < cells.size(); ++k) {
+      const Cell a = m.cell(cells[k - 1]), b = m.cell(cells[k]);
+      int cls = 0;
+      while (m.feature(cls, cells[k]) != 1.0f) ++cls;
+      c += (a.col != b.col && a.row != b.row ? std::sqrt(2.0) : 1.0) * (top - w[cls] + 2.0);
+    }
+    d.push_back({c, p});
+  }
+  std::sort(d.begin(), d.end());
+  double mean = 0.0, sq = 0.0, total = 0.0;
+  for (auto [c, p] : d) mean += c * p, sq += c * c * p, total += p;
+  mean /= total;
+  EXPECT_NEAR(field("cost_mean"), mean, 1e-5);
+  EXPECT_NEAR(field("cost_std"), std::sqrt(sq / total - mean * mean), 1e-5);
+  double cdf = 0.0, tail = 0.0;
+  for (auto [c, p] : d) {
+    tail += c * std::min(p / total, std::max(0.0, cdf + p / total - 0.9));
+    cdf += p / total;
+  }
+  EXPECT_NEAR(field("cost_cvar_0.9"), tail / 0.1, 1e-5);
+}
+
 }  // namespace rabrl

@@ -34,6 +34,13 @@ double ApplyRisk(const RiskSpec& spec, std::vector<double> costs, std::vector<do
 // The costmap of `map` under the posterior over `vectors` (one weight per map feature each) with
 // probabilities `posterior`. Throws Error for sizes that disagree or probabilities that do not
 // sum to 1.
+// C_w(xi) of a cell path for every vector (the model's path cost, as PathCost on that vector's
+// costmap: sum over moves of length in cells x the entered cell's cost), for its distribution
+// under the posterior (`rabrl evaluate --model`).
+std::vector<double> PathCosts(const FeatureMap& map,
+                              const std::vector<std::vector<double>>& vectors,
+                              const std::vector<int>& cells, double base_cost);
+
 Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vector<double>>& vectors,
                              const std::vector<double>& posterior, const RiskSpec& spec,
                              double base_cost);
