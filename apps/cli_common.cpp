@@ -55,6 +55,18 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
   return *c;
 }
 
+void AddModelCostOptions(CLI::App* app, std::string* uncertain, std::string* risk) {
+  app->add_option("--uncertain", *uncertain,
+                  "With --model: the uncertain terrain (H >= 1 - epsilon) at its lowest weight "
+                  "(lowest, the paper), as obstacles (lethal), or its costs times K (inflate:K)")
+      ->capture_default_str();
+  app->add_option("--risk", *risk,
+                  "With --model: the model's selected weights (rabrl, the paper) or each cell's "
+                  "cost under the posterior (posterior.csv) by mean, var:A, cvar:A, mean-std:K or "
+                  "worst")
+      ->capture_default_str();
+}
+
 void PosteriorForMap(const std::string& model, const FeatureMap& map,
                      std::vector<std::vector<double>>* vectors, std::vector<double>* posterior) {
   const std::string table_path = io::DirName(model) + "/posterior.csv";

@@ -13,15 +13,7 @@ void AddCostmap(CLI::App& root) {
   static double base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights, e.g. grass=-0.7,mud=-1.25,asphalt=1");
-  app->add_option("--uncertain", uncertain,
-                  "With --model: the uncertain terrain (H >= 1 - epsilon) at its lowest weight "
-                  "(lowest, the paper), as obstacles (lethal), or its costs times K (inflate:K)")
-      ->capture_default_str();
-  app->add_option("--risk", risk,
-                  "With --model: the model's selected weights (rabrl, the paper) or each cell's "
-                  "cost under the posterior (posterior.csv) by mean, var:A, cvar:A, mean-std:K or "
-                  "worst")
-      ->capture_default_str();
+  AddModelCostOptions(app, &uncertain, &risk);
   app->add_option("--model", model, "model.json written by `rabrl learn`")->excludes(w);
   static CLI::Option* base_opt;
   base_opt =

@@ -19,15 +19,7 @@ void AddPlan(CLI::App& root) {
       app->add_option("--costmap", costmap, "Costmap .npy or .yaml written by `rabrl costmap`")
           ->excludes(w);
   app->add_option("--model", model, "model.json from `rabrl learn`")->excludes(w)->excludes(c);
-  app->add_option("--uncertain", uncertain,
-                  "With --model: the uncertain terrain (H >= 1 - epsilon) at its lowest weight "
-                  "(lowest, the paper), as obstacles (lethal), or its costs times K (inflate:K)")
-      ->capture_default_str();
-  app->add_option("--risk", risk,
-                  "With --model: the model's selected weights (rabrl, the paper) or each cell's "
-                  "cost under the posterior (posterior.csv) by mean, var:A, cvar:A, mean-std:K or "
-                  "worst")
-      ->capture_default_str();
+  AddModelCostOptions(app, &uncertain, &risk);
   static CLI::Option* base_opt;
   base_opt = app->add_option("--base-cost", base, "Base cost")->check(CLI::PositiveNumber);
   app->add_option("--start", start, "Start x,y in world metres")->required();

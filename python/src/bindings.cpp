@@ -140,6 +140,24 @@ auto TableColumn(std::vector<double> Posterior::*column) {
   };
 }
 
+// The robot model at rationality tau: the cost field tau (kappa - r) is the weights tau w with
+// base cost tau b (rationality.h).
+struct TauModel {
+  SolverOptions options;
+  RobotModel model;
+  std::vector<double> weights;  // tau w
+  TauModel(const FeatureMap& map, const std::vector<double>& w, double tau, double base_cost)
+      : options(Options(tau, base_cost)), model(map, options), weights(w) {
+    for (double& x : weights) x *= tau;
+  }
+  static SolverOptions Options(double tau, double base_cost) {
+    if (!(tau > 0.0) || !(base_cost > 0.0)) throw Error("tau and base_cost must be > 0");
+    SolverOptions so;
+    so.base_cost = tau * base_cost;
+    return so;
+  }
+};
+
 py::dict TauDict(const TauPosterior& t) {
   py::dict d;
   d["marginalised"] = t.marginalised;
@@ -621,12 +639,8 @@ PYBIND11_MODULE(_rabrl, m) {
         std::vector<DemoEvaluation> ev;
         {
           py::gil_scoped_release nogil;
-          SolverOptions so;
-          so.base_cost = tau * base_cost;  // tau (kappa - r): weights tau w, base tau b
-          const RobotModel model(map, so);
-          std::vector<double> tw = w;
-          for (double& x : tw) x *= tau;
-          for (const auto& d : demos) ev.push_back(model.Evaluate(tw, d));
+          const TauModel t(map, w, tau, base_cost);
+          for (const auto& d : demos) ev.push_back(t.model.Evaluate(t.weights, d));
         }
         py::list per;
         double total = 0.0;
@@ -660,14 +674,10 @@ PYBIND11_MODULE(_rabrl, m) {
         const auto w = WeightsOf(map, weights, "weights");
         const Cell g = CellOf(map, goal, world, "goal");
         py::gil_scoped_release nogil;
-        SolverOptions so;
-        so.base_cost = tau * base_cost;
-        const RobotModel model(map, so);
-        std::vector<double> tw = w;
-        for (double& x : tw) x *= tau;
-        const SoftValues sv = model.Solve(tw, map.index(g));
+        const TauModel t(map, w, tau, base_cost);
+        const SoftValues sv = t.model.Solve(t.weights, map.index(g));
         py::gil_scoped_acquire gil;
-        return SoftValueArray(model, sv);
+        return SoftValueArray(t.model, sv);
       },
       py::arg("map"), py::arg("weights"), py::arg("goal"), py::arg("tau") = 1.0,
       py::arg("base_cost") = 2.0, py::arg("world") = true,
@@ -682,15 +692,11 @@ PYBIND11_MODULE(_rabrl, m) {
         std::vector<double> out(map.num_cells(), 0.0);
         {
           py::gil_scoped_release nogil;
-          SolverOptions so;
-          so.base_cost = tau * base_cost;
-          const RobotModel model(map, so);
-          std::vector<double> tw = w;
-          for (double& x : tw) x *= tau;
-          const SoftValues sv = model.Solve(tw, map.index(g));
-          const Visitation vis = model.ExpectedVisits(sv, map.index(s));
+          const TauModel t(map, w, tau, base_cost);
+          const SoftValues sv = t.model.Solve(t.weights, map.index(g));
+          const Visitation vis = t.model.ExpectedVisits(sv, map.index(s));
           for (int p = 0; p < sv.order->size(); ++p)
-            out[model.graph().cell_of_node[sv.order->node_of_pos[p]]] = vis.visits[p];
+            out[t.model.graph().cell_of_node[sv.order->node_of_pos[p]]] = vis.visits[p];
         }
         return Owned(std::move(out), {map.height(), map.width()});
       },
