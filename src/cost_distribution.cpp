@@ -90,6 +90,41 @@ double ApplyRisk(const RiskSpec& spec, std::vector<double> costs, std::vector<do
   return mean;
 }
 
+namespace {
+// The map's free cells grouped by feature row: costs under a vector depend on the row only.
+using FeatureRows = std::map<std::vector<float>, std::vector<int>>;
+FeatureRows FreeRows(const FeatureMap& map) {
+  FeatureRows rows;
+  std::vector<float> row(map.num_features());
+  for (int i = 0; i < map.num_cells(); ++i) {
+    if (map.is_obstacle(i)) continue;
+    for (int k = 0; k < map.num_features(); ++k) row[k] = map.feature(k, i);
+    rows[row].push_back(i);
+  }
+  if (rows.empty()) throw Error("the map has no free cell");
+  return rows;
+}
+
+double Reward(const std::vector<double>& w, const std::vector<float>& row) {
+  double x = 0.0;
+  for (std::size_t k = 0; k < row.size(); ++k) x += w[k] * row[k];
+  return x;
+}
+
+// Per vector, r_max over the map's free cells (a maximum over the distinct rows).
+std::vector<double> MaxRewards(const FeatureRows& rows,
+                               const std::vector<std::vector<double>>& vectors, int D) {
+  std::vector<double> r_max(vectors.size(), -INFINITY);
+  for (std::size_t v = 0; v < vectors.size(); ++v) {
+    if (static_cast<int>(vectors[v].size()) != D)
+      throw Error("risk costmap: a vector has " + std::to_string(vectors[v].size()) +
+                  " weights for " + std::to_string(D) + " features");
+    for (const auto& [r, cells] : rows) r_max[v] = std::max(r_max[v], Reward(vectors[v], r));
+  }
+  return r_max;
+}
+}  // namespace
+
 Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vector<double>>& vectors,
                              const std::vector<double>& posterior, const RiskSpec& spec,
                              double base_cost) {
@@ -98,36 +133,14 @@ Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vecto
   const double sum = std::accumulate(posterior.begin(), posterior.end(), 0.0);
   if (!(std::abs(sum - 1.0) <= 1e-9))
     throw Error("risk costmap: the posterior sums to " + std::to_string(sum) + ", not 1");
-  const int D = map.num_features();
-  // Per vector: r_max over the map's free cells (a maximum over its distinct feature rows).
-  std::map<std::vector<float>, std::vector<int>> rows;  // feature row -> its free cells
-  std::vector<float> row(D);
-  for (int i = 0; i < map.num_cells(); ++i) {
-    if (map.is_obstacle(i)) continue;
-    for (int k = 0; k < D; ++k) row[k] = map.feature(k, i);
-    rows[row].push_back(i);
-  }
-  if (rows.empty()) throw Error("the map has no free cell");
-  std::vector<double> r_max(vectors.size(), -INFINITY);
-  for (std::size_t v = 0; v < vectors.size(); ++v) {
-    if (static_cast<int>(vectors[v].size()) != D)
-      throw Error("risk costmap: a vector has " + std::to_string(vectors[v].size()) +
-                  " weights for " + std::to_string(D) + " features");
-    for (const auto& [r, cells] : rows) {
-      double x = 0.0;
-      for (int k = 0; k < D; ++k) x += vectors[v][k] * r[k];
-      r_max[v] = std::max(r_max[v], x);
-    }
-  }
+  const FeatureRows rows = FreeRows(map);
+  const std::vector<double> r_max = MaxRewards(rows, vectors, map.num_features());
   Costmap cm{map.width(), map.height(), map.resolution(), map.origin(), {}, base_cost, 0.0};
   cm.cost.assign(map.num_cells(), Costmap::kLethal);
   std::vector<double> costs(vectors.size());
   for (const auto& [r, cells] : rows) {
-    for (std::size_t v = 0; v < vectors.size(); ++v) {
-      double x = 0.0;
-      for (int k = 0; k < D; ++k) x += vectors[v][k] * r[k];
-      costs[v] = r_max[v] - x + base_cost;
-    }
+    for (std::size_t v = 0; v < vectors.size(); ++v)
+      costs[v] = r_max[v] - Reward(vectors[v], r) + base_cost;
     const double c = ApplyRisk(spec, costs, posterior);
     for (int i : cells) cm.cost[i] = c;
   }
@@ -137,14 +150,16 @@ Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vecto
 std::vector<double> PathCosts(const FeatureMap& map,
                               const std::vector<std::vector<double>>& vectors,
                               const std::vector<int>& cells, double base_cost) {
-  std::vector<double> out;
-  out.reserve(vectors.size());
-  for (const auto& w : vectors) {
-    const Costmap cm = MakeCostmap(map, w, base_cost);
-    double c = 0.0;
-    for (std::size_t k = 1; k < cells.size(); ++k)
-      c += StepLength(map.cell(cells[k - 1]), map.cell(cells[k])) * cm.cost[cells[k]];
-    out.push_back(c);
+  // r_max per vector once, then the path's cells only (not a whole costmap per vector).
+  const std::vector<double> r_max = MaxRewards(FreeRows(map), vectors, map.num_features());
+  const int D = map.num_features();
+  std::vector<float> row(D);
+  std::vector<double> out(vectors.size(), 0.0);
+  for (std::size_t k = 1; k < cells.size(); ++k) {
+    const double len = StepLength(map.cell(cells[k - 1]), map.cell(cells[k]));
+    for (int f = 0; f < D; ++f) row[f] = map.feature(f, cells[k]);
+    for (std::size_t v = 0; v < vectors.size(); ++v)
+      out[v] += len * (r_max[v] - Reward(vectors[v], row) + base_cost);
   }
   return out;
 }
