@@ -129,16 +129,7 @@ void UnseenSum::BuildProgramme() {
       << kStateLimit << ": use fewer values in W, or the uniform or flat prior (closed forms)";
     throw Error(o.str());
   }
-  const auto binom = Pascal(U_ + K_ + 1, K_ + 1);
-  auto rank = [&](const int* counts) {
-    double r = 0.0;
-    int prefix = 0;
-    for (int t = 1; t < K_; ++t) {
-      prefix += counts[t - 1];
-      r += binom[prefix + t - 1][t];
-    }
-    return static_cast<std::size_t>(r);
-  };
+  binom_ = Pascal(U_ + K_ + 1, K_ + 1);
   counts_.assign(U_ + 1, {});
   next_.assign(U_, {});
   log_f_.assign(U_ + 1, {});
@@ -147,7 +138,7 @@ void UnseenSum::BuildProgramme() {
   std::vector<int> c(K_);
   for (int j = 0; j < U_; ++j) {
     const std::size_t here = log_f_[j].size();
-    const std::size_t there = static_cast<std::size_t>(binom[j + 1 + K_ - 1][K_ - 1]);
+    const std::size_t there = static_cast<std::size_t>(binom_[j + 1 + K_ - 1][K_ - 1]);
     counts_[j + 1].assign(there * K_, 0);
     log_f_[j + 1].assign(there, -INFINITY);
     next_[j].assign(here * K_, 0);
@@ -155,7 +146,7 @@ void UnseenSum::BuildProgramme() {
       for (int v = 0; v < K_; ++v) {
         std::copy_n(&counts_[j][a * K_], K_, c.begin());
         ++c[v];
-        const std::size_t b = rank(c.data());
+        const std::size_t b = Rank(c.data());
         next_[j][a * K_ + v] = static_cast<int>(b);
         std::copy(c.begin(), c.end(), &counts_[j + 1][b * K_]);
         log_f_[j + 1][b] = LogAdd(log_f_[j + 1][b], log_f_[j][a] + LogTheta(j, v));
@@ -170,6 +161,16 @@ void UnseenSum::BuildProgramme() {
     }
     unseen_exp_[b] = lse;
   }
+}
+
+std::size_t UnseenSum::Rank(const int* counts) const {
+  double r = 0.0;
+  int prefix = 0;
+  for (int t = 1; t < K_; ++t) {
+    prefix += counts[t - 1];
+    r += binom_[prefix + t - 1][t];
+  }
+  return static_cast<std::size_t>(r);
 }
 
 double UnseenSum::LogTheta(int j, int v) const {
@@ -318,19 +319,13 @@ double UnseenSum::LogPrior(long i, const std::vector<int>& digits) const {
   const double f = LogF(i);
   if (f == -INFINITY) return f;
   if (!coupled_) return f - log_norm_;
-  double theta = 0.0, unseen = -INFINITY;
+  double theta = 0.0;
   std::vector<int> counts(K_, 0);
   for (int j = 0; j < U_; ++j) {
     theta += LogTheta(j, digits[j]);
     ++counts[digits[j]];
-    unseen = LogAdd(unseen, space_.values()[digits[j]]);
   }
-  double g = 0.0;
-  if (kind_ == PriorKind::kDirichlet) g = -excess_ * LogAdd(seen_exp_[i], unseen);
-  if (kind_ == PriorKind::kUniform && space_.gauge() == Gauge::kNone && constant_[i] >= 0 &&
-      counts[constant_[i]] == U_)
-    g = -INFINITY;
-  return f + theta + g - log_norm_;
+  return f + theta + LogG(i, Rank(counts.data())) - log_norm_;
 }
 
 }  // namespace rabrl

@@ -53,6 +53,8 @@ class UnseenSum {
   double LogG(long i, std::size_t n) const;  // log g(b, N) for a composition of the last level
   double LogTheta(int j, int v) const;       // of summed feature j (0..U-1)
   void BuildProgramme();
+  // The index of a composition within its level (the combinatorial number system).
+  std::size_t Rank(const int* counts) const;
 
   const RewardSpace& space_;
   PriorKind kind_;
@@ -63,8 +65,9 @@ class UnseenSum {
   double excess_ = 0.0;   // A - D (dirichlet)
   // Compositions per level j = 0..U (counts of the first j summed features per value), their
   // successors (level j, composition c, value v) -> composition at level j + 1, and log F.
-  std::vector<std::vector<int>> counts_;  // level -> flattened K counts per composition
-  std::vector<std::vector<int>> next_;    // level -> composition * K + v
+  std::vector<std::vector<double>> binom_;  // C(n, k), n <= U + K, k <= K
+  std::vector<std::vector<int>> counts_;    // level -> flattened K counts per composition
+  std::vector<std::vector<int>> next_;      // level -> composition * K + v
   std::vector<std::vector<double>> log_f_;
   std::vector<double> unseen_exp_;  // last level: sum_v N_v e^(W_v)
   std::vector<double> seen_exp_;    // per enumerated vector: sum over seen of e^(b_i)
