@@ -154,6 +154,13 @@ TEST(Cli, LearnSumsUnseenClassesOutOverMaxVectors) {
   const std::string model((std::istreambuf_iterator<char>(js)), {});
   EXPECT_NE(model.find("seen block, unseen features summed out"), std::string::npos);
   EXPECT_NE(model.find("\"mud\""), std::string::npos);
+  // --risk needs the whole table: the summed one has no mud column, and weights alone no table.
+  ExpectOneLineError("costmap --map " + dir + "/map.yaml --model " + dir +
+                         "/m/model.json --risk mean --out " + dir + "/c",
+                     "no column for the map's feature 'mud'");
+  ExpectOneLineError("costmap --map " + dir + "/map.yaml --weights grass=0,mud=0,asphalt=1 " +
+                         "--risk mean --out " + dir + "/c",
+                     "--risk needs --model");
   // The seen block alone over the limit: refused in one line.
   ExpectOneLineError("learn --map " + dir + "/map.yaml --demos " + dir +
                          "/demos.csv --max-vectors 5 --out " + dir + "/n",
