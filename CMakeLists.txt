@@ -38,6 +38,9 @@ add_library(rabrl
   src/demonstration.cpp
   src/costmap.cpp
   src/planner.cpp
+  src/motion_primitives.cpp
+  src/dubins.cpp
+  src/lattice_planner.cpp
   src/motion_graph.cpp
   src/vector_math.cpp
   src/sweep_kernel.cpp
@@ -65,6 +68,7 @@ add_library(rabrl_io
   src/io/demonstration_io.cpp
   src/io/costmap_io.cpp
   src/io/model_io.cpp
+  src/io/primitives_io.cpp
   src/io/text.cpp
   src/io/output_files.cpp
   src/io/stb_impl.cpp
@@ -82,6 +86,7 @@ add_executable(rabrl_cli
   apps/cmd_info.cpp
   apps/cmd_costmap.cpp
   apps/cmd_plan.cpp
+  apps/cmd_primitives.cpp
   apps/cmd_evaluate.cpp
   apps/cmd_likelihood.cpp
   apps/cmd_learn.cpp

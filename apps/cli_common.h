@@ -65,6 +65,7 @@ bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const
 void AddInfo(CLI::App& root);
 void AddCostmap(CLI::App& root);
 void AddPlan(CLI::App& root);
+void AddPrimitives(CLI::App& root);
 void AddEvaluate(CLI::App& root);
 void AddLikelihood(CLI::App& root);
 void AddLearn(CLI::App& root);

@@ -1,17 +1,87 @@
+#include <cmath>
 #include <cstdio>
 
 #include "cli_common.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
+#include "rabrl/lattice_planner.h"
 #include "rabrl/planner.h"
 #include "rabrl/risk.h"
 
 namespace rabrl::cli {
+namespace {
+
+// "x,y" or "x,y,yaw" (metres, radians); yaw NaN when absent.
+LatticePose ParsePose(const std::string& spec, const std::string& option) {
+  const auto v = io::ParseNumberList(spec, option);
+  if (v.size() != 2 && v.size() != 3)
+    throw Error(option + " must be x,y or x,y,yaw (metres, radians), got '" + spec + "'");
+  return {v[0], v[1], v.size() == 3 ? v[2] : std::nan("")};
+}
+
+struct LatticeFlags {
+  std::string primitives;
+  double turning_radius = 0.0;
+  int headings = 16;
+  LatticePlannerOptions options;
+};
+
+void AddLatticeOptions(CLI::App* app, LatticeFlags* f) {
+  app->add_option("--primitives", f->primitives,
+                  "Lattice: motion primitives (nav2 Smac JSON or SBPL .mprim); default: generated "
+                  "for the map's resolution");
+  app->add_option("--turning-radius", f->turning_radius,
+                  "Lattice without --primitives: minimum turning radius in metres (default 4 "
+                  "cells)");
+  app->add_option("--headings", f->headings, "Lattice without --primitives: number of headings")
+      ->capture_default_str();
+  auto& o = f->options;
+  app->add_option("--robot-radius", o.robot_radius,
+                  "Lattice: circular footprint radius in metres (obstacle inflation)")
+      ->capture_default_str();
+  app->add_option("--turn-penalty", o.turn_penalty, "Lattice: cost factor of a turn (>= 1)")
+      ->capture_default_str();
+  app->add_option("--reverse-penalty", o.reverse_penalty,
+                  "Lattice: cost factor of driving backwards (>= 1)")
+      ->capture_default_str();
+  app->add_option("--change-penalty", o.change_penalty,
+                  "Lattice: cost factor of a turn opposite to the last (>= 1)")
+      ->capture_default_str();
+  app->add_flag("--reverse", o.allow_reverse, "Lattice: the primitives may be driven backwards");
+  app->add_option("--goal-tolerance", o.goal_tolerance, "Lattice: goal position tolerance, metres")
+      ->capture_default_str();
+  app->add_option("--yaw-tolerance", o.yaw_tolerance, "Lattice: goal heading tolerance, radians")
+      ->capture_default_str();
+  app->add_option("--heuristic-weight", o.heuristic_weight,
+                  "Lattice: weighted A*; the path costs at most this times the cheapest (1: the "
+                  "cheapest)")
+      ->capture_default_str();
+}
+
+MotionPrimitiveSet LatticePrimitives(const LatticeFlags& f, double resolution) {
+  if (!f.primitives.empty()) return io::ReadPrimitives(f.primitives);
+  PrimitiveGeneratorOptions g;
+  g.resolution = resolution;
+  g.turning_radius = f.turning_radius > 0 ? f.turning_radius : 4.0 * resolution;
+  g.num_headings = f.headings;
+  return GeneratePrimitives(g);
+}
+
+void PrintFractions(const FeatureMap& map, const std::vector<int>& cells) {
+  std::printf("fraction:");
+  for (const auto& name : TerrainNames(map))
+    std::printf(" %s=%.4f", name.c_str(), ClassFraction(map, cells, name));
+  std::printf("  # share of the path's cells on each class\n");
+}
+
+}  // namespace
 
 void AddPlan(CLI::App& root) {
-  auto* app = root.add_subcommand("plan", "Plan an A* path on a costmap");
+  auto* app = root.add_subcommand(
+      "plan", "Plan a path on a costmap: 8-connected A* or a kinematic state lattice");
   static std::string map_path, weights, costmap, model, start, goal, out,
-      name = "plan", uncertain = "lowest", risk = "rabrl";
+      name = "plan", uncertain = "lowest", risk = "rabrl", planner = "auto";
+  static LatticeFlags lattice;
   static double base = 2.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights name=value,...");
@@ -22,8 +92,14 @@ void AddPlan(CLI::App& root) {
   AddModelCostOptions(app, &uncertain, &risk);
   static CLI::Option* base_opt;
   base_opt = app->add_option("--base-cost", base, "Base cost")->check(CLI::PositiveNumber);
-  app->add_option("--start", start, "Start x,y in world metres")->required();
-  app->add_option("--goal", goal, "Goal x,y in world metres")->required();
+  app->add_option("--start", start, "Start x,y or x,y,yaw (world metres, radians)")->required();
+  app->add_option("--goal", goal, "Goal x,y or x,y,yaw (world metres, radians)")->required();
+  app->add_option("--planner", planner,
+                  "grid (8-connected A*) or lattice (x, y, heading); auto: lattice when --start "
+                  "or --goal has a yaw")
+      ->check(CLI::IsMember({"auto", "grid", "lattice"}))
+      ->capture_default_str();
+  AddLatticeOptions(app, &lattice);
   app->add_option("--out", out, "Path CSV to write");
   app->add_option("--name", name, "The path's name in the CSV")->capture_default_str();
   commands().push_back(
@@ -40,7 +116,32 @@ void AddPlan(CLI::App& root) {
                                         uncertain, risk)) {
            cm = UniformCostmap(map);
          }
-         const Cell s = ParseCell(map, start, "--start"), g = ParseCell(map, goal, "--goal");
+         const LatticePose sp = ParsePose(start, "--start"), gp = ParsePose(goal, "--goal");
+         const bool use_lattice =
+             planner == "lattice" ||
+             (planner == "auto" && (!std::isnan(sp.yaw) || !std::isnan(gp.yaw)));
+         if (use_lattice) {
+           LatticePlanner lp(cm, LatticePrimitives(lattice, map.resolution()), lattice.options);
+           const LatticePlanResult plan = lp.Plan(sp, gp);
+           if (!out.empty()) io::WritePosePath(out, name, plan.poses);
+           std::printf("planner: lattice\nlength_m: %.6f  # along the primitives\n", plan.length);
+           std::printf(
+               "cost: %.6f  # C(xi): integral of the cost along the path in cell lengths, times "
+               "the penalties (costmap units; nats for a demonstrator at tau = 1)\n",
+               plan.cost);
+           std::printf("primitives: %zu\nposes: %zu\ncells: %zu  # cells the path crosses\n",
+                       plan.steps.size(), plan.poses.size(), plan.cells.size());
+           std::printf("expansions: %ld  # search states closed\n", plan.expansions);
+           PrintFractions(map, plan.cells);
+           return 0;
+         }
+         // The grid planner ignores a yaw.
+         auto cell = [&](const LatticePose& p, const std::string& spec, const char* option) {
+           const auto c = map.world_to_cell(p.x, p.y);
+           if (!c) throw Error(std::string(option) + " " + spec + " is outside the map");
+           return *c;
+         };
+         const Cell s = cell(sp, start, "--start"), g = cell(gp, goal, "--goal");
          // A path file holds at least two cells (evaluate and learn read it back).
          if (s == g)
            throw Error("--start and --goal are the same cell (col " + std::to_string(s.col) +
@@ -57,10 +158,7 @@ void AddPlan(CLI::App& root) {
              PathCost(cm, plan.cells));
          std::printf("cells: %zu\nexpansions: %ld  # search nodes closed\n", plan.cells.size(),
                      plan.expansions);
-         std::printf("fraction:");
-         for (const auto& name : TerrainNames(map))
-           std::printf(" %s=%.4f", name.c_str(), ClassFraction(map, plan.cells, name));
-         std::printf("  # share of the path's cells on each class\n");
+         PrintFractions(map, plan.cells);
          return 0;
        }});
 }

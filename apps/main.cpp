@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   AddInfo(app);
   AddCostmap(app);
   AddPlan(app);
+  AddPrimitives(app);
   AddEvaluate(app);
   AddLikelihood(app);
   AddLearn(app);

@@ -13,3 +13,7 @@ target_link_libraries(solve_map PRIVATE rabrl_io)
 # The model issue's study on Warcraft III maps (bench/wc3_study.sh runs it).
 add_executable(wc3_study wc3_study.cpp)
 target_link_libraries(wc3_study PRIVATE rabrl_io)
+
+# The lattice planner at 1024^2 beside grid A* (docs/benchmarks.md).
+add_executable(lattice_bench lattice_bench.cpp)
+target_link_libraries(lattice_bench PRIVATE rabrl)

@@ -8,6 +8,8 @@ set(RABRL_TESTS
   demonstration_test
   costmap_test
   planner_test
+  motion_primitives_test
+  lattice_planner_test
   movingai_test
   soft_value_iteration_test
   robot_model_test

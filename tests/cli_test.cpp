@@ -27,11 +27,51 @@ void ExpectOneLineError(const std::string& args, const std::string& needle) {
 
 TEST(Cli, HelpForEveryCommand) {
   for (const char* c :
-       {"info", "costmap", "plan", "evaluate", "likelihood", "learn", "reproduce"}) {
+       {"info", "costmap", "plan", "primitives", "evaluate", "likelihood", "learn", "reproduce"}) {
     std::string out;
     EXPECT_EQ(Rabrl(std::string(c) + " --help", &out), 0) << c;
     EXPECT_NE(out.find("--"), std::string::npos) << c;
   }
+}
+
+// `rabrl primitives` writes a file `plan --planner lattice` reads; the pose path it writes is a
+// path `evaluate` reads; a yaw selects the lattice; bad primitives give one line.
+TEST(Cli, PrimitivesAndLatticePlan) {
+  const std::string dir = test::TempDir("cli_lattice");
+  std::string out;
+  ASSERT_EQ(
+      Rabrl("primitives --turning-radius 1.5 --resolution 0.5 --out " + dir + "/p.json", &out), 0)
+      << out;
+  EXPECT_NE(out.find("headings: 16"), std::string::npos);
+  const auto set = io::ReadPrimitives(dir + "/p.json");
+  EXPECT_DOUBLE_EQ(set.turning_radius, 1.5);
+  const std::string plan = "plan --map " + kMap + " --weights grass=-0.5,mud=-1,asphalt=1 ";
+  ASSERT_EQ(Rabrl(plan + "--start 1,1,0 --goal 19,14,1.5708 --primitives " + dir +
+                      "/p.json --out " + dir + "/path.csv",
+                  &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("planner: lattice"), std::string::npos) << out;
+  std::ifstream csv(dir + "/path.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "demo,step,x,y,yaw");
+  ASSERT_EQ(Rabrl("evaluate --map " + kMap + " --path " + dir + "/path.csv --danger mud", &out), 0)
+      << out;
+  // Without a yaw the grid planner runs, unless --planner lattice.
+  ASSERT_EQ(Rabrl(plan + "--start 1,1 --goal 19,14", &out), 0) << out;
+  EXPECT_EQ(out.find("planner: lattice"), std::string::npos);
+  ASSERT_EQ(Rabrl(plan + "--start 1,1 --goal 19,14 --planner lattice", &out), 0) << out;
+  EXPECT_NE(out.find("planner: lattice"), std::string::npos);
+  std::ofstream(dir + "/bad.json") << "{\"lattice_metadata\": {}}";
+  ExpectOneLineError(plan + "--start 1,1,0 --goal 19,14,0 --primitives " + dir + "/bad.json",
+                     "bad.json: lattice_metadata: missing");
+  ExpectOneLineError(plan + "--start 1,1,0 --goal 19,14,0 --turn-penalty 0.5",
+                     "--turn-penalty must be a number >= 1");
+  ExpectOneLineError(
+      "primitives --turning-radius 1 --resolution 0.5 --headings 12 --out " + dir + "/x.json",
+      "--headings must be a multiple of 8");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x.json"));
 }
 
 TEST(Cli, LearnPlanEvaluate) {

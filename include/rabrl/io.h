@@ -10,6 +10,8 @@
 #include "rabrl/costmap.h"
 #include "rabrl/demonstration.h"
 #include "rabrl/feature_map.h"
+#include "rabrl/lattice_planner.h"
+#include "rabrl/motion_primitives.h"
 
 namespace rabrl::io {
 
@@ -32,6 +34,10 @@ std::vector<Demonstration> ReadDemonstrations(const std::string& path, const Fea
 // Writes `demo,step,col,row,x,y` rows.
 void WritePaths(const std::string& path, const FeatureMap& map,
                 const std::vector<Demonstration>& paths);
+// Writes a lattice path's poses as `demo,step,x,y,yaw` rows (world metres, yaw in radians
+// counter-clockwise from +x); ReadPaths and ReadDemonstrations read it back as a cell path.
+void WritePosePath(const std::string& path, const std::string& name,
+                   const std::vector<LatticePose>& poses);
 // Reads a path CSV (x,y columns, as written by WritePaths or by hand) as one cell path each.
 std::vector<Demonstration> ReadPaths(const std::string& path, const FeatureMap& map);
 
@@ -137,5 +143,15 @@ struct PosteriorTable {
   std::vector<double> posterior;
 };
 PosteriorTable ReadPosteriorTable(const std::string& path);
+
+// ---- motion primitives (docs/planning.md) ----
+// Reads a nav2 Smac Planner lattice file (JSON: `lattice_metadata` + `primitives`) or an SBPL
+// `.mprim` file, recognised by content; the set is validated (ValidatePrimitives). SBPL's
+// uniform headings 2 pi k / N are used, its first pose (the start) dropped, its end cell taken
+// from `endpose_c` and its `additionalactioncostmult` kept as the cost multiplier.
+MotionPrimitiveSet ReadPrimitives(const std::string& path);
+// Writes Smac's JSON (nav2 loads it; `allow_reverse` is rabrl's extra key). `date_generated` is
+// SOURCE_DATE_EPOCH's date when that is set, otherwise today's (UTC).
+void WritePrimitives(const std::string& path, const MotionPrimitiveSet& set);
 
 }  // namespace rabrl::io
