@@ -139,6 +139,7 @@ nlohmann::json Results(const ExperimentResult& r) {
                    {"size_m", o.village.size_m},
                    {"resolution", o.village.resolution},
                    {"seed", o.seed},
+                   {"planner", o.planner},
                    {"runs", o.runs},
                    {"W", o.values},
                    {"beta", o.beta},
@@ -242,6 +243,13 @@ void AddReproduce(CLI::App& root) {
   app->add_option("--beta", o.beta, "Confidence in the demonstrator")->capture_default_str();
   app->add_option("--epsilon", o.epsilon, "Risk threshold")->capture_default_str();
   app->add_flag("--no-figures", no_figures, "Skip the matplotlib figures");
+  app->add_option("--planner", o.planner,
+                  "grid (8-connected A*) or lattice (16 headings, the paper's setup)")
+      ->check(CLI::IsMember({"grid", "lattice"}))
+      ->capture_default_str();
+  app->add_option("--turning-radius", o.lattice_turning_radius,
+                  "With --planner lattice: turning radius in metres (0: 4 cells)")
+      ->capture_default_str();
   commands().push_back(
       {app, [] {
          const auto t0 = std::chrono::steady_clock::now();

@@ -61,6 +61,9 @@ bool ExperimentOptions::Validate(std::string* error) const {
   if (!(beta >= 0 && beta <= 1) || !(epsilon >= 0 && epsilon <= 1))
     return fail("beta, epsilon in [0, 1]");
   if (!(label_noise >= 0 && label_noise < 0.5)) return fail("label_noise in [0, 0.5)");
+  if (planner != "grid" && planner != "lattice") return fail("planner must be grid or lattice");
+  if (!(lattice_turning_radius >= 0) || !std::isfinite(lattice_turning_radius))
+    return fail("the lattice turning radius must be a non-negative number of metres");
   return true;
 }
 
@@ -225,16 +228,37 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
   // Runs: every (scenario, model) on `runs` imperfect maps; risk and length on the true map.
   t0 = std::chrono::steady_clock::now();
   say("planning");
+  MotionPrimitiveSet primitives;
+  if (o.planner == "lattice") {
+    PrimitiveGeneratorOptions g;
+    g.resolution = res.world.map.resolution();
+    g.turning_radius = o.lattice_turning_radius > 0 ? o.lattice_turning_radius : 4 * g.resolution;
+    primitives = GeneratePrimitives(g);
+  }
+  const FeatureMap& truth = res.world.map;
+  auto pose = [&](Cell c) {
+    const auto xy = truth.cell_to_world(c);
+    return LatticePose{xy[0], xy[1]};  // heading free
+  };
   for (int run = 0; run < o.runs; ++run) {
     const FeatureMap observed =
-        PerturbMap(res.world.map, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
+        PerturbMap(truth, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
     for (const auto& m : res.models) {
       const Costmap cm = MakeCostmap(observed, m.weights, o.base_cost);
+      if (o.planner == "lattice") {
+        LatticePlanner planner(cm, primitives);
+        for (const auto& sc : res.world.scenarios) {
+          const LatticePlanResult p = planner.Plan(pose(sc.start), pose(sc.goal));
+          res.runs.push_back(
+              {sc.name, m.key, run, Risk(truth, p.cells, res.world.danger), p.length, p.cells});
+        }
+        continue;
+      }
       AStarPlanner planner(cm);
       for (const auto& sc : res.world.scenarios) {
         const PlanResult p = planner.Plan(sc.start, sc.goal);
-        res.runs.push_back({sc.name, m.key, run, Risk(res.world.map, p.cells, res.world.danger),
-                            PathLength(res.world.map, p.cells), p.cells});
+        res.runs.push_back({sc.name, m.key, run, Risk(truth, p.cells, res.world.danger),
+                            PathLength(truth, p.cells), p.cells});
       }
     }
   }

@@ -196,6 +196,7 @@ struct ZeroArray {
 struct Node {
   double f, g;
   int state;
+  bool full;  // f includes the Dubins bound (lazy: computed when the node is first popped)
   bool operator<(const Node& o) const {  // priority_queue pops the largest: larger = worse
     if (f != o.f) return f > o.f;
     if (g != o.g) return g < o.g;
@@ -459,19 +460,20 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   const int goal_k = any_goal_heading ? 0 : NearestHeading(goal.yaw);
   const auto gxy = centre(goal_cell);
   const double kappa = min_cost_ * polyline_ratio_ / res;  // cost per metre of Dubins length
-  auto heuristic = [&](int st) {
+  // The cheap part (2-D and straight-line bounds) when a state is pushed; the Dubins bound only
+  // when it is popped (lazy A*: a node whose f rises is pushed again), so it is computed about
+  // once per expansion instead of once per successor. Both parts are consistent, so is their max.
+  auto cheap_heuristic = [&](int st) {
     const int cell = cell_of(st);
-    double h = alpha_ * grid[cell];
     const auto xy = centre(cell);
-    if (dubins) {
-      h = std::max(
-          h, kappa * DubinsLength(xy[0], xy[1], set_.heading_angles[heading_of(st)], gxy[0], gxy[1],
-                                  set_.heading_angles[goal_k], set_.turning_radius));
-    } else {
-      const double e = std::hypot(xy[0] - gxy[0], xy[1] - gxy[1]) / res - tol;
-      h = std::max(h, min_cost_ * e);
-    }
-    return options_.heuristic_weight * h;
+    const double e = std::hypot(xy[0] - gxy[0], xy[1] - gxy[1]) / res - tol;
+    return options_.heuristic_weight * std::max(alpha_ * grid[cell], min_cost_ * e);
+  };
+  auto dubins_heuristic = [&](int st) {
+    const auto xy = centre(cell_of(st));
+    return options_.heuristic_weight * kappa *
+           DubinsLength(xy[0], xy[1], set_.heading_angles[heading_of(st)], gxy[0], gxy[1],
+                        set_.heading_angles[goal_k], set_.turning_radius);
   };
 
   // A*.
@@ -490,7 +492,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
     const int st = state(start_cell, k, 0);
     g[st] = 0.0;
     parent1[st] = st + 1;
-    open.push({heuristic(st), 0.0, st});
+    open.push({cheap_heuristic(st), 0.0, st, !dubins});
   }
   LatticePlanResult out;
   int reached = -1;
@@ -498,7 +500,14 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   while (!open.empty()) {
     const Node n = open.top();
     open.pop();
-    if (closed[n.state]) continue;
+    if (closed[n.state] || n.g > g[n.state]) continue;  // closed, or a stale entry
+    if (!n.full) {
+      const double f = n.g + dubins_heuristic(n.state);
+      if (f > n.f) {
+        open.push({f, n.g, n.state, true});
+        continue;
+      }
+    }
     closed[n.state] = 1;
     ++out.expansions;
     if (is_goal_cell[cell_of(n.state)] && goal_heading[heading_of(n.state)]) {
@@ -512,7 +521,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
       if (parent1[e.to] == 0 || cost < g[e.to]) {
         g[e.to] = cost;
         parent1[e.to] = n.state + 1;
-        open.push({cost + heuristic(e.to), cost, e.to});
+        open.push({cost + cheap_heuristic(e.to), cost, e.to, !dubins});
       }
     }
   }

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -72,6 +73,35 @@ TEST(Experiment, GridworldIsThePapersFigureOne) {
   const Findings f = r.FindPattern();
   EXPECT_TRUE(f.uniform_danger_lowest);
   EXPECT_TRUE(f.maxent_danger_at_initial);
+}
+
+// The lattice planner in the runs: the same models, every path a lattice path whose cells are
+// free and whose length is at least its cells' straight-line span; risk below MaxEnt's.
+TEST(Experiment, LatticeRunsKeepTheModelsAndThePattern) {
+  ExperimentOptions o;
+  o.village.size_m = 80.0;
+  o.runs = 2;
+  const ExperimentResult grid = RunExperiment(o);
+  o.planner = "lattice";
+  const ExperimentResult lattice = RunExperiment(o);
+  ASSERT_EQ(lattice.runs.size(), grid.runs.size());
+  for (std::size_t m = 0; m < grid.models.size(); ++m)
+    EXPECT_EQ(lattice.models[m].weights, grid.models[m].weights);
+  const FeatureMap& map = lattice.world.map;
+  for (const auto& r : lattice.runs) {
+    ASSERT_GE(r.path.size(), 2u);
+    const auto a = map.cell_to_world(map.cell(r.path.front()));
+    const auto b = map.cell_to_world(map.cell(r.path.back()));
+    EXPECT_GE(r.length, std::hypot(a[0] - b[0], a[1] - b[1]) - 1e-9);
+  }
+  for (const auto& s : lattice.world.scenarios)
+    EXPECT_LE(lattice.Mean(s.name, "rabrl_uniform", true), lattice.Mean(s.name, "maxent", true))
+        << s.name;
+  ExperimentOptions bad;
+  bad.planner = "rrt";
+  std::string e;
+  EXPECT_FALSE(bad.Validate(&e));
+  EXPECT_NE(e.find("planner"), std::string::npos);
 }
 
 TEST(Experiment, OptionsValidate) {

@@ -325,6 +325,47 @@ TEST(LatticePlanner, PathsOnAnEmptyMapAreNearDubinsAndFollowTheirPrimitives) {
   EXPECT_LE(ratio.back(), 1.2);
 }
 
+// The 1%: with 64 headings and turns of up to 16 headings (R = 10 cells), 200 random pose
+// pairs at least 8 R apart on an empty map. Measured: median 0.23%, 4 of 200 above 1% (pairs whose
+// Dubins path turns a lot: 1.3 to 1.5 times their distance; the largest 1.5%). Two threads, about
+// 25 s.
+TEST(LatticePlanner, SixtyFourHeadingPathsAreWithinOnePercentOfDubins) {
+  const double res = 0.1, radius = 1.0;
+  const MotionPrimitiveSet set = Primitives(radius, res, 64, 16);
+  Costmap cm;
+  cm.width = cm.height = 300;
+  cm.resolution = res;
+  cm.cost.assign(300 * 300, 1.0);
+  Rng rng(9);
+  std::vector<std::pair<LatticePose, LatticePose>> pairs;
+  while (pairs.size() < 200) {
+    const LatticePose s =
+        CellPose(cm, 40 + static_cast<int>(rng.below(220)), 40 + static_cast<int>(rng.below(220)),
+                 set.heading_angles[rng.below(64)]);
+    const LatticePose g =
+        CellPose(cm, 40 + static_cast<int>(rng.below(220)), 40 + static_cast<int>(rng.below(220)),
+                 set.heading_angles[rng.below(64)]);
+    if (std::hypot(s.x - g.x, s.y - g.y) >= 8 * radius) pairs.push_back({s, g});
+  }
+  std::vector<double> ratio(pairs.size());
+#pragma omp parallel num_threads(2)
+  {
+    LatticePlanner lp(cm, set);
+#pragma omp for schedule(dynamic)
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto& [s, g] = pairs[k];
+      ratio[k] = lp.Plan(s, g).length / DubinsLength(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
+    }
+  }
+  std::sort(ratio.begin(), ratio.end());
+  std::printf("64 headings: lattice / Dubins length: min %.4f, median %.4f, max %.4f\n", ratio[0],
+              ratio[100], ratio.back());
+  EXPECT_GE(ratio.front(), 1 - 1e-9);
+  EXPECT_LE(ratio[100], 1.005);
+  EXPECT_LE(ratio[194], 1.01);  // 195 of 200 within 1%
+  EXPECT_LE(ratio.back(), 1.02);
+}
+
 TEST(LatticePlanner, InflationMatchesBruteForce) {
   Rng rng(2);
   const Costmap cm = RandomCostmap(30, 25, 0.2, 0.05, rng);

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "rabrl/lattice_planner.h"
 #include "rabrl/maxent_irl.h"
 #include "rabrl/posterior.h"
 #include "rabrl/statistics.h"
@@ -37,6 +38,11 @@ struct ExperimentOptions {
   RationalityOptions rationality;
   std::optional<Gauge> gauge;
   int maxent_iterations = 60;
+  // The planner of the runs: "grid" (8-connected A*) or "lattice" (the paper's setup: the
+  // generated 16-heading primitives of turning radius lattice_turning_radius metres, 0 = 4
+  // cells; start and goal headings free). docs/planning.md.
+  std::string planner = "grid";
+  double lattice_turning_radius = 0.0;
   int threads = 0;
   std::uint64_t seed = 1;
   bool Validate(std::string* error) const;
@@ -56,8 +62,8 @@ struct LearnedModel {
 struct RunResult {
   std::string scenario, model;
   int run = 0;
-  double risk = 0.0, length = 0.0;
-  std::vector<int> path;
+  double risk = 0.0, length = 0.0;  // length: metres driven (lattice) or of the cell path
+  std::vector<int> path;            // the cells the path crosses
 };
 
 struct Comparison {
