@@ -66,6 +66,7 @@ void AddInfo(CLI::App& root);
 void AddCostmap(CLI::App& root);
 void AddPlan(CLI::App& root);
 void AddPrimitives(CLI::App& root);
+void AddUncertainty(CLI::App& root);
 void AddEvaluate(CLI::App& root);
 void AddLikelihood(CLI::App& root);
 void AddLearn(CLI::App& root);

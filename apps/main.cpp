@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   AddCostmap(app);
   AddPlan(app);
   AddPrimitives(app);
+  AddUncertainty(app);
   AddEvaluate(app);
   AddLikelihood(app);
   AddLearn(app);

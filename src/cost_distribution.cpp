@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <map>
 #include <numeric>
 
@@ -125,9 +126,12 @@ std::vector<double> MaxRewards(const FeatureRows& rows,
 }
 }  // namespace
 
-Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vector<double>>& vectors,
-                             const std::vector<double>& posterior, const RiskSpec& spec,
-                             double base_cost) {
+namespace {
+
+// A costmap whose every free cell holds `reduce` of its cost distribution under the posterior.
+Costmap PosteriorCellMap(const FeatureMap& map, const std::vector<std::vector<double>>& vectors,
+                         const std::vector<double>& posterior, double base_cost,
+                         const std::function<double(const std::vector<double>&)>& reduce) {
   if (vectors.size() != posterior.size() || vectors.empty())
     throw Error("risk costmap: one posterior probability per vector expected");
   const double sum = std::accumulate(posterior.begin(), posterior.end(), 0.0);
@@ -141,8 +145,49 @@ Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vecto
   for (const auto& [r, cells] : rows) {
     for (std::size_t v = 0; v < vectors.size(); ++v)
       costs[v] = r_max[v] - Reward(vectors[v], r) + base_cost;
-    const double c = ApplyRisk(spec, costs, posterior);
+    const double c = reduce(costs);
     for (int i : cells) cm.cost[i] = c;
+  }
+  return cm;
+}
+
+}  // namespace
+
+Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vector<double>>& vectors,
+                             const std::vector<double>& posterior, const RiskSpec& spec,
+                             double base_cost) {
+  return PosteriorCellMap(map, vectors, posterior, base_cost, [&](const std::vector<double>& c) {
+    return ApplyRisk(spec, c, posterior);
+  });
+}
+
+Costmap PosteriorCostStd(const FeatureMap& map, const std::vector<std::vector<double>>& vectors,
+                         const std::vector<double>& posterior, double base_cost) {
+  return PosteriorCellMap(map, vectors, posterior, base_cost, [&](const std::vector<double>& c) {
+    double mean = 0.0;
+    for (std::size_t v = 0; v < c.size(); ++v) mean += posterior[v] * c[v];
+    double var = 0.0;  // about the mean: no cancellation of E[C^2] - E[C]^2
+    for (std::size_t v = 0; v < c.size(); ++v) var += posterior[v] * (c[v] - mean) * (c[v] - mean);
+    return std::sqrt(var);
+  });
+}
+
+Costmap CellEntropyMap(const FeatureMap& map, const std::vector<double>& entropy) {
+  if (static_cast<int>(entropy.size()) != map.num_features())
+    throw Error("entropy map: one entropy per map feature expected");
+  for (double h : entropy)
+    if (!(h >= 0.0 && h <= 1.0 + 1e-12))
+      throw Error("entropy map: a normalized entropy is not in [0, 1]");
+  Costmap cm{map.width(), map.height(), map.resolution(), map.origin(), {}, 0.0, 0.0};
+  cm.cost.assign(map.num_cells(), Costmap::kLethal);
+  for (int i = 0; i < map.num_cells(); ++i) {
+    if (map.is_obstacle(i)) continue;
+    double num = 0.0, den = 0.0;
+    for (int f = 0; f < map.num_features(); ++f) {
+      num += map.feature(f, i) * entropy[f];
+      den += map.feature(f, i);
+    }
+    cm.cost[i] = den > 0.0 ? num / den : 0.0;
   }
   return cm;
 }

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "rabrl/io.h"
@@ -105,6 +106,80 @@ TEST(CostDistribution, CostmapCellFromPosteriorCsv) {
       EXPECT_NEAR(cm.cost[cell], want, 1e-6 * want) << spec << " class " << k;
     }
   }
+}
+
+// `rabrl uncertainty`: a cell's cost sd against a direct computation from posterior.csv, and its
+// entropy against model.json's per-feature entropy of its class; obstacles lethal in both.
+TEST(CostDistribution, UncertaintyMapsFromPosteriorCsvAndModelJson) {
+  const std::string dir = test::TempDir("uncertainty_cli");
+  const std::string map = std::string(RABRL_SOURCE_DIR) + "/examples/small/map.yaml";
+  const std::string demos = std::string(RABRL_SOURCE_DIR) + "/examples/small/demos.csv";
+  ASSERT_EQ(test::Run(std::string(RABRL_BINARY) + " --quiet learn --map " + map + " --demos " +
+                      demos + " --out " + dir + "/m"),
+            0);
+  std::string out;
+  ASSERT_EQ(test::Run(std::string(RABRL_BINARY) + " uncertainty --map " + map + " --model " + dir +
+                          "/m/model.json --out " + dir + "/u/small",
+                      &out),
+            0)
+      << out;
+  std::ifstream csv(dir + "/m/posterior.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::array<double, 3>> w;
+  std::vector<double> post;
+  while (std::getline(csv, line)) {
+    std::stringstream ss(line);
+    std::string f[7];
+    for (auto& x : f) std::getline(ss, x, ',');
+    w.push_back({std::stod(f[0]), std::stod(f[1]), std::stod(f[2])});
+    post.push_back(std::stod(f[6]));
+  }
+  const auto model = nlohmann::json::parse(std::ifstream(dir + "/m/model.json"));
+  const FeatureMap m = io::ReadMap(map);
+  const Costmap sd = io::ReadCostmap(dir + "/u/small_std.npy");
+  const Costmap h = io::ReadCostmap(dir + "/u/small_entropy.npy");
+  const char* names[3] = {"grass", "mud", "asphalt"};
+  for (int k = 0; k < 3; ++k) {
+    double mean = 0.0, sq = 0.0;
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      const double c = std::max({w[i][0], w[i][1], w[i][2]}) - w[i][k] + 2.0;
+      mean += post[i] * c;
+      sq += post[i] * c * c;
+    }
+    const double want = std::sqrt(std::max(0.0, sq - mean * mean));
+    int cell = -1;
+    for (int i = 0; i < m.num_cells() && cell < 0; ++i)
+      if (!m.is_obstacle(i) && m.feature(k, i) == 1.0f) cell = i;
+    ASSERT_GE(cell, 0);
+    EXPECT_NEAR(sd.cost[cell], want, 1e-6 * want + 1e-9) << names[k];
+    EXPECT_NEAR(h.cost[cell], model["per_feature"][names[k]]["entropy"].get<double>(), 1e-6)
+        << names[k];
+  }
+  for (int i = 0; i < m.num_cells(); ++i)
+    if (m.is_obstacle(i)) {
+      EXPECT_TRUE(sd.is_lethal(i));
+      EXPECT_TRUE(h.is_lethal(i));
+    }
+  // A MaxEnt model has no entropies: one line naming the file.
+  ASSERT_EQ(test::Run(std::string(RABRL_BINARY) + " --quiet learn --method maxent --map " + map +
+                      " --demos " + demos + " --out " + dir + "/x"),
+            0);
+  EXPECT_NE(test::Run(std::string(RABRL_BINARY) + " uncertainty --map " + map + " --model " + dir +
+                          "/x/model.json --out " + dir + "/v/x",
+                      &out),
+            0);
+  EXPECT_NE(out.find("model.json: no entropy for feature"), std::string::npos) << out;
+}
+
+// Mixed features: the phi-weighted mean of the features' entropies.
+TEST(CostDistribution, CellEntropyOfMixedFeatures) {
+  FeatureMap m(2, 1, 1.0, {}, {"a", "b"});
+  m.set_feature(0, 0, 0.25f);
+  m.set_feature(1, 0, 0.75f);
+  const Costmap h = CellEntropyMap(m, {0.2, 1.0});
+  EXPECT_NEAR(h.cost[0], (0.25 * 0.2 + 0.75 * 1.0) / 1.0, 1e-7);
+  EXPECT_EQ(h.cost[1], 0.0);  // no features
 }
 
 // evaluate --model: the path's cost under the posterior (mean, std, VaR, CVaR) against a direct

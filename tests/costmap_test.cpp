@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -58,6 +60,24 @@ TEST(Costmap, PgmIsRosRawModeByteByByte) {
   EXPECT_NE(yaml.find("resolution: 0.5\n"), std::string::npos);
   EXPECT_NE(yaml.find("origin: [0, 0, 0]\n"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(files.png));
+  // The PNG is upscaled for people: ceil(512 / the longer side) pixels per cell, at most 16.
+  const io::Image png = io::ReadImage(files.png);
+  const int scale =
+      std::min(16, (512 + std::max(cm.width, cm.height) - 1) / std::max(cm.width, cm.height));
+  EXPECT_EQ(png.width, cm.width * scale);
+  EXPECT_EQ(png.height, cm.height * scale);
+  EXPECT_EQ(scale, 16);
+  auto pixel = [&](int col, int row) {
+    const std::size_t i = 3 * (static_cast<std::size_t>(row) * png.width + col);
+    return std::array<int, 3>{png.pixels[i], png.pixels[i + 1], png.pixels[i + 2]};
+  };
+  // Cell (0, 1) is the obstacle: its whole 16 x 16 square is black; cells' squares are uniform.
+  EXPECT_EQ(pixel(0, 16), (std::array<int, 3>{0, 0, 0}));
+  EXPECT_EQ(pixel(15, 31), (std::array<int, 3>{0, 0, 0}));
+  EXPECT_EQ(pixel(16, 0), pixel(31, 15));
+  EXPECT_NE(pixel(16, 0), pixel(0, 0));  // cost 2 beside cost 4
+  EXPECT_EQ(io::PngScale(40, 30), 13);
+  EXPECT_EQ(io::PngScale(1024, 100), 1);
 }
 
 TEST(Costmap, NpyHoldsExactFloat32Costs) {

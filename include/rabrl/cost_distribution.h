@@ -45,4 +45,16 @@ Costmap PosteriorRiskCostmap(const FeatureMap& map, const std::vector<std::vecto
                              const std::vector<double>& posterior, const RiskSpec& spec,
                              double base_cost);
 
+// ---- uncertainty maps (`rabrl uncertainty`) ----
+// Per cell the posterior standard deviation of its cost, sd(C(s)) = sqrt(E[C^2] - E[C]^2) over
+// the vectors (computed about the mean, exact to rounding); obstacles +inf. Same arguments and
+// errors as PosteriorRiskCostmap.
+Costmap PosteriorCostStd(const FeatureMap& map, const std::vector<std::vector<double>>& vectors,
+                         const std::vector<double>& posterior, double base_cost);
+// Per cell the normalized entropy of its feature weights: sum_f phi_f(s) H(w_f) / sum_f phi_f(s)
+// with H(w_f) in [0, 1] the feature's normalized marginal entropy (model.json); on a label map
+// the entropy of the cell's class. 0 on a free cell without features, +inf on obstacles.
+// `entropy` has one entry per map feature.
+Costmap CellEntropyMap(const FeatureMap& map, const std::vector<double>& entropy);
+
 }  // namespace rabrl

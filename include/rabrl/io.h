@@ -46,8 +46,11 @@ struct CostmapFiles {
   std::string yaml, pgm, npy, png;
 };
 // `<prefix>.yaml` + `.pgm` (ROS map_server / nav2 `mode: raw`), `.npy` (float32 exact costs,
-// obstacles +inf) and `.png` (a colour rendering).
+// obstacles +inf) and `.png` (a colour rendering for people, each cell PngScale pixels wide).
 CostmapFiles WriteCostmap(const Costmap& costmap, const std::string& prefix);
+// Pixels per cell side of a costmap PNG: the smallest integer that makes the longer side at
+// least 512 pixels, at most 16; 1 from 512 cells up (a 40 x 30 map: 13, 520 x 390 pixels).
+int PngScale(int width, int height);
 // The PGM value of a cost: 1..99 linear in cost over [lo, hi], 100 lethal.
 int CostToPgmValue(double cost, double lo, double hi);
 // Reads a costmap from `.npy` next to a `.yaml` written by WriteCostmap (or the .npy itself).
@@ -132,6 +135,10 @@ struct ModelWeights {
   std::vector<std::string> uncertain;
 };
 ModelWeights ReadModelWeights(const std::string& path);
+// The normalized marginal entropy of every feature of a RABRL model.json (per_feature.<name>.
+// entropy), in the model's feature order; an error naming the file for a MaxEnt model (none).
+std::vector<double> ReadModelEntropies(const std::string& path,
+                                       const std::vector<std::string>& features);
 // Weights of `model` reordered for `map`'s features; every map feature must be in the model.
 std::vector<double> WeightsForMap(const ModelWeights& model, const FeatureMap& map,
                                   const std::string& model_path);

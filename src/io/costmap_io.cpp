@@ -1,5 +1,6 @@
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -58,6 +59,11 @@ std::string NpyFloat32(int width, int height, const std::vector<double>& values)
 
 }  // namespace
 
+int PngScale(int width, int height) {
+  const int side = std::max(width, height);
+  return side >= 512 ? 1 : std::min(16, (512 + side - 1) / side);
+}
+
 int CostToPgmValue(double cost, double lo, double hi) {
   if (cost == Costmap::kLethal) return 100;
   if (!(hi > lo)) return 1;
@@ -91,13 +97,18 @@ CostmapFiles WriteCostmap(const Costmap& cm, const std::string& prefix) {
     << "occupied_thresh: 0.65\n"
     << "free_thresh: 0.196\n";
 
-  Image img{cm.width, cm.height, 3, std::vector<unsigned char>(cm.cost.size() * 3)};
-  for (std::size_t i = 0; i < cm.cost.size(); ++i) {
-    const Rgb c = cm.cost[i] == Costmap::kLethal
-                      ? Rgb{0, 0, 0}
-                      : Ramp(hi > lo ? 1.0 - (cm.cost[i] - lo) / (hi - lo) : 1.0);
-    for (int k = 0; k < 3; ++k) img.pixels[3 * i + k] = c[k];
-  }
+  // The picture for people: each cell a square of PngScale pixels, so a 40 x 30 map is visible.
+  const int scale = PngScale(cm.width, cm.height);
+  Image img{cm.width * scale, cm.height * scale, 3,
+            std::vector<unsigned char>(cm.cost.size() * 3 * scale * scale)};
+  for (int row = 0; row < img.height; ++row)
+    for (int col = 0; col < img.width; ++col) {
+      const double cost = cm.cost[(row / scale) * cm.width + col / scale];
+      const Rgb c = cost == Costmap::kLethal ? Rgb{0, 0, 0}
+                                             : Ramp(hi > lo ? 1.0 - (cost - lo) / (hi - lo) : 1.0);
+      for (int k = 0; k < 3; ++k)
+        img.pixels[3 * (static_cast<std::size_t>(row) * img.width + col) + k] = c[k];
+    }
   const std::string npy = NpyFloat32(cm.width, cm.height, cm.cost);
   // The four files together: a failure leaves the previous set as it was (OutputBatch).
   OutputBatch batch;

@@ -37,6 +37,25 @@ ModelWeights ReadModelWeights(const std::string& path) {
   return m;
 }
 
+std::vector<double> ReadModelEntropies(const std::string& path,
+                                       const std::vector<std::string>& features) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadText(path));
+  } catch (const nlohmann::json::exception&) {
+    throw Error(path + ": malformed JSON");
+  }
+  std::vector<double> out;
+  for (const auto& f : features) {
+    if (!j.contains("per_feature") || !j["per_feature"].contains(f) ||
+        !j["per_feature"][f].contains("entropy") || !j["per_feature"][f]["entropy"].is_number())
+      throw Error(path + ": no entropy for feature '" + f +
+                  "' (a RABRL model from `rabrl learn --method rabrl` has one per feature)");
+    out.push_back(j["per_feature"][f]["entropy"].get<double>());
+  }
+  return out;
+}
+
 std::vector<double> WeightsForMap(const ModelWeights& model, const FeatureMap& map,
                                   const std::string& model_path) {
   std::vector<double> w(map.num_features());
