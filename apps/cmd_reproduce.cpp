@@ -24,7 +24,7 @@ std::string Fmt(double v, const char* f = "%.4f") {
 
 std::string Row(const std::string& name, const std::vector<double>& v, const char* f) {
   std::string row = "| " + name;
-  for (double x : v) row += " | " + Fmt(x, f);
+  for (double x : v) row += " | " + (std::isnan(x) ? std::string("no path") : Fmt(x, f));
   return row + " |\n";
 }
 
@@ -83,6 +83,29 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
       for (const auto& s : r.world.scenarios) v.push_back(r.Mean(s.name, m.key, risk));
       md << Row(m.name, v, risk ? "%.4f" : "%.1f");
     }
+    for (const auto& x : r.variants) {
+      std::vector<double> v;
+      for (const auto& s : r.world.scenarios) v.push_back(r.Mean(s.name, x.key, risk));
+      md << Row(x.name + " (beyond the paper)", v, risk ? "%.4f" : "%.1f");
+    }
+  }
+  if (!r.variants.empty()) {
+    int failed = 0;
+    for (const auto& run : r.variant_runs) failed += !std::isfinite(run.risk);
+    md << "\nRows marked beyond the paper: the model's CVaR costmap (each cell's cost by CVaR of "
+          "its posterior distribution, `--risk cvar:A`) and its uncertain terrain as obstacles "
+          "(`--uncertain lethal`); "
+       << failed << " of " << r.variant_runs.size()
+       << " of their plans found no path and are left out of the means.\n";
+  }
+  if (!r.frontier.empty()) {
+    md << "\n## Risk against length over CVaR levels (RABRL w/ Uniform, beyond the paper)\n\n"
+          "Mean over every scenario and run of the plans on the model's CVaR costmap at each "
+          "level (0: the posterior mean cost). fig_frontier.png.\n\n"
+          "| CVaR level | risk | length (m) | no path |\n|---|---|---|---|\n";
+    for (const auto& f : r.frontier)
+      md << "| " << Fmt(f.level, "%g") << " | " << Fmt(f.risk) << " | " << Fmt(f.length, "%.1f")
+         << " | " << f.unreachable << " |\n";
   }
   md << "\n## Two-tailed Welch t-tests against MaxEnt IRL\n\nrisk as in Table III, length in "
         "m.\n\n| Scenario | Model | Metric | mean | "
@@ -123,11 +146,15 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
      << Fmt(r.seconds_likelihood, "%.2f") << " |\n";
   for (const auto& m : r.models)
     md << "| learning: " << m.name << " | " << Fmt(m.seconds, "%.2f") << " |\n";
-  md << "| planning (" << r.runs.size() << " plans) | " << Fmt(r.seconds_planning, "%.2f") << " |\n"
+  const std::size_t frontier_plans =
+      r.frontier.size() * r.world.scenarios.size() * static_cast<std::size_t>(o.runs);
+  md << "| planning (" << r.runs.size() << " plans of the paper's models, " << r.variant_runs.size()
+     << " of the variants, " << frontier_plans << " for the frontier) | "
+     << Fmt(r.seconds_planning, "%.2f") << " |\n"
      << "| figures | " << Fmt(figures_s, "%.2f") << " |\n"
      << "| total | " << Fmt(total_s, "%.2f") << " |\n";
   md << "\nFigures: fig_world.png, fig_trajectories_<scenario>.png, fig_scatter.png, "
-        "fig_marginals.png.\n";
+        "fig_marginals.png, fig_frontier.png.\n";
   return md.str();
 }
 
@@ -208,6 +235,24 @@ nlohmann::json Results(const ExperimentResult& r) {
                          {"length_m", run.length},
                          {"path", path}});
   }
+  j["variants"] = nlohmann::json::array();
+  for (const auto& x : r.variants)
+    j["variants"].push_back({{"key", x.key}, {"name", x.name}, {"model", x.model}});
+  j["variant_runs"] = nlohmann::json::array();
+  for (const auto& run : r.variant_runs) {
+    nlohmann::json rr = {{"scenario", run.scenario}, {"model", run.model}, {"run", run.run}};
+    rr["risk"] = std::isfinite(run.risk) ? nlohmann::json(run.risk) : nlohmann::json(nullptr);
+    rr["length_m"] =
+        std::isfinite(run.length) ? nlohmann::json(run.length) : nlohmann::json(nullptr);
+    j["variant_runs"].push_back(rr);
+  }
+  j["frontier"] = nlohmann::json::array();
+  for (const auto& f : r.frontier)
+    j["frontier"].push_back(
+        {{"cvar_level", f.level},
+         {"risk", std::isfinite(f.risk) ? nlohmann::json(f.risk) : nlohmann::json(nullptr)},
+         {"length_m", std::isfinite(f.length) ? nlohmann::json(f.length) : nlohmann::json(nullptr)},
+         {"no_path", f.unreachable}});
   for (const auto& c : r.comparisons)
     j["comparisons"].push_back(
         {{"scenario", c.scenario},

@@ -85,3 +85,25 @@ for ax, f in zip(axes, R["features"]):
 axes[0].set_ylabel("posterior probability")
 fig.savefig(os.path.join(out, "fig_marginals.png"), dpi=110, bbox_inches="tight")
 plt.close(fig)
+
+# Beyond the paper: the uniform model's risk against length over CVaR levels, beside the
+# paper's three models (means over every scenario and run).
+if R.get("frontier"):
+    fr = [f for f in R["frontier"] if f["risk"] is not None]
+    fig, ax = plt.subplots(figsize=(7, 5))
+    ax.plot([f["length_m"] for f in fr], [f["risk"] for f in fr], "-o", color="tab:purple",
+            label=f"{NAME['rabrl_uniform']}, CVaR costmap")
+    for f in fr:
+        ax.annotate(f"{f['cvar_level']:g}", (f["length_m"], f["risk"]), xytext=(5, 5),
+                    textcoords="offset points", fontsize=8, color="tab:purple")
+    for k, c in COL.items():
+        runs = [r for r in R["runs"] if r["model"] == k]
+        ax.scatter([sum(r["length_m"] for r in runs) / len(runs)],
+                   [sum(r["risk"] for r in runs) / len(runs)], color=c, marker="s", s=60,
+                   label=NAME[k] + " (its costmap)")
+    ax.set_xlabel("mean path length (m)")
+    ax.set_ylabel(f"mean risk (fraction of path cells on {danger})")
+    ax.set_title("Risk against length over CVaR levels (labels: level)")
+    ax.legend(fontsize=8)
+    fig.savefig(os.path.join(out, "fig_frontier.png"), dpi=110, bbox_inches="tight")
+    plt.close(fig)

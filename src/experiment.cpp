@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 
+#include "rabrl/cost_distribution.h"
 #include "rabrl/costmap.h"
 #include "rabrl/error.h"
 #include "rabrl/planner.h"
@@ -62,6 +64,9 @@ bool ExperimentOptions::Validate(std::string* error) const {
     return fail("beta, epsilon in [0, 1]");
   if (!(label_noise >= 0 && label_noise < 0.5)) return fail("label_noise in [0, 0.5)");
   if (planner != "grid" && planner != "lattice") return fail("planner must be grid or lattice");
+  if (!(cvar_level >= 0 && cvar_level < 1)) return fail("the CVaR level must be in [0, 1)");
+  for (double a : frontier_levels)
+    if (!(a >= 0 && a < 1)) return fail("the frontier's CVaR levels must be in [0, 1)");
   if (!(lattice_turning_radius >= 0) || !std::isfinite(lattice_turning_radius))
     return fail("the lattice turning radius must be a non-negative number of metres");
   return true;
@@ -71,11 +76,12 @@ double ExperimentResult::Mean(const std::string& scenario, const std::string& mo
                               bool risk) const {
   double s = 0;
   int n = 0;
-  for (const auto& r : runs)
-    if (r.scenario == scenario && r.model == model) {
-      s += risk ? r.risk : r.length;
-      ++n;
-    }
+  for (const auto* list : {&runs, &variant_runs})
+    for (const auto& r : *list)
+      if (r.scenario == scenario && r.model == model && std::isfinite(r.risk)) {
+        s += risk ? r.risk : r.length;
+        ++n;
+      }
   return n ? s / n : NAN;
 }
 
@@ -236,30 +242,101 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     primitives = GeneratePrimitives(g);
   }
   const FeatureMap& truth = res.world.map;
-  auto pose = [&](Cell c) {
-    const auto xy = truth.cell_to_world(c);
-    return LatticePose{xy[0], xy[1]};  // heading free
+  // Every scenario planned on one costmap; risk and length on the true map. With allow_fail a
+  // scenario without a path gets NaN (a variant's lethal terrain may close every way).
+  auto plan_scenarios = [&](const Costmap& cm, const std::string& key, int run, bool allow_fail,
+                            std::vector<RunResult>* out) {
+    std::optional<LatticePlanner> lattice;
+    std::optional<AStarPlanner> grid;
+    if (o.planner == "lattice")
+      lattice.emplace(cm, primitives);
+    else
+      grid.emplace(cm);
+    auto pose = [&](Cell c) {
+      const auto xy = truth.cell_to_world(c);
+      return LatticePose{xy[0], xy[1]};  // heading free
+    };
+    for (const auto& sc : res.world.scenarios) {
+      try {
+        if (lattice) {
+          const LatticePlanResult p = lattice->Plan(pose(sc.start), pose(sc.goal));
+          out->push_back(
+              {sc.name, key, run, Risk(truth, p.cells, res.world.danger), p.length, p.cells});
+        } else {
+          const PlanResult p = grid->Plan(sc.start, sc.goal);
+          out->push_back({sc.name, key, run, Risk(truth, p.cells, res.world.danger),
+                          PathLength(truth, p.cells), p.cells});
+        }
+      } catch (const Error&) {
+        if (!allow_fail) throw;
+        out->push_back({sc.name, key, run, NAN, NAN, {}});
+      }
+    }
   };
+  // The variants need each model's whole posterior table over the map's features.
+  std::vector<const LearnedModel*> with_table;
+  if (o.variants)
+    for (const auto& m : res.models)
+      if (m.bayesian && !m.posterior.vectors.empty() &&
+          static_cast<int>(m.posterior.vectors[0].size()) == truth.num_features())
+        with_table.push_back(&m);
+  char level[32];
+  std::snprintf(level, sizeof level, "%g", o.cvar_level);
+  for (const LearnedModel* m : with_table) {
+    res.variants.push_back({m->key + "_cvar", m->name + ", CVaR " + level, m->key});
+    res.variants.push_back({m->key + "_lethal", m->name + ", uncertain terrain lethal", m->key});
+  }
   for (int run = 0; run < o.runs; ++run) {
     const FeatureMap observed =
         PerturbMap(truth, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
-    for (const auto& m : res.models) {
-      const Costmap cm = MakeCostmap(observed, m.weights, o.base_cost);
-      if (o.planner == "lattice") {
-        LatticePlanner planner(cm, primitives);
-        for (const auto& sc : res.world.scenarios) {
-          const LatticePlanResult p = planner.Plan(pose(sc.start), pose(sc.goal));
-          res.runs.push_back(
-              {sc.name, m.key, run, Risk(truth, p.cells, res.world.danger), p.length, p.cells});
+    for (const auto& m : res.models)
+      plan_scenarios(MakeCostmap(observed, m.weights, o.base_cost), m.key, run, false, &res.runs);
+    for (const LearnedModel* m : with_table) {
+      const Posterior& post = m->posterior;
+      RiskSpec cvar{RiskMeasure::kCVaR, o.cvar_level};
+      plan_scenarios(
+          PosteriorRiskCostmap(observed, post.vectors, post.posterior, cvar, o.base_cost),
+          m->key + "_cvar", run, true, &res.variant_runs);
+      std::vector<bool> uncertain(observed.num_features());
+      for (int f = 0; f < observed.num_features(); ++f)
+        uncertain[f] = post.uncertainty[f].rule == "lowest";
+      Costmap lethal = MakeCostmap(observed, m->weights, o.base_cost);
+      try {
+        ApplyUncertainPolicy(observed, uncertain, {UncertainTerrain::kLethal, 1.0}, &lethal);
+        plan_scenarios(lethal, m->key + "_lethal", run, true, &res.variant_runs);
+      } catch (const Error&) {  // no free cell left
+        for (const auto& sc : res.world.scenarios)
+          res.variant_runs.push_back({sc.name, m->key + "_lethal", run, NAN, NAN, {}});
+      }
+    }
+  }
+  // The frontier: the uniform model over CVaR levels, every scenario and run.
+  for (const LearnedModel* m : with_table) {
+    if (m->key != "rabrl_uniform") continue;
+    for (double a : o.frontier_levels) {
+      std::vector<RunResult> runs;
+      for (int run = 0; run < o.runs; ++run) {
+        const FeatureMap observed =
+            PerturbMap(truth, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
+        RiskSpec cvar{RiskMeasure::kCVaR, a};
+        plan_scenarios(PosteriorRiskCostmap(observed, m->posterior.vectors, m->posterior.posterior,
+                                            cvar, o.base_cost),
+                       "frontier", run, true, &runs);
+      }
+      FrontierPoint f{a, 0.0, 0.0, 0};
+      int n = 0;
+      for (const auto& r : runs) {
+        if (!std::isfinite(r.risk)) {
+          ++f.unreachable;
+          continue;
         }
-        continue;
+        f.risk += r.risk;
+        f.length += r.length;
+        ++n;
       }
-      AStarPlanner planner(cm);
-      for (const auto& sc : res.world.scenarios) {
-        const PlanResult p = planner.Plan(sc.start, sc.goal);
-        res.runs.push_back({sc.name, m.key, run, Risk(truth, p.cells, res.world.danger),
-                            PathLength(truth, p.cells), p.cells});
-      }
+      f.risk = n ? f.risk / n : NAN;
+      f.length = n ? f.length / n : NAN;
+      res.frontier.push_back(f);
     }
   }
   res.seconds_planning = Since(t0);

@@ -221,8 +221,9 @@ TEST(Cli, ReproduceWritesEveryOutput) {
   for (const char* t : {"Table I", "Table II", "Table III", "Table IV", "Welch", "Timings"})
     EXPECT_NE(report.find(t), std::string::npos) << t;
   EXPECT_NE(out.find("Table III"), std::string::npos);  // printed too
-  for (const char* f : {"fig_world.png", "fig_trajectories_T1.png", "fig_trajectories_T2.png",
-                        "fig_trajectories_T3.png", "fig_scatter.png", "fig_marginals.png"}) {
+  for (const char* f :
+       {"fig_world.png", "fig_trajectories_T1.png", "fig_trajectories_T2.png",
+        "fig_trajectories_T3.png", "fig_scatter.png", "fig_marginals.png", "fig_frontier.png"}) {
     std::ifstream png(dir + "/" + f, std::ios::binary);
     std::string magic(8, '\0');
     ASSERT_TRUE(png.read(magic.data(), 8)) << f;

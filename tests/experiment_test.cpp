@@ -55,6 +55,23 @@ TEST(Experiment, ReducedRunShowsThePapersPattern) {
   for (int i = 0; i < r.world.training.num_cells(); ++i)
     ASSERT_NE(r.world.training.label(i), r.world.training.class_index("mud"));
   EXPECT_EQ(r.runs.size(), 2u * 3u * 3u);
+  // Beyond the paper: a CVaR and a lethal variant per RABRL model; with mud lethal (the uniform
+  // model's uncertain class) no path touches mud, or there is none.
+  ASSERT_EQ(r.variants.size(), 4u);
+  EXPECT_EQ(r.variants[1].key, "rabrl_uniform_lethal");
+  ASSERT_EQ(r.models[0].posterior.uncertainty[1].rule, "lowest");
+  int lethal_runs = 0;
+  for (const auto& run : r.variant_runs)
+    if (run.model == "rabrl_uniform_lethal") {
+      ++lethal_runs;
+      if (std::isfinite(run.risk)) {
+        EXPECT_EQ(run.risk, 0.0) << run.scenario;
+      }
+    }
+  EXPECT_EQ(lethal_runs, 2 * 3);
+  ASSERT_EQ(r.frontier.size(), o.frontier_levels.size());
+  for (std::size_t k = 0; k < r.frontier.size(); ++k)
+    EXPECT_EQ(r.frontier[k].level, o.frontier_levels[k]);
 }
 
 TEST(Experiment, GridworldIsThePapersFigureOne) {

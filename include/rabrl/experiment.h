@@ -43,6 +43,12 @@ struct ExperimentOptions {
   // cells; start and goal headings free). docs/planning.md.
   std::string planner = "grid";
   double lattice_turning_radius = 0.0;
+  // Beyond the paper: each RABRL model also planned with its CVaR costmap at cvar_level
+  // (cost_distribution.h) and with its uncertain terrain lethal (costmap.h), and the uniform
+  // model's risk-length frontier over frontier_levels of CVaR (0 = the posterior mean cost).
+  bool variants = true;
+  double cvar_level = 0.9;
+  std::vector<double> frontier_levels = {0.0, 0.5, 0.8, 0.9, 0.95, 0.99};
   int threads = 0;
   std::uint64_t seed = 1;
   bool Validate(std::string* error) const;
@@ -66,6 +72,21 @@ struct RunResult {
   std::vector<int> path;            // the cells the path crosses
 };
 
+// A costmap variant of a RABRL model (beyond the paper): rows after the paper's in Tables III-IV.
+struct Variant {
+  std::string key;    // "rabrl_uniform_cvar", "rabrl_uniform_lethal", ...
+  std::string name;   // "(i) RABRL w/ Uniform, CVaR 0.9"
+  std::string model;  // the LearnedModel's key
+};
+
+// The uniform model's mean risk and length over every scenario and run, planned on its CVaR
+// costmap at one level.
+struct FrontierPoint {
+  double level = 0.0;
+  double risk = 0.0, length = 0.0;
+  int unreachable = 0;  // plans with no path (not in the means)
+};
+
 struct Comparison {
   std::string scenario, model, metric;  // model vs maxent on metric "risk" or "length"
   WelchResult test;
@@ -87,9 +108,13 @@ struct ExperimentResult {
   std::vector<Demonstration> demos;
   std::vector<LearnedModel> models;
   std::vector<RunResult> runs;
+  std::vector<Variant> variants;
+  // Runs of the variants; risk and length NaN where the variant's costmap leaves no path.
+  std::vector<RunResult> variant_runs;
+  std::vector<FrontierPoint> frontier;
   std::vector<Comparison> comparisons;
   double seconds_world = 0, seconds_demos = 0, seconds_likelihood = 0, seconds_planning = 0;
-  // Mean of a metric over runs of (scenario, model).
+  // Mean of a metric over runs of (scenario, model or variant key), NaN runs left out.
   double Mean(const std::string& scenario, const std::string& model, bool risk) const;
   Findings FindPattern() const;
 };
