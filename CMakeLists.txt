@@ -88,6 +88,7 @@ add_executable(rabrl_cli
   apps/cmd_plan.cpp
   apps/cmd_primitives.cpp
   apps/cmd_uncertainty.cpp
+  apps/cmd_plot.cpp
   apps/cmd_evaluate.cpp
   apps/cmd_likelihood.cpp
   apps/cmd_learn.cpp

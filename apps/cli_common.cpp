@@ -1,8 +1,11 @@
 #include "cli_common.h"
 
+#include <stdlib.h>  // mkdtemp
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 
 #include "rabrl/cost_distribution.h"
@@ -126,6 +129,24 @@ bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const
     return true;
   }
   return false;
+}
+
+ScratchDir::ScratchDir(const std::string& what) {
+  std::string tmpl =
+      (std::filesystem::temp_directory_path() / ("rabrl_" + what + "_XXXXXX")).string();
+  if (!::mkdtemp(tmpl.data())) throw Error(what + ": cannot create a temporary folder");
+  path_ = tmpl;
+}
+
+ScratchDir::~ScratchDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+void RunPlotScript(const std::string& script, const std::string& dir) {
+  const std::string cmd =
+      std::string(RABRL_PYTHON) + " " + RABRL_SOURCE_DIR + "/scripts/" + script + " " + dir;
+  if (std::system(cmd.c_str()) != 0) throw Error(script + ": '" + cmd + "' failed");
 }
 
 }  // namespace rabrl::cli

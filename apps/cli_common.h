@@ -62,11 +62,30 @@ bool CostmapFromOptions(const FeatureMap& map, const std::string& weights, const
                         double base, bool base_given, Costmap* out,
                         const std::string& uncertain = "lowest", const std::string& risk = "rabrl");
 
+// A private temporary folder (mkdtemp, a name of safe characters for the shell), removed with
+// everything in it when the object goes.
+class ScratchDir {
+ public:
+  explicit ScratchDir(const std::string& what);
+  ~ScratchDir();
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// Runs one of the project's matplotlib scripts (scripts/NAME) on a folder with Debian's
+// /usr/bin/python3 (the one CMake found); an Error naming the command when it fails.
+void RunPlotScript(const std::string& script, const std::string& dir);
+
 void AddInfo(CLI::App& root);
 void AddCostmap(CLI::App& root);
 void AddPlan(CLI::App& root);
 void AddPrimitives(CLI::App& root);
 void AddUncertainty(CLI::App& root);
+void AddPlot(CLI::App& root);
 void AddEvaluate(CLI::App& root);
 void AddLikelihood(CLI::App& root);
 void AddLearn(CLI::App& root);

@@ -1,5 +1,4 @@
 // `rabrl reproduce`: the paper's Section IV on a generated village (docs/experiment.md).
-#include <stdlib.h>  // mkdtemp
 
 #include <chrono>
 #include <cmath>
@@ -317,15 +316,8 @@ void AddReproduce(CLI::App& root) {
            // folder (a name of safe characters for the shell); they join the batch from there.
            Note("reproduce: figures");
            const auto tf = std::chrono::steady_clock::now();
-           std::string tmpl = (fs::temp_directory_path() / "rabrl_figures_XXXXXX").string();
-           if (!::mkdtemp(tmpl.data())) throw Error("figures: cannot create a temporary folder");
-           struct Cleanup {
-             std::string dir;
-             ~Cleanup() {
-               std::error_code ec;
-               fs::remove_all(dir, ec);
-             }
-           } cleanup{tmpl};
+           const ScratchDir scratch("figures");
+           const std::string& tmpl = scratch.path();
            {
              // The script's inputs, written at once (not staged): it reads them before the
              // batch commits.
@@ -333,9 +325,7 @@ void AddReproduce(CLI::App& root) {
              io::WriteMap(r.world.map, tmpl + "/world/" + r.world.name);
              io::WriteTextAtomic(tmpl + "/results.json", results);
            }
-           const std::string cmd =
-               std::string(RABRL_PYTHON) + " " + RABRL_SOURCE_DIR + "/scripts/figures.py " + tmpl;
-           if (std::system(cmd.c_str()) != 0) throw Error("figures: '" + cmd + "' failed");
+           RunPlotScript("figures.py", tmpl);
            for (const auto& e : fs::directory_iterator(tmpl))
              if (e.path().extension() == ".png")
                io::WriteTextAtomic(out + "/" + e.path().filename().string(),

@@ -53,6 +53,7 @@ int main(int argc, char** argv) {
   AddPlan(app);
   AddPrimitives(app);
   AddUncertainty(app);
+  AddPlot(app);
   AddEvaluate(app);
   AddLikelihood(app);
   AddLearn(app);

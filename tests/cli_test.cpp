@@ -74,6 +74,47 @@ TEST(Cli, PrimitivesAndLatticePlan) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/x.json"));
 }
 
+// `rabrl plot`: the map's class colours are in the picture (a map alone), costmaps and paths
+// draw, and bad inputs give one line without a file.
+TEST(Cli, PlotDrawsTheMapAndCostmaps) {
+  const std::string dir = test::TempDir("cli_plot");
+  std::string out;
+  ASSERT_EQ(Rabrl("plot --map " + kMap + " --demos " + kDemos + " --out " + dir + "/map.png", &out),
+            0)
+      << out;
+  const io::Image img = io::ReadImage(dir + "/map.png");
+  auto count = [&](int r, int g, int b) {
+    long n = 0;
+    for (std::size_t i = 0; i + 2 < img.pixels.size(); i += img.channels)
+      n += img.pixels[i] == r && img.pixels[i + 1] == g && img.pixels[i + 2] == b;
+    return n;
+  };
+  // The map's classes (map.yaml): grass (0, 128, 0), mud (139, 69, 19), asphalt (128, 128, 128).
+  EXPECT_GT(count(0, 128, 0), 10000);
+  EXPECT_GT(count(139, 69, 19), 1000);
+  EXPECT_GT(count(128, 128, 128), 1000);
+  ASSERT_EQ(
+      Rabrl("costmap --map " + kMap + " --weights grass=-1,mud=-2,asphalt=1 --out " + dir + "/c",
+            &out),
+      0);
+  ASSERT_EQ(Rabrl("plan --map " + kMap + " --costmap " + dir + "/c.yaml --start 1,1 --goal 19,14 " +
+                      "--out " + dir + "/p.csv",
+                  &out),
+            0);
+  ASSERT_EQ(Rabrl("plot --map " + kMap + " --costmap " + dir + "/c.yaml " + dir + "/c.npy --path " +
+                      dir + "/p.csv --out " + dir + "/cost.png",
+                  &out),
+            0)
+      << out;
+  const io::Image two = io::ReadImage(dir + "/cost.png");
+  EXPECT_GT(two.width, img.width);  // two panels
+  ExpectOneLineError("plot --map " + kMap + " --out " + dir + "/x.jpg", "the picture is a .png");
+  const std::string other = std::string(RABRL_SOURCE_DIR) + "/tests/data/movingai/8room_004.map";
+  ExpectOneLineError("plot --map " + other + " --costmap " + dir + "/c.npy --out " + dir + "/y.png",
+                     "c.npy: costmap is 40 x 30 cells, the map 512 x 512");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/y.png"));
+}
+
 TEST(Cli, LearnPlanEvaluate) {
   const std::string dir = test::TempDir("cli_learn");
   std::string out;
