@@ -54,6 +54,7 @@ add_library(rabrl
   src/posterior.cpp
   src/risk.cpp
   src/cost_distribution.cpp
+  src/cvar_planner.cpp
   src/statistics.cpp
   src/village.cpp
   src/experiment.cpp

@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "cli_common.h"
+#include "rabrl/cvar_planner.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 #include "rabrl/lattice_planner.h"
@@ -102,9 +103,45 @@ void AddPlan(CLI::App& root) {
   AddLatticeOptions(app, &lattice);
   app->add_option("--out", out, "Path CSV to write");
   app->add_option("--name", name, "The path's name in the CSV")->capture_default_str();
+  static int cvar_iterations = 50;
+  app->add_option("--cvar-iterations", cvar_iterations,
+                  "With --risk path-cvar:A: rounds of the path-CVaR search (one A* each)")
+      ->capture_default_str();
   commands().push_back(
       {app, [] {
          const FeatureMap map = io::ReadMap(map_path);
+         if (risk.rfind("path-cvar:", 0) == 0) {
+           // The path of least CVaR_A of its cost under the posterior, with the bounds that
+           // certify it (cvar_planner.h).
+           if (model.empty()) throw Error("--risk path-cvar:A needs --model");
+           if (planner == "lattice") throw Error("--risk path-cvar:A plans on the grid only");
+           CvarPlanOptions po;
+           po.alpha = io::ParseNumber(risk.substr(10), "--risk path-cvar:A");
+           po.iterations = cvar_iterations;
+           std::vector<std::vector<double>> vectors;
+           std::vector<double> posterior;
+           PosteriorForMap(model, map, &vectors, &posterior);
+           const double b = base_opt->count() > 0 ? base : io::ReadModelWeights(model).base_cost;
+           const LatticePose sp = ParsePose(start, "--start"), gp = ParsePose(goal, "--goal");
+           const auto s = map.world_to_cell(sp.x, sp.y), g = map.world_to_cell(gp.x, gp.y);
+           if (!s) throw Error("--start " + start + " is outside the map");
+           if (!g) throw Error("--goal " + goal + " is outside the map");
+           const CvarPlanResult r = PlanMinCvar(map, vectors, posterior, b, *s, *g, po);
+           if (!out.empty()) io::WritePaths(out, map, {Demonstration{name, r.cells}});
+           std::printf("planner: path-cvar\nlength_m: %.6f\n", PathLength(map, r.cells));
+           std::printf("cvar: %.6f  # CVaR_%g of C(xi) under the posterior (costmap units)\n",
+                       r.cvar, po.alpha);
+           std::printf("mean: %.6f  # E[C(xi)] under the posterior\n", r.mean);
+           std::printf("lower_bound: %.6f  # no path (nor randomised path) has a lower CVaR\n",
+                       r.lower_bound);
+           std::printf("gap: %.6g  # (cvar - lower_bound) / cvar\n",
+                       (r.cvar - r.lower_bound) / r.cvar);
+           std::printf("randomised_cvar: %.6f  # best mixture of the paths found\n", r.mixed_cvar);
+           std::printf("iterations: %d\ndistinct_paths: %d\ncells: %zu\n", r.iterations,
+                       r.distinct_paths, r.cells.size());
+           PrintFractions(map, r.cells);
+           return 0;
+         }
          Costmap cm;
          if (!costmap.empty()) {
            cm = io::ReadCostmap(costmap);

@@ -18,6 +18,7 @@ PACKAGES=(
   python3-matplotlib     # figures of `rabrl reproduce`
   python3-dev pybind11-dev  # the Python package (python/, docs/python.md)
   python3-pytest         # its tests
+  python3-scipy          # bench/broil_compare.py (BROIL's LP with HiGHS)
 )
 
 missing=()

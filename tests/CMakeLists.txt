@@ -22,6 +22,7 @@ set(RABRL_TESTS
   cli_test
   risk_test
   cost_distribution_test
+  cvar_planner_test
   experiment_test
 )
 foreach(t ${RABRL_TESTS})

@@ -115,6 +115,39 @@ TEST(Cli, PlotDrawsTheMapAndCostmaps) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/y.png"));
 }
 
+// plan --risk path-cvar:A: the path's CVaR is between the certified lower bound and what the
+// printed path costs; the path file is a path evaluate reads.
+TEST(Cli, PlanPathCvar) {
+  const std::string dir = test::TempDir("cli_pathcvar");
+  std::string out;
+  ASSERT_EQ(
+      Rabrl("--quiet learn --map " + kMap + " --demos " + kDemos + " --out " + dir + "/m", &out),
+      0);
+  ASSERT_EQ(Rabrl("plan --map " + kMap + " --model " + dir + "/m/model.json --risk path-cvar:0.9 " +
+                      "--start 1,1 --goal 19,14 --out " + dir + "/p.csv",
+                  &out),
+            0)
+      << out;
+  auto value = [&](const std::string& key) {
+    const auto at = out.find("\n" + key + ": ");
+    EXPECT_NE(at, std::string::npos) << key;
+    return std::stod(out.substr(at + key.size() + 3));
+  };
+  EXPECT_LE(value("lower_bound"), value("cvar") + 1e-9);
+  EXPECT_LE(value("randomised_cvar"), value("cvar") + 1e-9);
+  EXPECT_GE(value("randomised_cvar"), value("lower_bound") - 1e-9);
+  const double cvar = value("cvar");
+  ASSERT_EQ(Rabrl("evaluate --map " + kMap + " --path " + dir + "/p.csv --model " + dir +
+                      "/m/model.json --danger mud",
+                  &out),
+            0)
+      << out;
+  // evaluate computes the path's CVaR its own way (the posterior table and the path's cells).
+  EXPECT_NEAR(value("cost_cvar_0.9"), cvar, 1e-5);
+  ExpectOneLineError("plan --map " + kMap + " --risk path-cvar:0.9 --start 1,1 --goal 19,14",
+                     "--risk path-cvar:A needs --model");
+}
+
 TEST(Cli, LearnPlanEvaluate) {
   const std::string dir = test::TempDir("cli_learn");
   std::string out;
