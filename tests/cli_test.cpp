@@ -108,6 +108,27 @@ TEST(Cli, PlotDrawsTheMapAndCostmaps) {
       << out;
   const io::Image two = io::ReadImage(dir + "/cost.png");
   EXPECT_GT(two.width, img.width);  // two panels
+  // A colour bar is a column of pixels whose colour changes from row to row by small steps (a
+  // gradient); cells are uniform squares, and text and lines change abruptly. The most small
+  // changes in any column:
+  auto gradient = [](const io::Image& im) {
+    int most = 0;
+    for (int x = 0; x < im.width; ++x) {
+      int changes = 0;
+      for (int y = 1; y < im.height; ++y) {
+        const std::size_t a = (static_cast<std::size_t>(y) * im.width + x) * im.channels,
+                          b = a - static_cast<std::size_t>(im.width) * im.channels;
+        int step = 0;
+        for (int k = 0; k < 3; ++k)
+          step = std::max(step, std::abs(im.pixels[a + k] - im.pixels[b + k]));
+        changes += step > 0 && step <= 6;
+      }
+      most = std::max(most, changes);
+    }
+    return most;
+  };
+  EXPECT_GT(gradient(two), 150);  // the costmaps' colour bar
+  EXPECT_LT(gradient(img), 100);  // a map alone has none
   ExpectOneLineError("plot --map " + kMap + " --out " + dir + "/x.jpg", "the picture is a .png");
   const std::string other = std::string(RABRL_SOURCE_DIR) + "/tests/data/movingai/8room_004.map";
   ExpectOneLineError("plot --map " + other + " --costmap " + dir + "/c.npy --out " + dir + "/y.png",
