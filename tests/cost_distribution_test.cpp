@@ -18,6 +18,32 @@
 
 namespace rabrl {
 
+namespace {
+
+// posterior.csv as `rabrl learn` writes it for the small example, read here independently:
+// the weights (grass, mud, asphalt) and the posterior of every row.
+struct Table {
+  std::vector<std::array<double, 3>> w;
+  std::vector<double> post;
+};
+Table ReadTable(const std::string& path) {
+  std::ifstream csv(path);
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("grass,mud,asphalt,", 0), 0u) << line;
+  Table t;
+  while (std::getline(csv, line)) {
+    std::stringstream ss(line);
+    std::string f[7];
+    for (auto& x : f) std::getline(ss, x, ',');
+    t.w.push_back({std::stod(f[0]), std::stod(f[1]), std::stod(f[2])});
+    t.post.push_back(std::stod(f[6]));
+  }
+  return t;
+}
+
+}  // namespace
+
 TEST(CostDistribution, MeasuresByHand) {
   // Costs 1..4 with probabilities 0.1..0.4, and a cost of 100 with probability 0 (ignored).
   const std::vector<double> c = {3, 1, 100, 4, 2}, p = {0.3, 0.1, 0.0, 0.4, 0.2};
@@ -48,20 +74,9 @@ TEST(CostDistribution, CostmapCellFromPosteriorCsv) {
   ASSERT_EQ(test::Run(std::string(RABRL_BINARY) + " --quiet learn --map " + map + " --demos " +
                       demos + " --out " + dir + "/m"),
             0);
-  // The table, read here independently: weights (grass, mud, asphalt) and posterior.
-  std::ifstream csv(dir + "/m/posterior.csv");
-  std::string line;
-  std::getline(csv, line);
-  ASSERT_EQ(line.rfind("grass,mud,asphalt,", 0), 0u);
-  std::vector<std::array<double, 3>> w;
-  std::vector<double> post;
-  while (std::getline(csv, line)) {
-    std::stringstream ss(line);
-    std::string f[7];
-    for (auto& x : f) std::getline(ss, x, ',');
-    w.push_back({std::stod(f[0]), std::stod(f[1]), std::stod(f[2])});
-    post.push_back(std::stod(f[6]));
-  }
+  const Table table = ReadTable(dir + "/m/posterior.csv");
+  const auto& w = table.w;
+  const auto& post = table.post;
   const FeatureMap m = io::ReadMap(map);  // every class is present: r_max = max of the weights
   for (const char* spec : {"cvar:0.9", "var:0.95", "mean-std:1", "mean", "worst"}) {
     ASSERT_EQ(test::Run(std::string(RABRL_BINARY) + " costmap --map " + map + " --model " + dir +
@@ -123,18 +138,9 @@ TEST(CostDistribution, UncertaintyMapsFromPosteriorCsvAndModelJson) {
                       &out),
             0)
       << out;
-  std::ifstream csv(dir + "/m/posterior.csv");
-  std::string line;
-  std::getline(csv, line);
-  std::vector<std::array<double, 3>> w;
-  std::vector<double> post;
-  while (std::getline(csv, line)) {
-    std::stringstream ss(line);
-    std::string f[7];
-    for (auto& x : f) std::getline(ss, x, ',');
-    w.push_back({std::stod(f[0]), std::stod(f[1]), std::stod(f[2])});
-    post.push_back(std::stod(f[6]));
-  }
+  const Table table = ReadTable(dir + "/m/posterior.csv");
+  const auto& w = table.w;
+  const auto& post = table.post;
   const auto model = nlohmann::json::parse(std::ifstream(dir + "/m/model.json"));
   const FeatureMap m = io::ReadMap(map);
   const Costmap sd = io::ReadCostmap(dir + "/u/small_std.npy");

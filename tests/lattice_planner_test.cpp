@@ -42,6 +42,15 @@ MotionPrimitiveSet Primitives(double radius, double res, int headings = 16, int 
   return GeneratePrimitives(o);
 }
 
+// n x n cells at `res`, every cell cost 1.
+Costmap EmptyCostmap(int n, double res) {
+  Costmap cm;
+  cm.width = cm.height = n;
+  cm.resolution = res;
+  cm.cost.assign(static_cast<std::size_t>(n) * n, 1.0);
+  return cm;
+}
+
 LatticePose CellPose(const Costmap& cm, int col, int row, double yaw) {
   return {cm.origin.x + (col + 0.5) * cm.resolution,
           cm.origin.y + (cm.height - 1 - row + 0.5) * cm.resolution, yaw};
@@ -272,10 +281,7 @@ TEST(LatticePlanner, DubinsLengthMatchesAnIndependentConstruction) {
 TEST(LatticePlanner, PathsOnAnEmptyMapAreNearDubinsAndFollowTheirPrimitives) {
   const double res = 0.1, radius = 1.0;
   const MotionPrimitiveSet set = Primitives(radius, res, 16, 4);
-  Costmap cm;
-  cm.width = cm.height = 200;
-  cm.resolution = res;
-  cm.cost.assign(200 * 200, 1.0);
+  const Costmap cm = EmptyCostmap(200, res);
   LatticePlanner lp(cm, set);
   ASSERT_TRUE(lp.uses_dubins_heuristic());
   Rng rng(5);
@@ -332,10 +338,7 @@ TEST(LatticePlanner, PathsOnAnEmptyMapAreNearDubinsAndFollowTheirPrimitives) {
 TEST(LatticePlanner, SixtyFourHeadingPathsAreWithinOnePercentOfDubins) {
   const double res = 0.1, radius = 1.0;
   const MotionPrimitiveSet set = Primitives(radius, res, 64, 16);
-  Costmap cm;
-  cm.width = cm.height = 300;
-  cm.resolution = res;
-  cm.cost.assign(300 * 300, 1.0);
+  const Costmap cm = EmptyCostmap(300, res);
   Rng rng(9);
   std::vector<std::pair<LatticePose, LatticePose>> pairs;
   while (pairs.size() < 200) {
