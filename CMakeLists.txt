@@ -36,6 +36,7 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_library(rabrl
   src/feature_map.cpp
   src/demonstration.cpp
+  src/drives.cpp
   src/costmap.cpp
   src/planner.cpp
   src/motion_primitives.cpp
@@ -70,11 +71,54 @@ add_library(rabrl_io
   src/io/costmap_io.cpp
   src/io/model_io.cpp
   src/io/primitives_io.cpp
+  src/io/drives_io.cpp
+  src/io/bag_io.cpp
   src/io/text.cpp
   src/io/output_files.cpp
   src/io/stb_impl.cpp
 )
 target_include_directories(rabrl_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# ROS 1 bags, optional (docs/ros.md): Debian's librosbag-storage-dev, libnav-msgs-dev,
+# libgeometry-msgs-dev and pluginlib-dev. Without them the project builds and `rabrl demos --bag`
+# says what to install.
+find_path(ROSBAG_INCLUDE_DIR rosbag/bag.h)
+find_path(NAV_MSGS_INCLUDE_DIR nav_msgs/Odometry.h)
+find_path(GEOMETRY_MSGS_INCLUDE_DIR geometry_msgs/PoseWithCovarianceStamped.h)
+set(RABRL_ROSBAG_INCLUDES)
+foreach(h pluginlib/class_loader.hpp class_loader/class_loader.hpp rcutils/types.h
+          rcpputils/filesystem_helper.hpp ament_index_cpp/get_package_prefix.hpp)
+  string(REGEX REPLACE "/.*" "" pkg ${h})
+  find_path(RABRL_INC_${pkg} ${h} PATH_SUFFIXES ${pkg})
+  list(APPEND RABRL_ROSBAG_INCLUDES ${RABRL_INC_${pkg}})
+endforeach()
+set(RABRL_ROSBAG_LIBS)
+foreach(l rosbag_storage roscpp_serialization rostime cpp_common console_bridge boost_filesystem)
+  find_library(RABRL_LIB_${l} ${l})
+  list(APPEND RABRL_ROSBAG_LIBS ${RABRL_LIB_${l}})
+endforeach()
+set(RABRL_HAVE_ROSBAG ON)
+set(rabrl_rosbag_parts ${ROSBAG_INCLUDE_DIR} ${NAV_MSGS_INCLUDE_DIR} ${GEOMETRY_MSGS_INCLUDE_DIR}
+    ${RABRL_ROSBAG_INCLUDES} ${RABRL_ROSBAG_LIBS})
+foreach(v IN LISTS rabrl_rosbag_parts)
+  if(v MATCHES "NOTFOUND$")
+    set(RABRL_HAVE_ROSBAG OFF)
+  endif()
+endforeach()
+add_library(rabrl_rosbag INTERFACE)
+if(RABRL_HAVE_ROSBAG)
+  target_include_directories(rabrl_rosbag SYSTEM INTERFACE ${ROSBAG_INCLUDE_DIR}
+                             ${RABRL_ROSBAG_INCLUDES})
+  target_link_libraries(rabrl_rosbag INTERFACE ${RABRL_ROSBAG_LIBS})
+  target_compile_definitions(rabrl_rosbag INTERFACE RABRL_HAVE_ROSBAG)
+  target_link_libraries(rabrl_io PRIVATE rabrl_rosbag)
+  # ROS 1's message headers need C++17 (std::allocator<void>::rebind); the reader is alone.
+  target_sources(rabrl_io PRIVATE src/io/ros_bag_reader.cpp)
+  set_source_files_properties(src/io/ros_bag_reader.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+  message(STATUS "rabrl: ROS 1 bag support on")
+else()
+  message(WARNING "rabrl: ROS 1 bag headers or libraries not found: `rabrl demos --bag` is off "
+                  "(scripts/install-deps.sh installs them)")
+endif()
 target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
 # stb's headers only: its implementation is compiled in src/io/stb_impl.cpp (not libstb.so).
 target_include_directories(rabrl_io PRIVATE ${STB_INCLUDE_DIRS})
@@ -90,6 +134,7 @@ add_executable(rabrl_cli
   apps/cmd_primitives.cpp
   apps/cmd_uncertainty.cpp
   apps/cmd_plot.cpp
+  apps/cmd_demos.cpp
   apps/cmd_evaluate.cpp
   apps/cmd_likelihood.cpp
   apps/cmd_learn.cpp

@@ -86,6 +86,7 @@ void AddPlan(CLI::App& root);
 void AddPrimitives(CLI::App& root);
 void AddUncertainty(CLI::App& root);
 void AddPlot(CLI::App& root);
+void AddDemos(CLI::App& root);
 void AddEvaluate(CLI::App& root);
 void AddLikelihood(CLI::App& root);
 void AddLearn(CLI::App& root);

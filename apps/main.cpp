@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   AddPrimitives(app);
   AddUncertainty(app);
   AddPlot(app);
+  AddDemos(app);
   AddEvaluate(app);
   AddLikelihood(app);
   AddLearn(app);

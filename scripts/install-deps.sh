@@ -19,6 +19,7 @@ PACKAGES=(
   python3-dev pybind11-dev  # the Python package (python/, docs/python.md)
   python3-pytest         # its tests
   python3-scipy          # bench/broil_compare.py (BROIL's LP with HiGHS)
+  librosbag-storage-dev libnav-msgs-dev libgeometry-msgs-dev pluginlib-dev  # ROS 1 bags (rabrl demos --bag)
 )
 
 missing=()

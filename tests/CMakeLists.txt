@@ -6,6 +6,7 @@ set(RABRL_TESTS
   input_limits_test
   fuzz_readers_test
   demonstration_test
+  drives_test
   costmap_test
   planner_test
   motion_primitives_test
@@ -39,3 +40,12 @@ foreach(t ${RABRL_TESTS})
     gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()
 endforeach()
+
+# drives_test writes a ROS 1 bag with the rosbag API (a C++17 translation unit) when the build
+# has bag support.
+if(TARGET drives_test AND RABRL_HAVE_ROSBAG)
+  target_sources(drives_test PRIVATE ros_bag_writer.cpp)
+  set_source_files_properties(ros_bag_writer.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+  find_path(STD_MSGS_INCLUDE_DIR std_msgs/String.h)
+  target_link_libraries(drives_test PRIVATE rabrl_rosbag)
+endif()

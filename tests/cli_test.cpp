@@ -26,8 +26,8 @@ void ExpectOneLineError(const std::string& args, const std::string& needle) {
 }  // namespace
 
 TEST(Cli, HelpForEveryCommand) {
-  for (const char* c : {"info", "costmap", "uncertainty", "plan", "primitives", "evaluate",
-                        "likelihood", "learn", "reproduce"}) {
+  for (const char* c : {"info", "costmap", "uncertainty", "plan", "primitives", "plot", "demos",
+                        "evaluate", "likelihood", "learn", "reproduce"}) {
     std::string out;
     EXPECT_EQ(Rabrl(std::string(c) + " --help", &out), 0) << c;
     EXPECT_NE(out.find("--"), std::string::npos) << c;

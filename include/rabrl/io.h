@@ -9,6 +9,7 @@
 
 #include "rabrl/costmap.h"
 #include "rabrl/demonstration.h"
+#include "rabrl/drives.h"
 #include "rabrl/feature_map.h"
 #include "rabrl/lattice_planner.h"
 #include "rabrl/motion_primitives.h"
@@ -160,5 +161,25 @@ MotionPrimitiveSet ReadPrimitives(const std::string& path);
 // Writes Smac's JSON (nav2 loads it; `allow_reverse` is rabrl's extra key). `date_generated` is
 // SOURCE_DATE_EPOCH's date when that is set, otherwise today's (UTC).
 void WritePrimitives(const std::string& path, const MotionPrimitiveSet& set);
+
+// ---- robot logs (docs/ros.md) ----
+struct BagPoses {
+  std::vector<TimedPose> poses;  // in the bag's order
+  std::string datatype;          // the topic's message type
+  std::string frame;             // header.frame_id of the last message
+};
+// The poses of one topic of a ROS 1 bag: nav_msgs/Odometry, geometry_msgs/PoseStamped or
+// geometry_msgs/PoseWithCovarianceStamped; time from the header stamp (the receive time when
+// the stamp is 0), yaw from the orientation quaternion. Errors name the file and list the bag's
+// topics when `topic` is not one of them.
+BagPoses ReadBagPoses(const std::string& path, const std::string& topic);
+// Whether this build reads bags (ROS 1's rosbag storage library was found).
+bool HaveBagSupport();
+// A pose CSV: a header naming t, x and y (yaw optional; other columns ignored), one pose per
+// row, `#` comments; errors name the file and line.
+std::vector<TimedPose> ReadPoseCsv(const std::string& path);
+// The drives as a demonstrations CSV `demo,t,x,y,yaw` (t in seconds from `# t0`, a comment
+// line); ReadDemonstrations reads it.
+void WriteDrives(const std::string& path, const DriveSplit& split);
 
 }  // namespace rabrl::io

@@ -1,0 +1,51 @@
+// ROS 1 bags (Debian's librosbag-storage-dev): the poses of one topic. Built when CMake finds
+// the ROS bag headers and libraries (RABRL_HAVE_ROSBAG); otherwise ReadBagPoses says so.
+#include "rabrl/error.h"
+#include "rabrl/io.h"
+
+#ifdef RABRL_HAVE_ROSBAG
+
+#include "ros_bag_reader.h"
+#endif
+
+namespace rabrl::io {
+
+#ifdef RABRL_HAVE_ROSBAG
+
+BagPoses ReadBagPoses(const std::string& path, const std::string& topic) {
+  ReadBytes(path);  // the project's checks: a regular file of at most 1 GiB
+  const ros_bag::Result r = ros_bag::Read(path, topic);
+  if (!r.error.empty()) throw Error(path + ": not a readable ROS 1 bag (" + r.error + ")");
+  if (!r.has_topic) {
+    std::string list;
+    for (const auto& t : r.topics) list += (list.empty() ? "" : ", ") + t;
+    throw Error(path + ": no topic " + topic + "; topics: " + (list.empty() ? "none" : list));
+  }
+  if (r.datatype != "nav_msgs/Odometry" && r.datatype != "geometry_msgs/PoseStamped" &&
+      r.datatype != "geometry_msgs/PoseWithCovarianceStamped")
+    throw Error(path + ": topic " + topic + " is " + r.datatype +
+                "; supported: nav_msgs/Odometry, geometry_msgs/PoseStamped, "
+                "geometry_msgs/PoseWithCovarianceStamped");
+  BagPoses out;
+  out.datatype = r.datatype;
+  out.frame = r.frame;
+  for (const auto& p : r.poses) out.poses.push_back({p.t, p.x, p.y, p.yaw});
+  return out;
+}
+
+bool HaveBagSupport() { return true; }
+
+#else
+
+BagPoses ReadBagPoses(const std::string& path, const std::string&) {
+  throw Error(path +
+              ": this rabrl was built without ROS bag support (install "
+              "librosbag-storage-dev, libnav-msgs-dev, libgeometry-msgs-dev and "
+              "pluginlib-dev, then rebuild)");
+}
+
+bool HaveBagSupport() { return false; }
+
+#endif
+
+}  // namespace rabrl::io
