@@ -35,6 +35,7 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 # Core: maps, robot model, posterior, planner. No file I/O, prints nothing.
 add_library(rabrl
   src/feature_map.cpp
+  src/map_edit.cpp
   src/demonstration.cpp
   src/drives.cpp
   src/costmap.cpp
@@ -135,6 +136,7 @@ add_executable(rabrl_cli
   apps/cmd_uncertainty.cpp
   apps/cmd_plot.cpp
   apps/cmd_demos.cpp
+  apps/cmd_crop.cpp
   apps/cmd_evaluate.cpp
   apps/cmd_likelihood.cpp
   apps/cmd_learn.cpp

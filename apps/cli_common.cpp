@@ -7,10 +7,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "rabrl/cost_distribution.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
+#include "rabrl/map_edit.h"
 
 namespace rabrl::cli {
 
@@ -147,6 +149,77 @@ void RunPlotScript(const std::string& script, const std::string& dir) {
   const std::string cmd =
       std::string(RABRL_PYTHON) + " " + RABRL_SOURCE_DIR + "/scripts/" + script + " " + dir;
   if (std::system(cmd.c_str()) != 0) throw Error(script + ": '" + cmd + "' failed");
+}
+
+void AddRegionOptions(CLI::App* app, MapEditFlags* f) {
+  app->add_option("--region", f->region,
+                  "Training region x0,y0,x1,y1 (world metres): the map is cropped to it");
+  app->add_option("--mask", f->mask,
+                  "Training region as a PNG/PGM of the map's size: black cells become obstacles");
+}
+
+void AddMapEditOptions(CLI::App* app, MapEditFlags* f) {
+  AddRegionOptions(app, f);
+  app->add_option("--remap", f->remap,
+                  "Classes relabelled: from=to,... (to: a class or obstacle; MovingAI characters "
+                  "name their classes)");
+  app->add_option("--resolution", f->resolution, "Metres per cell (e.g. for a MovingAI map)");
+}
+
+FeatureMap ApplyMapEdits(FeatureMap map, const std::string& map_path, const MapEditFlags& f) {
+  if (f.resolution != 0.0) map = WithResolution(map, f.resolution);
+  if (!f.remap.empty()) {
+    const bool movingai = std::filesystem::path(map_path).extension() == ".map";
+    auto name = [&](const std::string& s) -> std::string {
+      if (!movingai || s.size() != 1) return s;
+      switch (s[0]) {
+        case '.':
+        case 'G':
+          return "ground";
+        case 'S':
+          return "swamp";
+        case 'W':
+          return "water";
+        case 'T':
+          return "tree";
+        case '@':
+        case 'O':
+          return "out_of_bounds";
+        default:
+          return s;
+      }
+    };
+    std::vector<std::pair<std::string, std::string>> rules;
+    std::stringstream ss(f.remap);
+    for (std::string item; std::getline(ss, item, ',');) {
+      const auto eq = item.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
+        throw Error("--remap: '" + item + "' is not from=to");
+      rules.push_back({name(item.substr(0, eq)), name(item.substr(eq + 1))});
+    }
+    map = RemapClasses(map, rules);
+  }
+  if (!f.mask.empty()) {
+    const io::Image img = io::ReadImage(f.mask);
+    if (img.width != map.width() || img.height != map.height())
+      throw Error(f.mask + ": the mask is " + std::to_string(img.width) + " x " +
+                  std::to_string(img.height) + " pixels, the map " + std::to_string(map.width()) +
+                  " x " + std::to_string(map.height()) + " cells");
+    std::vector<bool> keep(map.num_cells());
+    for (int i = 0; i < map.num_cells(); ++i) {
+      bool on = false;
+      for (int k = 0; k < img.channels; ++k)
+        on |= img.pixels[static_cast<std::size_t>(i) * img.channels + k] != 0;
+      keep[i] = on;
+    }
+    map = MaskMap(map, keep);
+  }
+  if (!f.region.empty()) {
+    const auto v = io::ParseNumberList(f.region, "--region");
+    if (v.size() != 4) throw Error("--region must be x0,y0,x1,y1 (world metres)");
+    map = CropMap(map, v[0], v[1], v[2], v[3]);
+  }
+  return map;
 }
 
 }  // namespace rabrl::cli

@@ -80,6 +80,18 @@ class ScratchDir {
 // /usr/bin/python3 (the one CMake found); an Error naming the command when it fails.
 void RunPlotScript(const std::string& script, const std::string& dir);
 
+// A training region (`--region x0,y0,x1,y1` in metres, `--mask mask.png`: a picture of the
+// map's size whose non-black pixels are the region), class remapping (`--remap a=b,...`; on a
+// MovingAI map its characters . G S W T @ O name its classes) and a resolution (`--resolution`).
+struct MapEditFlags {
+  std::string region, mask, remap;
+  double resolution = 0.0;  // 0: the map's own
+};
+void AddRegionOptions(CLI::App* app, MapEditFlags* flags);
+void AddMapEditOptions(CLI::App* app, MapEditFlags* flags);  // the region's, remap, resolution
+// The edits in the order resolution, remap, mask, region (a crop).
+FeatureMap ApplyMapEdits(FeatureMap map, const std::string& map_path, const MapEditFlags& flags);
+
 void AddInfo(CLI::App& root);
 void AddCostmap(CLI::App& root);
 void AddPlan(CLI::App& root);
@@ -87,6 +99,7 @@ void AddPrimitives(CLI::App& root);
 void AddUncertainty(CLI::App& root);
 void AddPlot(CLI::App& root);
 void AddDemos(CLI::App& root);
+void AddCrop(CLI::App& root);
 void AddEvaluate(CLI::App& root);
 void AddLikelihood(CLI::App& root);
 void AddLearn(CLI::App& root);

@@ -46,6 +46,8 @@ void AddLearn(CLI::App& root) {
   static std::string gauge = "auto";
   static int iterations = 200;
   app->add_option("--map", map_path, "Training map")->required();
+  static MapEditFlags region;
+  AddRegionOptions(app, &region);
   app->add_option("--demos", demos_path, "Demonstrations CSV")->required();
   app->add_option("--method", method, "rabrl or maxent")
       ->capture_default_str()
@@ -100,7 +102,7 @@ void AddLearn(CLI::App& root) {
          // model.json and posterior.csv replace the previous ones together, or not at all; --out
          // is created only then.
          io::OutputBatch batch;
-         FeatureMap full = io::ReadMap(map_path);
+         FeatureMap full = ApplyMapEdits(io::ReadMap(map_path), map_path, region);
          FeatureMap map = full;
          if (!features.empty()) {
            // Select and order features: rebuild the layers in the requested order.

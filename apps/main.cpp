@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
   AddUncertainty(app);
   AddPlot(app);
   AddDemos(app);
+  AddCrop(app);
   AddEvaluate(app);
   AddLikelihood(app);
   AddLearn(app);

@@ -1,6 +1,7 @@
 find_package(GTest REQUIRED)
 set(RABRL_TESTS
   feature_map_test
+  map_edit_test
   map_io_test
   output_files_test
   input_limits_test
