@@ -73,6 +73,7 @@ add_library(rabrl_io
   src/io/model_io.cpp
   src/io/primitives_io.cpp
   src/io/drives_io.cpp
+  src/io/batch_io.cpp
   src/io/bag_io.cpp
   src/io/text.cpp
   src/io/output_files.cpp

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "cli_common.h"
 #include "rabrl/cvar_planner.h"
@@ -75,6 +76,77 @@ void PrintFractions(const FeatureMap& map, const std::vector<int>& cells) {
   std::printf("  # share of the path's cells on each class\n");
 }
 
+// plan --pairs: every pair on one costmap; a pair that fails gets its error in `status` and the
+// batch goes on.
+int PlanPairs(const FeatureMap& map, const Costmap& cm, const std::string& pairs_path,
+              const std::string& results, const std::string& paths_out, const std::string& planner,
+              const LatticeFlags& lattice) {
+  if (results.empty()) throw Error("--pairs needs --results (the results CSV)");
+  const auto pairs = io::ReadPlanPairs(pairs_path);
+  std::vector<std::string> header{"name", "status", "planner",   "length_m",
+                                  "cost", "cells",  "expansions"};
+  const auto names = TerrainNames(map);
+  for (const auto& n : names) header.push_back(std::string("fraction_").append(n));
+  std::vector<std::vector<std::string>> rows;
+  std::vector<Demonstration> grid_paths;
+  std::vector<std::pair<std::string, std::vector<LatticePose>>> pose_paths;
+  std::optional<LatticePlanner> lp;
+  std::optional<AStarPlanner> grid;
+  auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6f", v);
+    return std::string(b);
+  };
+  int ok = 0;
+  for (const io::PlanPair& p : pairs) {
+    const bool use_lattice =
+        planner == "lattice" ||
+        (planner == "auto" && (!std::isnan(p.start.yaw) || !std::isnan(p.goal.yaw)));
+    std::vector<std::string> row{p.name, "ok", use_lattice ? "lattice" : "grid"};
+    try {
+      std::vector<int> cells;
+      if (use_lattice) {
+        if (!lp) lp.emplace(cm, LatticePrimitives(lattice, map.resolution()), lattice.options);
+        const LatticePlanResult r = lp->Plan(p.start, p.goal);
+        cells = r.cells;
+        row.insert(row.end(), {num(r.length), num(r.cost), std::to_string(r.cells.size()),
+                               std::to_string(r.expansions)});
+        pose_paths.push_back({p.name, r.poses});
+      } else {
+        if (!grid) grid.emplace(cm);
+        const auto s = map.world_to_cell(p.start.x, p.start.y);
+        const auto g = map.world_to_cell(p.goal.x, p.goal.y);
+        if (!s || !g) throw Error("start or goal is outside the map");
+        if (*s == *g) throw Error("start and goal are the same cell");
+        const PlanResult r = grid->Plan(*s, *g);
+        cells = r.cells;
+        row.insert(row.end(), {num(r.length), num(PathCost(cm, r.cells)),
+                               std::to_string(r.cells.size()), std::to_string(r.expansions)});
+        grid_paths.push_back({p.name, r.cells});
+      }
+      for (const auto& n : names) row.push_back(num(ClassFraction(map, cells, n)));
+      ++ok;
+    } catch (const Error& e) {
+      row[1] = e.what();
+      row.resize(header.size());
+    }
+    rows.push_back(row);
+  }
+  io::OutputBatch batch;
+  io::WriteCsvTable(results, header, rows);
+  if (!paths_out.empty()) {
+    if (!pose_paths.empty() && !grid_paths.empty())
+      throw Error("--out: a batch with both grid and lattice pairs (give --planner)");
+    if (!pose_paths.empty()) io::WritePosePaths(paths_out, pose_paths);
+    if (!grid_paths.empty()) io::WritePaths(paths_out, map, grid_paths);
+  }
+  batch.Commit();
+  std::printf("pairs: %zu\nplanned: %d\nfailed: %zu  # their status column says why\n",
+              pairs.size(), ok, pairs.size() - static_cast<std::size_t>(ok));
+  std::printf("results: %s\n", results.c_str());
+  return 0;
+}
+
 }  // namespace
 
 void AddPlan(CLI::App& root) {
@@ -93,8 +165,15 @@ void AddPlan(CLI::App& root) {
   AddModelCostOptions(app, &uncertain, &risk);
   static CLI::Option* base_opt;
   base_opt = app->add_option("--base-cost", base, "Base cost")->check(CLI::PositiveNumber);
-  app->add_option("--start", start, "Start x,y or x,y,yaw (world metres, radians)")->required();
-  app->add_option("--goal", goal, "Goal x,y or x,y,yaw (world metres, radians)")->required();
+  auto* start_opt =
+      app->add_option("--start", start, "Start x,y or x,y,yaw (world metres, radians)");
+  app->add_option("--goal", goal, "Goal x,y or x,y,yaw (world metres, radians)");
+  static std::string pairs, results;
+  app->add_option("--pairs", pairs,
+                  "A batch: CSV of start_x,start_y,goal_x,goal_y[,name,start_yaw,goal_yaw]; one "
+                  "map and costmap for all")
+      ->excludes(start_opt);
+  app->add_option("--results", results, "With --pairs: the results CSV, one row per pair");
   app->add_option("--planner", planner,
                   "grid (8-connected A*) or lattice (x, y, heading); auto: lattice when --start "
                   "or --goal has a yaw")
@@ -111,6 +190,7 @@ void AddPlan(CLI::App& root) {
       {app, [] {
          const FeatureMap map = io::ReadMap(map_path);
          if (risk.rfind("path-cvar:", 0) == 0) {
+           if (!pairs.empty()) throw Error("--risk path-cvar:A plans one pair (--start, --goal)");
            // The path of least CVaR_A of its cost under the posterior, with the bounds that
            // certify it (cvar_planner.h).
            if (model.empty()) throw Error("--risk path-cvar:A needs --model");
@@ -153,6 +233,9 @@ void AddPlan(CLI::App& root) {
                                         uncertain, risk)) {
            cm = UniformCostmap(map);
          }
+         if (!pairs.empty()) return PlanPairs(map, cm, pairs, results, out, planner, lattice);
+         if (start.empty() || goal.empty())
+           throw Error("plan needs --start and --goal, or --pairs");
          const LatticePose sp = ParsePose(start, "--start"), gp = ParsePose(goal, "--goal");
          const bool use_lattice =
              planner == "lattice" ||

@@ -169,6 +169,47 @@ TEST(Cli, PlanPathCvar) {
                      "--risk path-cvar:A needs --model");
 }
 
+// Batches: plan --pairs plans every pair on one costmap (a failing pair gets its error in
+// `status`), its rows match single plans, and evaluate --csv writes one row per path.
+TEST(Cli, PlanPairsAndEvaluateCsv) {
+  const std::string dir = test::TempDir("cli_batch");
+  std::ofstream(dir + "/pairs.csv") << "name,start_x,start_y,goal_x,goal_y\n"
+                                       "a,1,1,19,14\nwall,1,1,5,12.5\nfar,1,1,100,100\n"
+                                       "b,19,1,1,14\n";
+  const std::string plan = "plan --map " + kMap + " --weights grass=-1,mud=-2,asphalt=1 ";
+  std::string out;
+  ASSERT_EQ(Rabrl(plan + "--pairs " + dir + "/pairs.csv --results " + dir + "/res.csv --out " +
+                      dir + "/paths.csv",
+                  &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("planned: 2"), std::string::npos) << out;
+  std::ifstream res(dir + "/res.csv");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(res, l);) lines.push_back(l);
+  ASSERT_EQ(lines.size(), 5u);
+  EXPECT_EQ(lines[0].rfind("name,status,planner,length_m,cost,cells,expansions,fraction_", 0), 0u);
+  EXPECT_NE(lines[2].find("is in an obstacle"), std::string::npos) << lines[2];
+  EXPECT_NE(lines[3].find("outside the map"), std::string::npos) << lines[3];
+  // Row a against a plan of its own.
+  ASSERT_EQ(Rabrl(plan + "--start 1,1 --goal 19,14", &out), 0);
+  const std::string length = out.substr(out.find("length_m: ") + 10, 9);
+  EXPECT_EQ(lines[1].rfind("a,ok,grid," + length, 0), 0u) << lines[1] << " vs " << length;
+  ASSERT_EQ(Rabrl("evaluate --map " + kMap + " --path " + dir + "/paths.csv --danger mud,grass " +
+                      "--csv " + dir + "/ev.csv",
+                  &out),
+            0)
+      << out;
+  std::ifstream ev(dir + "/ev.csv");
+  std::vector<std::string> rows;
+  for (std::string l; std::getline(ev, l);) rows.push_back(l);
+  ASSERT_EQ(rows.size(), 3u);  // header, a, b
+  EXPECT_EQ(rows[0], "path,risk,risk_mud,risk_grass,length_m,cells");
+  EXPECT_EQ(rows[1].rfind("a,", 0), 0u);
+  EXPECT_EQ(rows[2].rfind("b,", 0), 0u);
+  ExpectOneLineError(plan + "--pairs " + dir + "/pairs.csv", "--pairs needs --results");
+}
+
 TEST(Cli, LearnPlanEvaluate) {
   const std::string dir = test::TempDir("cli_learn");
   std::string out;

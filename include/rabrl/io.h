@@ -39,6 +39,9 @@ void WritePaths(const std::string& path, const FeatureMap& map,
 // counter-clockwise from +x); ReadPaths and ReadDemonstrations read it back as a cell path.
 void WritePosePath(const std::string& path, const std::string& name,
                    const std::vector<LatticePose>& poses);
+// Several named pose paths in one such file.
+void WritePosePaths(const std::string& path,
+                    const std::vector<std::pair<std::string, std::vector<LatticePose>>>& paths);
 // Reads a path CSV (x,y columns, as written by WritePaths or by hand) as one cell path each.
 std::vector<Demonstration> ReadPaths(const std::string& path, const FeatureMap& map);
 
@@ -181,5 +184,19 @@ std::vector<TimedPose> ReadPoseCsv(const std::string& path);
 // The drives as a demonstrations CSV `demo,t,x,y,yaw` (t in seconds from `# t0`, a comment
 // line); ReadDemonstrations reads it.
 void WriteDrives(const std::string& path, const DriveSplit& split);
+
+// ---- batches ----
+// One start/goal pair of `plan --pairs`.
+struct PlanPair {
+  std::string name;
+  LatticePose start, goal;  // world metres; yaw NaN when the file has no yaw
+};
+// A CSV whose header names start_x, start_y, goal_x, goal_y (world metres) and optionally name,
+// start_yaw, goal_yaw (radians; empty = any heading); other columns ignored. Rows without a name
+// are named pair0, pair1, ...; errors name the file and line.
+std::vector<PlanPair> ReadPlanPairs(const std::string& path);
+// A CSV of rows under `header`, every value quoted where it holds a comma or a quote.
+void WriteCsvTable(const std::string& path, const std::vector<std::string>& header,
+                   const std::vector<std::vector<std::string>>& rows);
 
 }  // namespace rabrl::io

@@ -85,16 +85,22 @@ void WritePaths(const std::string& path, const FeatureMap& map,
   WriteTextAtomic(path, out);
 }
 
-void WritePosePath(const std::string& path, const std::string& name,
-                   const std::vector<LatticePose>& poses) {
+void WritePosePaths(const std::string& path,
+                    const std::vector<std::pair<std::string, std::vector<LatticePose>>>& paths) {
   std::string out = "demo,step,x,y,yaw\n";
   char buf[160];
-  for (std::size_t k = 0; k < poses.size(); ++k) {
-    std::snprintf(buf, sizeof buf, ",%zu,%.6f,%.6f,%.6f\n", k, poses[k].x, poses[k].y,
-                  poses[k].yaw);
-    out += name + buf;
-  }
+  for (const auto& [name, poses] : paths)
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      std::snprintf(buf, sizeof buf, ",%zu,%.6f,%.6f,%.6f\n", k, poses[k].x, poses[k].y,
+                    poses[k].yaw);
+      out += name + buf;
+    }
   WriteTextAtomic(path, out);
+}
+
+void WritePosePath(const std::string& path, const std::string& name,
+                   const std::vector<LatticePose>& poses) {
+  WritePosePaths(path, {{name, poses}});
 }
 
 }  // namespace rabrl::io
