@@ -98,7 +98,8 @@ foreach(l rosbag_storage roscpp_serialization rostime cpp_common console_bridge 
   find_library(RABRL_LIB_${l} ${l})
   list(APPEND RABRL_ROSBAG_LIBS ${RABRL_LIB_${l}})
 endforeach()
-set(RABRL_HAVE_ROSBAG ON)
+option(RABRL_WITH_ROSBAG "Read ROS 1 bags when the Debian packages are there" ON)
+set(RABRL_HAVE_ROSBAG ${RABRL_WITH_ROSBAG})
 set(rabrl_rosbag_parts ${ROSBAG_INCLUDE_DIR} ${NAV_MSGS_INCLUDE_DIR} ${GEOMETRY_MSGS_INCLUDE_DIR}
     ${RABRL_ROSBAG_INCLUDES} ${RABRL_ROSBAG_LIBS})
 foreach(v IN LISTS rabrl_rosbag_parts)
@@ -148,6 +149,39 @@ target_compile_definitions(rabrl_cli PRIVATE
   RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   RABRL_PYTHON="${Python3_EXECUTABLE}")
 target_link_libraries(rabrl_cli PRIVATE rabrl_io CLI11::CLI11)
+
+# rabrl_node (ROS 1, optional; docs/ros.md): Debian's libroscpp-dev. The node is C++17 (ROS 1's
+# message headers); it reaches rabrl through apps/ros/costmap_bridge.h, compiled as C++20.
+option(RABRL_WITH_ROS_NODE "Build rabrl_node when roscpp is there" ON)
+find_path(ROSCPP_INCLUDE_DIR ros/ros.h)
+set(RABRL_ROSCPP_LIBS)
+foreach(l roscpp rosconsole roscpp_serialization rostime cpp_common xmlrpcpp boost_system)
+  find_library(RABRL_LIB_${l} ${l})
+  list(APPEND RABRL_ROSCPP_LIBS ${RABRL_LIB_${l}})
+endforeach()
+set(RABRL_HAVE_ROSCPP ${RABRL_WITH_ROS_NODE})
+set(rabrl_roscpp_parts ${ROSCPP_INCLUDE_DIR} ${NAV_MSGS_INCLUDE_DIR} ${RABRL_ROSCPP_LIBS})
+foreach(v IN LISTS rabrl_roscpp_parts)
+  if(v MATCHES "NOTFOUND$")
+    set(RABRL_HAVE_ROSCPP OFF)
+  endif()
+endforeach()
+if(RABRL_HAVE_ROSCPP)
+  add_library(rabrl_ros_bridge STATIC apps/ros/costmap_bridge.cpp apps/cli_common.cpp)
+  target_link_libraries(rabrl_ros_bridge PRIVATE rabrl_io CLI11::CLI11)
+  target_compile_definitions(rabrl_ros_bridge PRIVATE
+    RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+    RABRL_PYTHON="${Python3_EXECUTABLE}")
+  add_executable(rabrl_node apps/ros/rabrl_node.cpp)
+  set_source_files_properties(apps/ros/rabrl_node.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+  target_include_directories(rabrl_node SYSTEM PRIVATE ${ROSCPP_INCLUDE_DIR})
+  target_link_libraries(rabrl_node PRIVATE rabrl_ros_bridge rabrl_io ${RABRL_ROSCPP_LIBS})
+  install(TARGETS rabrl_node RUNTIME DESTINATION bin)
+  message(STATUS "rabrl: rabrl_node (ROS 1) on")
+else()
+  message(WARNING "rabrl: roscpp not found: rabrl_node is off (scripts/install-deps.sh installs "
+                  "libroscpp-dev)")
+endif()
 
 if(RABRL_BUILD_TESTS)
   enable_testing()

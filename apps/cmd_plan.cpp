@@ -264,8 +264,8 @@ void AddPlan(CLI::App& root) {
          const Cell s = cell(sp, start, "--start"), g = cell(gp, goal, "--goal");
          // A path file holds at least two cells (evaluate and learn read it back).
          if (s == g)
-           throw Error("--start and --goal are the same cell (col " + std::to_string(s.col) +
-                       ", row " + std::to_string(s.row) + "): nothing to plan");
+           throw Error("--start and --goal are the same cell " + CellName(map, s) +
+                       ": nothing to plan");
          const PlanResult plan = PlanPath(cm, s, g);
          if (!out.empty()) {
            io::WritePaths(out, map, {Demonstration{name, plan.cells}});

@@ -49,9 +49,8 @@ Costmap MakeCostmap(const FeatureMap& map, const std::vector<double>& weights, d
     cm.cost[i] = map.is_obstacle(i) ? Costmap::kLethal : r_max - r[i] + base_cost;
     // A free cell's cost overflowing (weights near 1e308) would read as an obstacle.
     if (!map.is_obstacle(i) && !std::isfinite(cm.cost[i]))
-      throw Error("the cost of free cell (col " + std::to_string(i % map.width()) + ", row " +
-                  std::to_string(i / map.width()) +
-                  ") is not a finite number: the weights' spread is too large");
+      throw Error("the cost of free cell " + CellName(map, map.cell(i)) +
+                  " is not a finite number: the weights' spread is too large");
   }
   return cm;
 }

@@ -41,8 +41,7 @@ Demonstration MakeDemonstration(const FeatureMap& map, const std::vector<Pose>& 
                   ") is outside the map");
     if (map.is_obstacle(map.index(*c)))
       throw Error(p.source + ": pose (" + std::to_string(p.x) + ", " + std::to_string(p.y) +
-                  ") is in an obstacle (cell col " + std::to_string(c->col) + ", row " +
-                  std::to_string(c->row) + ")");
+                  ") is in an obstacle, cell " + CellName(map, *c));
     if (demo.cells.empty()) {
       demo.cells.push_back(map.index(*c));
       continue;
@@ -61,8 +60,8 @@ Demonstration MakeDemonstration(const FeatureMap& map, const std::vector<Pose>& 
       if (!AppendStep(map, demo.cells, q))
         throw Error(p.source +
                     ": the gap from the previous pose cannot be filled without "
-                    "crossing an obstacle (at cell col " +
-                    std::to_string(q.col) + ", row " + std::to_string(q.row) + ")");
+                    "crossing an obstacle, at cell " +
+                    CellName(map, q));
       prev = q;
     }
   }

@@ -1,6 +1,7 @@
 #include "rabrl/feature_map.h"
 
 #include <cmath>
+#include <cstdio>
 #include <unordered_set>
 
 #include "rabrl/error.h"
@@ -117,6 +118,18 @@ FeatureMap SelectFeatures(const FeatureMap& full, const std::vector<std::string>
       map.set_feature(static_cast<int>(k), i, full.feature(full.feature_index(names[k]), i));
   }
   return map;
+}
+
+std::string CellName(double x, double y, Cell c) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "(x %.6g, y %.6g m; col %d, row %d from the top)", x, y, c.col,
+                c.row);
+  return buf;
+}
+
+std::string CellName(const FeatureMap& map, Cell c) {
+  const auto xy = map.cell_to_world(c);
+  return CellName(xy[0], xy[1], c);
 }
 
 }  // namespace rabrl

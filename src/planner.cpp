@@ -27,13 +27,16 @@ struct Node {
   }
 };
 
+// A cell of the costmap for messages, world coordinates first.
+std::string Name(const Costmap& cm, Cell c) {
+  return CellName(cm.origin.x + (c.col + 0.5) * cm.resolution,
+                  cm.origin.y + (cm.height - 1 - c.row + 0.5) * cm.resolution, c);
+}
+
 void CheckEndpoint(const Costmap& cm, Cell c, const char* what) {
-  if (!cm.contains(c))
-    throw Error(std::string(what) + " (col " + std::to_string(c.col) + ", row " +
-                std::to_string(c.row) + ") is off the map");
+  if (!cm.contains(c)) throw Error(std::string(what) + " " + Name(cm, c) + " is off the map");
   if (cm.is_lethal(cm.index(c)))
-    throw Error(std::string(what) + " (col " + std::to_string(c.col) + ", row " +
-                std::to_string(c.row) + ") is in an obstacle");
+    throw Error(std::string(what) + " " + Name(cm, c) + " is in an obstacle");
 }
 
 }  // namespace
@@ -85,9 +88,7 @@ PlanResult AStarPlanner::Plan(Cell start, Cell goal) {
     }
   }
   if (closed_[t] != generation_)
-    throw Error("goal (col " + std::to_string(goal.col) + ", row " + std::to_string(goal.row) +
-                ") is unreachable from start (col " + std::to_string(start.col) + ", row " +
-                std::to_string(start.row) + ")");
+    throw Error("goal " + Name(cm_, goal) + " is unreachable from start " + Name(cm_, start));
   for (int c = t; c != -1; c = parent_[c]) out.cells.push_back(c);
   std::reverse(out.cells.begin(), out.cells.end());
   out.cost = g_[t];

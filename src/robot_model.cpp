@@ -15,10 +15,7 @@ namespace rabrl {
 namespace {
 const double kSqrt2 = std::sqrt(2.0);  // diagonal edges of the GoalOrder
 
-std::string CellText(const FeatureMap& map, int cell) {
-  const Cell c = map.cell(cell);
-  return "(col " + std::to_string(c.col) + ", row " + std::to_string(c.row) + ")";
-}
+std::string CellText(const FeatureMap& map, int cell) { return CellName(map, map.cell(cell)); }
 }  // namespace
 
 RobotModel::RobotModel(const FeatureMap& map, SolverOptions options)

@@ -50,3 +50,22 @@ if(TARGET drives_test AND RABRL_HAVE_ROSBAG)
   find_path(STD_MSGS_INCLUDE_DIR std_msgs/String.h)
   target_link_libraries(drives_test PRIVATE rabrl_rosbag)
 endif()
+
+# rabrl_node against a ROS master on localhost (Debian's python3-rosmaster), when both are there.
+find_program(RABRL_ROSMASTER rosmaster)
+if(TARGET rabrl_node AND RABRL_ROSMASTER)
+  add_executable(ros_node_test ros_node_test.cpp ros_node_helper.cpp test_util.cpp)
+  set_source_files_properties(ros_node_helper.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+  target_include_directories(ros_node_test SYSTEM PRIVATE ${ROSCPP_INCLUDE_DIR})
+  target_link_libraries(ros_node_test PRIVATE rabrl_io Eigen3::Eigen GTest::gtest_main
+                        ${RABRL_ROSCPP_LIBS})
+  add_dependencies(ros_node_test rabrl_cli rabrl_node)
+  target_compile_definitions(ros_node_test PRIVATE
+    RABRL_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    RABRL_BINARY="$<TARGET_FILE:rabrl_cli>"
+    RABRL_NODE="$<TARGET_FILE:rabrl_node>"
+    RABRL_ROSMASTER="${RABRL_ROSMASTER}"
+    RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/.."
+    RABRL_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+  gtest_discover_tests(ros_node_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+endif()

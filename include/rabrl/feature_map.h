@@ -109,4 +109,9 @@ class FeatureMap {
 // `rabrl learn --features`. Throws Error naming a feature the map does not have.
 FeatureMap SelectFeatures(const FeatureMap& map, const std::vector<std::string>& names);
 
+// A cell for messages, in the inputs' world coordinates first: "(x 1.25, y 7.75 m; col 2, row 14
+// from the top)".
+std::string CellName(double x, double y, Cell c);
+std::string CellName(const FeatureMap& map, Cell c);
+
 }  // namespace rabrl
