@@ -69,6 +69,7 @@ void WriteDrives(const std::string& path, const DriveSplit& split) {
   char buf[192];
   std::snprintf(buf, sizeof buf, "# t0: %.9f  # seconds: t is from this time stamp\n", split.t0);
   std::string out = buf;
+  out += "# x, y: metres in the map frame; yaw: radians counter-clockwise from +x (nan: none)\n";
   out += "demo,t,x,y,yaw\n";
   for (const Drive& d : split.drives)
     for (const TimedPose& p : d.poses) {
