@@ -2,55 +2,20 @@
 #include <map>
 #include <sstream>
 
+#include "csv.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 
 namespace rabrl::io {
-namespace {
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string item;
-  std::stringstream ss(line);
-  while (std::getline(ss, item, ',')) {
-    item.erase(0, item.find_first_not_of(" \t"));
-    item.erase(item.find_last_not_of(" \t\r") + 1);
-    out.push_back(item);
-  }
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-}  // namespace
-
 std::vector<Demonstration> ReadDemonstrations(const std::string& path, const FeatureMap& map) {
-  std::istringstream in(ReadText(path));
-  std::string line;
-  int lineno = 0;
-  std::vector<std::string> header;
-  while (header.empty() && std::getline(in, line)) {
-    ++lineno;
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-    header = SplitCsv(line);
-  }
-  int cx = -1, cy = -1, cd = -1;
-  for (std::size_t k = 0; k < header.size(); ++k) {
-    if (header[k] == "x") cx = static_cast<int>(k);
-    if (header[k] == "y") cy = static_cast<int>(k);
-    if (header[k] == "demo") cd = static_cast<int>(k);
-  }
-  if (cx < 0 || cy < 0)
-    throw Error(path + ":" + std::to_string(lineno) + ": header must name columns x and y");
+  CsvTable csv(path);
+  const int cx = csv.column("x"), cy = csv.column("y"), cd = csv.column("demo");
+  if (cx < 0 || cy < 0) throw Error(csv.header_place() + ": header must name columns x and y");
   std::vector<std::string> order;
   std::map<std::string, std::vector<Pose>> poses;
-  while (std::getline(in, line)) {
-    ++lineno;
-    if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
-    const auto f = SplitCsv(line);
-    const std::string where = path + ":" + std::to_string(lineno);
-    if (f.size() != header.size())
-      throw Error(where + ": expected " + std::to_string(header.size()) + " fields, got " +
-                  std::to_string(f.size()));
+  std::vector<std::string> f;
+  std::string where;
+  while (csv.Next(&f, &where)) {
     const std::string id = cd >= 0 ? f[cd] : "0";
     // strtod accepts "nan": report it as the non-finite pose it is, not as a parse error.
     auto num = [&](const std::string& s) {

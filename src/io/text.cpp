@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "csv.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 
@@ -104,6 +105,55 @@ void MakeDirs(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error(dir + ": cannot create directory: " + ec.message());
+}
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> out;
+  std::string item;
+  std::stringstream ss(line);
+  while (std::getline(ss, item, ',')) {
+    item.erase(0, item.find_first_not_of(" \t"));
+    item.erase(item.find_last_not_of(" \t\r") + 1);
+    out.push_back(item);
+  }
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+bool IsBlankOrComment(const std::string& line) {
+  return line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#';
+}
+
+CsvTable::CsvTable(const std::string& path) : path_(path), in_(ReadText(path)) {
+  std::string line;
+  while (header_.empty() && std::getline(in_, line)) {
+    ++lineno_;
+    if (!IsBlankOrComment(line)) header_ = SplitCsvLine(line);
+  }
+  header_line_ = lineno_;
+}
+
+int CsvTable::column(const std::string& name) const {
+  for (std::size_t k = 0; k < header_.size(); ++k)
+    if (header_[k] == name) return static_cast<int>(k);
+  return -1;
+}
+
+std::string CsvTable::header_place() const { return path_ + ":" + std::to_string(header_line_); }
+
+bool CsvTable::Next(std::vector<std::string>* fields, std::string* where) {
+  std::string line;
+  while (std::getline(in_, line)) {
+    ++lineno_;
+    if (IsBlankOrComment(line)) continue;
+    *fields = SplitCsvLine(line);
+    *where = path_ + ":" + std::to_string(lineno_);
+    if (fields->size() != header_.size())
+      throw Error(*where + ": expected " + std::to_string(header_.size()) + " fields, got " +
+                  std::to_string(fields->size()));
+    return true;
+  }
+  return false;
 }
 
 }  // namespace rabrl::io
