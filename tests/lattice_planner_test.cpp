@@ -14,6 +14,7 @@
 #include "rabrl/dubins.h"
 #include "rabrl/error.h"
 #include "rabrl/random.h"
+#include "reeds_shepp_oracle.h"
 #include "test_util.h"
 
 namespace rabrl {
@@ -367,6 +368,62 @@ TEST(LatticePlanner, SixtyFourHeadingPathsAreWithinOnePercentOfDubins) {
   EXPECT_LE(ratio[100], 1.005);
   EXPECT_LE(ratio[194], 1.01);  // 195 of 200 within 1%
   EXPECT_LE(ratio.back(), 1.02);
+}
+
+// The Reeds-Shepp oracle itself: never above Dubins (forward paths are Reeds-Shepp paths), never
+// below the straight line, the same both ways (a path reversed is a path).
+TEST(LatticePlanner, ReedsSheppOracleIsConsistent) {
+  Rng rng(13);
+  for (int k = 0; k < 500; ++k) {
+    const double x0 = 10 * rng.uniform(), y0 = 10 * rng.uniform(), a0 = 2 * kPi * rng.uniform();
+    const double x1 = 10 * rng.uniform(), y1 = 10 * rng.uniform(), a1 = 2 * kPi * rng.uniform();
+    const double r = 0.5 + rng.uniform();
+    const double rs = test::rs::Length(x0, y0, a0, x1, y1, a1, r);
+    ASSERT_LT(rs, kInf);
+    EXPECT_LE(rs, DubinsLength(x0, y0, a0, x1, y1, a1, r) + 1e-9);
+    EXPECT_GE(rs, std::hypot(x1 - x0, y1 - y0) - 1e-9);
+    EXPECT_NEAR(rs, test::rs::Length(x1, y1, a1, x0, y0, a0, r), 1e-9 * (1 + rs));
+  }
+}
+
+// With reverse: 200 random pose pairs 8 to 12 R apart on an empty map, 16 headings, R = 5 cells;
+// every lattice path is at least the Reeds-Shepp length (its curves are Reeds-Shepp-feasible).
+// (With reverse the search has no Reeds-Shepp heuristic, only the 2-D and straight-line bounds,
+// so this is kept small; docs/planning.md has the 64-heading figures.)
+TEST(LatticePlanner, ReversePathsAreNearReedsShepp) {
+  const double res = 0.2, radius = 1.0;
+  const MotionPrimitiveSet set = Primitives(radius, res, 16, 4);
+  const Costmap cm = EmptyCostmap(120, res);
+  LatticePlannerOptions o;
+  o.allow_reverse = true;
+  Rng rng(21);
+  std::vector<std::pair<LatticePose, LatticePose>> pairs;
+  while (pairs.size() < 200) {
+    const LatticePose s =
+        CellPose(cm, 20 + static_cast<int>(rng.below(80)), 20 + static_cast<int>(rng.below(80)),
+                 set.heading_angles[rng.below(16)]);
+    const LatticePose g =
+        CellPose(cm, 20 + static_cast<int>(rng.below(80)), 20 + static_cast<int>(rng.below(80)),
+                 set.heading_angles[rng.below(16)]);
+    const double d = std::hypot(s.x - g.x, s.y - g.y);
+    if (d >= 8 * radius && d <= 12 * radius) pairs.push_back({s, g});
+  }
+  std::vector<double> ratio(pairs.size());
+#pragma omp parallel num_threads(2)
+  {
+    LatticePlanner lp(cm, set, o);
+#pragma omp for schedule(dynamic)
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto& [s, g] = pairs[k];
+      ratio[k] = lp.Plan(s, g).length / test::rs::Length(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
+    }
+  }
+  std::sort(ratio.begin(), ratio.end());
+  std::printf(
+      "16 headings with reverse: lattice / Reeds-Shepp length: min %.4f, median %.4f, "
+      "95th percentile %.4f, max %.4f\n",
+      ratio[0], ratio[100], ratio[190], ratio.back());
+  EXPECT_GE(ratio.front(), 1 - 1e-9);
 }
 
 TEST(LatticePlanner, InflationMatchesBruteForce) {
