@@ -286,27 +286,31 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     res.variants.push_back({m->key + "_cvar", m->name + ", CVaR " + level, m->key});
     res.variants.push_back({m->key + "_lethal", m->name + ", uncertain terrain lethal", m->key});
   }
+  // The imperfectly mapped copies, once: the runs, the variants and the frontier plan on them.
+  std::vector<FeatureMap> observed_maps;
+  for (int run = 0; run < o.runs; ++run)
+    observed_maps.push_back(PerturbMap(truth, o.seed * 100003 + run, o.boundary_flip, opt.blobs));
   for (int run = 0; run < o.runs; ++run) {
-    const FeatureMap observed =
-        PerturbMap(truth, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
-    for (const auto& m : res.models)
-      plan_scenarios(MakeCostmap(observed, m.weights, o.base_cost), m.key, run, false, &res.runs);
-    for (const LearnedModel* m : with_table) {
-      const Posterior& post = m->posterior;
+    const FeatureMap& observed = observed_maps[run];
+    for (const auto& m : res.models) {
+      const Costmap cm = MakeCostmap(observed, m.weights, o.base_cost);
+      plan_scenarios(cm, m.key, run, false, &res.runs);
+      if (std::find(with_table.begin(), with_table.end(), &m) == with_table.end()) continue;
+      const Posterior& post = m.posterior;
       RiskSpec cvar{RiskMeasure::kCVaR, o.cvar_level};
       plan_scenarios(
           PosteriorRiskCostmap(observed, post.vectors, post.posterior, cvar, o.base_cost),
-          m->key + "_cvar", run, true, &res.variant_runs);
+          m.key + "_cvar", run, true, &res.variant_runs);
       std::vector<bool> uncertain(observed.num_features());
       for (int f = 0; f < observed.num_features(); ++f)
         uncertain[f] = post.uncertainty[f].rule == "lowest";
-      Costmap lethal = MakeCostmap(observed, m->weights, o.base_cost);
+      Costmap lethal = cm;
       try {
         ApplyUncertainPolicy(observed, uncertain, {UncertainTerrain::kLethal, 1.0}, &lethal);
-        plan_scenarios(lethal, m->key + "_lethal", run, true, &res.variant_runs);
+        plan_scenarios(lethal, m.key + "_lethal", run, true, &res.variant_runs);
       } catch (const Error&) {  // no free cell left
         for (const auto& sc : res.world.scenarios)
-          res.variant_runs.push_back({sc.name, m->key + "_lethal", run, NAN, NAN, {}});
+          res.variant_runs.push_back({sc.name, m.key + "_lethal", run, NAN, NAN, {}});
       }
     }
   }
@@ -316,11 +320,9 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     for (double a : o.frontier_levels) {
       std::vector<RunResult> runs;
       for (int run = 0; run < o.runs; ++run) {
-        const FeatureMap observed =
-            PerturbMap(truth, o.seed * 100003 + run, o.boundary_flip, opt.blobs);
         RiskSpec cvar{RiskMeasure::kCVaR, a};
-        plan_scenarios(PosteriorRiskCostmap(observed, m->posterior.vectors, m->posterior.posterior,
-                                            cvar, o.base_cost),
+        plan_scenarios(PosteriorRiskCostmap(observed_maps[run], m->posterior.vectors,
+                                            m->posterior.posterior, cvar, o.base_cost),
                        "frontier", run, true, &runs);
       }
       FrontierPoint f{a, 0.0, 0.0, 0};
