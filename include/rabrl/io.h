@@ -77,6 +77,9 @@ void WritePng(const std::string& path, const Image& image);
 // ---- small text helpers ----
 // Input files are regular files of at most this many bytes (1 GiB; docs/security.md).
 constexpr std::uint64_t kMaxInputBytes = std::uint64_t{1} << 30;
+// Throws Error naming the path unless it is a regular file (not a FIFO, device or directory);
+// its size in bytes.
+std::uint64_t CheckRegularFile(const std::string& path);
 // Reads a whole regular file of at most kMaxInputBytes; throws Error naming it otherwise.
 std::string ReadBytes(const std::string& path);
 // The same for text, without a leading UTF-8 byte order mark.

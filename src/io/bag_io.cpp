@@ -13,7 +13,8 @@ namespace rabrl::io {
 #ifdef RABRL_HAVE_ROSBAG
 
 BagPoses ReadBagPoses(const std::string& path, const std::string& topic) {
-  ReadBytes(path);  // the project's checks: a regular file of at most 1 GiB
+  // A regular file; rosbag streams it, so a bag may be larger than the 1 GiB read limit.
+  CheckRegularFile(path);
   const ros_bag::Result r = ros_bag::Read(path, topic);
   if (!r.error.empty()) throw Error(path + ": not a readable ROS 1 bag (" + r.error + ")");
   if (!r.has_topic) {

@@ -13,18 +13,23 @@
 
 namespace rabrl::io {
 
-std::string ReadBytes(const std::string& path) {
-  // Only regular files: a FIFO would block and a device (/dev/zero) never end. The size is
-  // checked before anything is read.
+std::uint64_t CheckRegularFile(const std::string& path) {
+  // Only regular files: a FIFO would block and a device (/dev/zero) never end.
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw Error(path + ": cannot open file");
   if (!S_ISREG(st.st_mode)) throw Error(path + ": not a regular file");
-  if (static_cast<std::uint64_t>(st.st_size) > kMaxInputBytes)
-    throw Error(path + ": " + std::to_string(st.st_size) + " bytes, over the input limit of " +
+  return static_cast<std::uint64_t>(st.st_size);
+}
+
+std::string ReadBytes(const std::string& path) {
+  // The size is checked before anything is read.
+  const std::uint64_t size = CheckRegularFile(path);
+  if (size > kMaxInputBytes)
+    throw Error(path + ": " + std::to_string(size) + " bytes, over the input limit of " +
                 std::to_string(kMaxInputBytes) + " (docs/security.md)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open file");
-  std::string bytes(static_cast<std::size_t>(st.st_size), '\0');
+  std::string bytes(static_cast<std::size_t>(size), '\0');
   in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   if (in.gcount() != static_cast<std::streamsize>(bytes.size()))
     throw Error(path + ": cannot read file");
