@@ -21,6 +21,19 @@ LatticePose ParsePose(const std::string& spec, const std::string& option) {
   return {v[0], v[1], v.size() == 3 ? v[2] : std::nan("")};
 }
 
+// Whether --planner plans these ends on the lattice: `auto` does when either has a yaw.
+bool UsesLattice(const std::string& planner, const LatticePose& start, const LatticePose& goal) {
+  return planner == "lattice" ||
+         (planner == "auto" && (!std::isnan(start.yaw) || !std::isnan(goal.yaw)));
+}
+
+// The cell under a pose (the grid planner ignores a yaw); an Error naming `what` off the map.
+Cell PoseCell(const FeatureMap& map, const LatticePose& p, const std::string& what) {
+  const auto c = map.world_to_cell(p.x, p.y);
+  if (!c) throw Error(what + " is outside the map");
+  return *c;
+}
+
 struct LatticeFlags {
   std::string primitives;
   double turning_radius = 0.0;
@@ -99,9 +112,7 @@ int PlanPairs(const FeatureMap& map, const Costmap& cm, const std::string& pairs
   };
   int ok = 0;
   for (const io::PlanPair& p : pairs) {
-    const bool use_lattice =
-        planner == "lattice" ||
-        (planner == "auto" && (!std::isnan(p.start.yaw) || !std::isnan(p.goal.yaw)));
+    const bool use_lattice = UsesLattice(planner, p.start, p.goal);
     std::vector<std::string> row{p.name, "ok", use_lattice ? "lattice" : "grid"};
     try {
       std::vector<int> cells;
@@ -114,11 +125,9 @@ int PlanPairs(const FeatureMap& map, const Costmap& cm, const std::string& pairs
         pose_paths.push_back({p.name, r.poses});
       } else {
         if (!grid) grid.emplace(cm);
-        const auto s = map.world_to_cell(p.start.x, p.start.y);
-        const auto g = map.world_to_cell(p.goal.x, p.goal.y);
-        if (!s || !g) throw Error("start or goal is outside the map");
-        if (*s == *g) throw Error("start and goal are the same cell");
-        const PlanResult r = grid->Plan(*s, *g);
+        const Cell s = PoseCell(map, p.start, "start"), g = PoseCell(map, p.goal, "goal");
+        if (s == g) throw Error("start and goal are the same cell");
+        const PlanResult r = grid->Plan(s, g);
         cells = r.cells;
         row.insert(row.end(), {num(r.length), num(PathCost(cm, r.cells)),
                                std::to_string(r.cells.size()), std::to_string(r.expansions)});
@@ -203,10 +212,9 @@ void AddPlan(CLI::App& root) {
            PosteriorForMap(model, map, &vectors, &posterior);
            const double b = base_opt->count() > 0 ? base : io::ReadModelWeights(model).base_cost;
            const LatticePose sp = ParsePose(start, "--start"), gp = ParsePose(goal, "--goal");
-           const auto s = map.world_to_cell(sp.x, sp.y), g = map.world_to_cell(gp.x, gp.y);
-           if (!s) throw Error("--start " + start + " is outside the map");
-           if (!g) throw Error("--goal " + goal + " is outside the map");
-           const CvarPlanResult r = PlanMinCvar(map, vectors, posterior, b, *s, *g, po);
+           const CvarPlanResult r =
+               PlanMinCvar(map, vectors, posterior, b, PoseCell(map, sp, "--start " + start),
+                           PoseCell(map, gp, "--goal " + goal), po);
            if (!out.empty()) io::WritePaths(out, map, {Demonstration{name, r.cells}});
            std::printf("planner: path-cvar\nlength_m: %.6f\n", PathLength(map, r.cells));
            std::printf("cvar: %.6f  # CVaR_%g of C(xi) under the posterior (costmap units)\n",
@@ -237,10 +245,7 @@ void AddPlan(CLI::App& root) {
          if (start.empty() || goal.empty())
            throw Error("plan needs --start and --goal, or --pairs");
          const LatticePose sp = ParsePose(start, "--start"), gp = ParsePose(goal, "--goal");
-         const bool use_lattice =
-             planner == "lattice" ||
-             (planner == "auto" && (!std::isnan(sp.yaw) || !std::isnan(gp.yaw)));
-         if (use_lattice) {
+         if (UsesLattice(planner, sp, gp)) {
            LatticePlanner lp(cm, LatticePrimitives(lattice, map.resolution()), lattice.options);
            const LatticePlanResult plan = lp.Plan(sp, gp);
            if (!out.empty()) io::WritePosePath(out, name, plan.poses);
@@ -255,13 +260,8 @@ void AddPlan(CLI::App& root) {
            PrintFractions(map, plan.cells);
            return 0;
          }
-         // The grid planner ignores a yaw.
-         auto cell = [&](const LatticePose& p, const std::string& spec, const char* option) {
-           const auto c = map.world_to_cell(p.x, p.y);
-           if (!c) throw Error(std::string(option) + " " + spec + " is outside the map");
-           return *c;
-         };
-         const Cell s = cell(sp, start, "--start"), g = cell(gp, goal, "--goal");
+         const Cell s = PoseCell(map, sp, "--start " + start),
+                    g = PoseCell(map, gp, "--goal " + goal);
          // A path file holds at least two cells (evaluate and learn read it back).
          if (s == g)
            throw Error("--start and --goal are the same cell " + CellName(map, s) +
