@@ -104,6 +104,17 @@ TEST(Drives, PoseCsvAndTheDemosCommand) {
                       &out),
             0);
   EXPECT_NE(out.find("bad.csv:1: header must name columns t, x and y"), std::string::npos) << out;
+  // The command's own errors: one line, non-zero, no file.
+  const std::string demos_cmd = std::string(RABRL_BINARY) + " demos --poses " + dir + "/poses.csv ";
+  for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"--ranges 5", "--ranges: '5' is not BEGIN-END"},
+           {"--frame-offset 1,2", "--frame-offset must be x,y,yaw"},
+           {"--min-poses 100", "no drive of 100 or more poses (5 poses read)"},
+           {"--gap 0", "--gap must be a positive number"}}) {
+    EXPECT_NE(test::Run(demos_cmd + args + " --out " + dir + "/e.csv", &out), 0) << args;
+    EXPECT_NE(out.find(needle), std::string::npos) << args << ": " << out;
+  }
+  EXPECT_FALSE(std::ifstream(dir + "/e.csv").good());
 }
 
 #ifdef RABRL_HAVE_ROSBAG
@@ -131,6 +142,8 @@ TEST(Drives, RosBagWrittenAndReadBack) {
   EXPECT_NE(test::ErrorOf([&] {
               io::ReadBagPoses(dir + "/run.bag", "/chatter");
             }).find("is std_msgs/String; supported:"),
+            std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { io::ReadBagPoses(dir, "/odom"); }).find("not a regular file"),
             std::string::npos);
   std::ofstream(dir + "/not.bag") << "hello";
   EXPECT_NE(test::ErrorOf([&] {

@@ -57,6 +57,46 @@ LatticePose CellPose(const Costmap& cm, int col, int row, double yaw) {
           cm.origin.y + (cm.height - 1 - row + 0.5) * cm.resolution, yaw};
 }
 
+using PosePairs = std::vector<std::pair<LatticePose, LatticePose>>;
+
+// 200 pose pairs at the set's headings, cells `margin` or more from the edge, between min_d and
+// max_d metres apart (the same rng, the same pairs).
+PosePairs RandomPairs(const Costmap& cm, const MotionPrimitiveSet& set, int margin, double min_d,
+                      double max_d, Rng& rng) {
+  const auto span = static_cast<std::uint64_t>(cm.width - 2 * margin);
+  const auto n = static_cast<std::uint64_t>(set.num_headings());
+  PosePairs pairs;
+  while (pairs.size() < 200) {
+    const LatticePose s =
+        CellPose(cm, margin + static_cast<int>(rng.below(span)),
+                 margin + static_cast<int>(rng.below(span)), set.heading_angles[rng.below(n)]);
+    const LatticePose g =
+        CellPose(cm, margin + static_cast<int>(rng.below(span)),
+                 margin + static_cast<int>(rng.below(span)), set.heading_angles[rng.below(n)]);
+    const double d = std::hypot(s.x - g.x, s.y - g.y);
+    if (d >= min_d && d <= max_d) pairs.push_back({s, g});
+  }
+  return pairs;
+}
+
+// Each pair's lattice path length over `oracle`'s, sorted; two threads, a planner each.
+template <typename Oracle>
+std::vector<double> LengthRatios(const Costmap& cm, const MotionPrimitiveSet& set,
+                                 const LatticePlannerOptions& options, const PosePairs& pairs,
+                                 const Oracle& oracle) {
+  std::vector<double> ratio(pairs.size());
+#pragma omp parallel num_threads(2)
+  {
+    LatticePlanner lp(cm, set, options);
+#pragma omp for schedule(dynamic)
+    for (std::size_t k = 0; k < pairs.size(); ++k)
+      ratio[k] =
+          lp.Plan(pairs[k].first, pairs[k].second).length / oracle(pairs[k].first, pairs[k].second);
+  }
+  std::sort(ratio.begin(), ratio.end());
+  return ratio;
+}
+
 // Plain Dijkstra over every state from the start states; the cheapest goal state's cost.
 double ExhaustiveCost(const LatticePlanner& lp, const std::vector<int>& starts,
                       const std::function<bool(int)>& is_goal) {
@@ -341,27 +381,11 @@ TEST(LatticePlanner, SixtyFourHeadingPathsAreWithinOnePercentOfDubins) {
   const MotionPrimitiveSet set = Primitives(radius, res, 64, 16);
   const Costmap cm = EmptyCostmap(300, res);
   Rng rng(9);
-  std::vector<std::pair<LatticePose, LatticePose>> pairs;
-  while (pairs.size() < 200) {
-    const LatticePose s =
-        CellPose(cm, 40 + static_cast<int>(rng.below(220)), 40 + static_cast<int>(rng.below(220)),
-                 set.heading_angles[rng.below(64)]);
-    const LatticePose g =
-        CellPose(cm, 40 + static_cast<int>(rng.below(220)), 40 + static_cast<int>(rng.below(220)),
-                 set.heading_angles[rng.below(64)]);
-    if (std::hypot(s.x - g.x, s.y - g.y) >= 8 * radius) pairs.push_back({s, g});
-  }
-  std::vector<double> ratio(pairs.size());
-#pragma omp parallel num_threads(2)
-  {
-    LatticePlanner lp(cm, set);
-#pragma omp for schedule(dynamic)
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      const auto& [s, g] = pairs[k];
-      ratio[k] = lp.Plan(s, g).length / DubinsLength(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
-    }
-  }
-  std::sort(ratio.begin(), ratio.end());
+  const PosePairs pairs = RandomPairs(cm, set, 40, 8 * radius, kInf, rng);
+  const std::vector<double> ratio =
+      LengthRatios(cm, set, {}, pairs, [&](const auto& s, const auto& g) {
+        return DubinsLength(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
+      });
   std::printf("64 headings: lattice / Dubins length: min %.4f, median %.4f, max %.4f\n", ratio[0],
               ratio[100], ratio.back());
   EXPECT_GE(ratio.front(), 1 - 1e-9);
@@ -397,33 +421,18 @@ TEST(LatticePlanner, ReversePathsAreNearReedsShepp) {
   LatticePlannerOptions o;
   o.allow_reverse = true;
   Rng rng(21);
-  std::vector<std::pair<LatticePose, LatticePose>> pairs;
-  while (pairs.size() < 200) {
-    const LatticePose s =
-        CellPose(cm, 20 + static_cast<int>(rng.below(80)), 20 + static_cast<int>(rng.below(80)),
-                 set.heading_angles[rng.below(16)]);
-    const LatticePose g =
-        CellPose(cm, 20 + static_cast<int>(rng.below(80)), 20 + static_cast<int>(rng.below(80)),
-                 set.heading_angles[rng.below(16)]);
-    const double d = std::hypot(s.x - g.x, s.y - g.y);
-    if (d >= 8 * radius && d <= 12 * radius) pairs.push_back({s, g});
-  }
-  std::vector<double> ratio(pairs.size());
-#pragma omp parallel num_threads(2)
-  {
-    LatticePlanner lp(cm, set, o);
-#pragma omp for schedule(dynamic)
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      const auto& [s, g] = pairs[k];
-      ratio[k] = lp.Plan(s, g).length / test::rs::Length(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
-    }
-  }
-  std::sort(ratio.begin(), ratio.end());
+  const PosePairs pairs = RandomPairs(cm, set, 20, 8 * radius, 12 * radius, rng);
+  const std::vector<double> ratio =
+      LengthRatios(cm, set, o, pairs, [&](const auto& s, const auto& g) {
+        return test::rs::Length(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
+      });
   std::printf(
       "16 headings with reverse: lattice / Reeds-Shepp length: min %.4f, median %.4f, "
       "95th percentile %.4f, max %.4f\n",
       ratio[0], ratio[100], ratio[190], ratio.back());
   EXPECT_GE(ratio.front(), 1 - 1e-9);
+  EXPECT_LE(ratio[100], 1.02);    // measured 1.013
+  EXPECT_LE(ratio.back(), 1.08);  // measured 1.046
 }
 
 TEST(LatticePlanner, InflationMatchesBruteForce) {
@@ -465,6 +474,16 @@ TEST(LatticePlanner, ErrorsNameThePlace) {
   LatticePlannerOptions bad;
   bad.turn_penalty = 0.5;
   EXPECT_NE(test::ErrorOf([&] { LatticePlanner(cm, set, bad); }).find("--turn-penalty"),
+            std::string::npos);
+  // Reverse needs a heading at +pi of every heading; inflation that leaves no free cell.
+  MotionPrimitiveSet three = set;
+  three.heading_angles = {0.0, 2.0, 4.0};
+  three.primitives = {set.primitives[0]};  // the straight along heading 0
+  LatticePlannerOptions rev;
+  rev.allow_reverse = true;
+  EXPECT_NE(test::ErrorOf([&] { LatticePlanner(cm, three, rev); }).find("reverse needs"),
+            std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { InflateObstacles(cm, 100.0); }).find("leaves no free cell"),
             std::string::npos);
   // A goal walled in: unreachable.
   Costmap walled = cm;

@@ -84,6 +84,20 @@ TEST(MapEdit, CropCommandAndLearnRegion) {
   EXPECT_EQ(bg.width(), 200);
   EXPECT_EQ(bg.height(), 100);
   EXPECT_EQ(bg.feature_names(), std::vector<std::string>({"ground"}));
+  // Bad edits: one line naming the option or file.
+  io::WritePng(dir + "/mask.png", io::Image{3, 2, 1, std::vector<unsigned char>(6, 255)});
+  for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"--mask " + dir + "/mask.png", "mask.png: the mask is 3 x 2 pixels, the map 512 x 512"},
+           {"--remap W", "--remap: 'W' is not from=to"},
+           {"--remap W=sand", "no class 'sand'"},
+           {"--region 1,2,3", "--region must be x0,y0,x1,y1"}}) {
+    EXPECT_NE(test::Run(std::string(RABRL_BINARY) + " crop --map " + wc3 + " " + args + " --out " +
+                            dir + "/bad",
+                        &out),
+              0)
+        << args;
+    EXPECT_NE(out.find(needle), std::string::npos) << args << ": " << out;
+  }
   // learn --region: a training region without the mud block (x >= 12.5 m, y <= 5 m on the small
   // example) leaves mud unseen.
   const std::string map = std::string(RABRL_SOURCE_DIR) + "/examples/small/map.yaml";
