@@ -1,8 +1,10 @@
 #include "cli_common.h"
 
+#include <omp.h>
 #include <stdlib.h>  // mkdtemp
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -222,4 +224,47 @@ FeatureMap ApplyMapEdits(FeatureMap map, const std::string& map_path, const MapE
   return map;
 }
 
+}  // namespace rabrl::cli
+
+namespace rabrl::cli {
+namespace {
+// MemAvailable of /proc/meminfo in bytes, or 0 where it cannot be read.
+double MemAvailableBytes() {
+  std::FILE* f = std::fopen("/proc/meminfo", "r");
+  if (!f) return 0.0;
+  char line[256];
+  double kib = 0.0;
+  while (std::fgets(line, sizeof line, f))
+    if (std::sscanf(line, "MemAvailable: %lf kB", &kib) == 1) break;
+  std::fclose(f);
+  return kib * 1024.0;
+}
+}  // namespace
+
+void CheckMemory(const MemoryEstimate& need, const std::string& what) {
+  constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
+  const double limit =
+      globals().memory_limit_gib > 0 ? globals().memory_limit_gib * kGiB : MemAvailableBytes();
+  if (limit <= 0.0 || need.total() <= limit) return;
+  char have[64];
+  if (limit >= kGiB)
+    std::snprintf(have, sizeof have, "%.2f GiB", limit / kGiB);
+  else
+    std::snprintf(have, sizeof have, "%.2f MiB", limit / (1024.0 * 1024.0));
+  throw Error(what + " needs about " + need.Report() + " but " + have +
+              (globals().memory_limit_gib > 0 ? " are allowed (--memory-limit)"
+                                              : " are available (MemAvailable)") +
+              "; use fewer --threads, fewer drive goals, or crop the map (rabrl crop)");
+}
+
+int DistinctGoals(const std::vector<Demonstration>& demos) {
+  std::vector<int> goals;
+  for (const auto& d : demos)
+    if (std::find(goals.begin(), goals.end(), d.goal()) == goals.end()) goals.push_back(d.goal());
+  return static_cast<int>(goals.size());
+}
+}  // namespace rabrl::cli
+
+namespace rabrl::cli {
+int ThreadCount() { return globals().threads > 0 ? globals().threads : omp_get_max_threads(); }
 }  // namespace rabrl::cli

@@ -7,6 +7,7 @@
 
 #include "rabrl/costmap.h"
 #include "rabrl/feature_map.h"
+#include "rabrl/robot_model.h"
 
 namespace rabrl::cli {
 
@@ -14,8 +15,18 @@ struct Globals {
   bool quiet = false;
   int threads = 0;  // 0 = all cores
   unsigned long long seed = 1;
+  double memory_limit_gib = 0.0;  // 0: the machine's MemAvailable
 };
 Globals& globals();
+
+// Refuses (throws Error, one line) a job whose estimated peak memory (rabrl::EstimateMemory)
+// exceeds --memory-limit, or the machine's MemAvailable (/proc/meminfo) when no limit is given;
+// no check where neither is known.
+void CheckMemory(const MemoryEstimate& need, const std::string& what);
+// The number of distinct goals of the demonstrations (one goal order each).
+int DistinctGoals(const std::vector<Demonstration>& demos);
+// --threads as a count (0 there: all cores).
+int ThreadCount();
 
 struct Command {
   CLI::App* app;

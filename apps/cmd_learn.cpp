@@ -44,6 +44,7 @@ void AddLearn(CLI::App& root) {
   static double beta = 0.3, epsilon = 0.01, base = 2.0, max_vectors = 1e6, l2 = 0.0;
   static double tau_min = 1.0, tau_max = 64.0, tau_fixed = 0.0;
   static std::string gauge = "auto";
+  static std::string sweep_order = "geometric";
   static int iterations = 200;
   app->add_option("--map", map_path, "Training map")->required();
   static MapEditFlags region;
@@ -71,6 +72,12 @@ void AddLearn(CLI::App& root) {
   app->add_option("--epsilon", epsilon, "Risk threshold: lowest weight when H >= 1 - epsilon")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  app->add_option("--sweep-order", sweep_order,
+                  "Position order of the posterior's solves: geometric (one per goal) or cost "
+                  "(vectors clustered by how their costs rank the classes, an order each; fewer "
+                  "sweeps, more orders to build: docs/scale.md)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"geometric", "cost"}));
   app->add_option("--base-cost", base, "Base cost b")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -102,18 +109,18 @@ void AddLearn(CLI::App& root) {
          // model.json and posterior.csv replace the previous ones together, or not at all; --out
          // is created only then.
          io::OutputBatch batch;
-         FeatureMap full = ApplyMapEdits(io::ReadMap(map_path), map_path, region);
-         FeatureMap map = full;
+         FeatureMap map = ApplyMapEdits(io::ReadMap(map_path), map_path, region);
          if (!features.empty()) {
            // Select and order features: rebuild the layers in the requested order.
            std::vector<std::string> names;
            std::stringstream ss(features);
            for (std::string f; std::getline(ss, f, ',');) names.push_back(f);
-           map = SelectFeatures(full, names);
+           map = SelectFeatures(map, names);
          }
          const auto demos = io::ReadDemonstrations(demos_path, map);
          SolverOptions so;
          so.base_cost = base;
+         StringToSweepOrder(sweep_order, &so.sweep_order);
          const RobotModel model(map, so);
          nlohmann::json j;
          j["method"] = method;
@@ -146,6 +153,10 @@ void AddLearn(CLI::App& root) {
            mo.initial_tau = ro.tau_min;
            if (!init.empty())
              mo.initial_weights = io::ParseNamedValues(init, map.feature_names(), "--init");
+           // Every goal's order is kept (RobotModel caches them) and each solve is a full one.
+           CheckMemory(EstimateMemory(map, model.graph(), 1, DistinctGoals(demos), true, true,
+                                      ThreadCount()),
+                       "learn --method maxent");
            const auto r = FitMaxEntIrl(model, demos, mo);
            j["weights"] = r.weights;
            j["selected"] = r.weights;
@@ -186,6 +197,10 @@ void AddLearn(CLI::App& root) {
              StringToGauge(gauge, &g);
              po.gauge = g;
            }
+           CheckMemory(
+               EstimateMemory(map, model.graph(), 1L << 40, DistinctGoals(demos),
+                              po.likelihood == LikelihoodKind::kPaper, false, ThreadCount()),
+               "learn");
            Progress bar("posterior");
            const Posterior p = ComputePosterior(model, demos, po, std::ref(bar));
            j["settings"].update({{"prior", prior},

@@ -45,6 +45,10 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", g.quiet, "No progress bar or notes on stderr");
   app.add_option("--threads", g.threads, "Worker threads (0 = all cores, at most 1024)")
       ->check(CLI::Range(0, 1024));
+  app.add_option("--memory-limit", g.memory_limit_gib,
+                 "GiB a learn or likelihood job may use; a job estimated to need more is refused "
+                 "before it starts (default: the machine's MemAvailable)")
+      ->check(CLI::PositiveNumber);
   // A seed is a whole number 0 .. 2^64 - 1, read as text: CLI11 would wrap "-1" silently.
   static std::string seed_text;
   app.add_option("--seed", seed_text, "Seed of every random choice (0 .. 2^64 - 1, default 1)");

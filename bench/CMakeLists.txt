@@ -17,3 +17,6 @@ target_link_libraries(wc3_study PRIVATE rabrl_io)
 # The lattice planner at 1024^2 beside grid A* (docs/benchmarks.md).
 add_executable(lattice_bench lattice_bench.cpp)
 target_link_libraries(lattice_bench PRIVATE rabrl)
+# The posterior's batched solves against map size, geometric and cost orders.
+add_executable(sweep_order_bench sweep_order_bench.cpp)
+target_link_libraries(sweep_order_bench PRIVATE rabrl)

@@ -9,4 +9,5 @@ BUILD=${1:-build}
 bench/learn_512.sh "$BUILD"
 /usr/bin/python3 bench/python_vs_cli.py "$BUILD"
 bench/many_classes.sh "$BUILD"
+"$BUILD/bench/sweep_order_bench" 2 512 1024
 "$BUILD/rabrl" reproduce --out out/bench-reproduce --quiet | sed -n '/## Timings/,$p'

@@ -6,6 +6,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <map>
 
@@ -282,11 +283,14 @@ std::vector<int> RobotModel::SamplePath(const SoftValues& sv, int start_cell, Rn
 }
 
 namespace {
-// EvaluateBatch in stages (Run): demonstrations grouped by goal, the first goals' distance
-// orders, one representative per distinct cost field, then tasks (goal, group of vectors) run
-// in parallel: the first goal's groups (with the other goals' orders as tasks behind them),
-// then the other goals' groups ordered by the sweeps each vector took at the first; last, the
-// results copied to the vectors that share a cost field.
+// EvaluateBatch in stages (Run): demonstrations grouped by goal, one representative per distinct
+// cost field, the representatives grouped into order clusters (SweepOrder), then per unit (goal,
+// cluster) its order and tasks (unit, group of vectors) run in parallel: the first goal's units,
+// then the other goals' units with vectors ordered by the sweeps each took at the first; last, the
+// results copied to the vectors that share a cost field. A unit's order is built by the first
+// task that needs it (the build of the next unit's order is a task of its own ahead of this
+// unit's groups, so a thread builds it while the others solve) and dropped when the unit's last
+// group is done: at most a few orders are alive at once, whatever the number of goals.
 class BatchEvaluator {
  public:
   BatchEvaluator(const RobotModel& model, const std::vector<std::vector<double>>& ws,
@@ -306,9 +310,25 @@ class BatchEvaluator {
   BatchEvaluation Run();
 
  private:
+  // A cluster of representatives swept in one order: its mean normalised row costs (empty: the
+  // geometric order) and its members.
+  struct Cluster {
+    std::vector<double> row_cost;
+    std::vector<std::size_t> members;
+  };
+  // One goal and one cluster: the order (built once, dropped when `pending` groups are done),
+  // and the positions of the goal's demonstration starts in it (start_index: per demonstration
+  // of the goal, its index in starts, -1 where the goal is unreachable from the start).
+  struct Unit {
+    std::size_t goal = 0, cluster = 0;
+    std::once_flag built;
+    std::shared_ptr<const GoalOrder> order;
+    std::vector<int> starts, start_index;
+    std::atomic<int> pending{0};
+  };
   struct Task {
-    std::size_t goal;
-    std::vector<std::size_t> vectors;  // indices into reps_; none: build the goal's order
+    std::size_t unit;
+    std::vector<std::size_t> vectors;  // indices into reps_; none: build the unit's order
   };
   // Per thread, reused across its tasks.
   struct Buffers {
@@ -322,12 +342,14 @@ class BatchEvaluator {
     return base_costs_.empty() ? model_.options().base_cost : base_costs_[i];
   }
   void GroupByGoal();
-  void BuildOrder(std::size_t gi);
-  void BuildEarlyOrders();
   void FindDistinctCostFields();
+  void ClusterByCostRanking();
+  void MakeUnits();
+  Unit& EnsureOrder(std::size_t u);
   void SolveGroup(const Task& task, Buffers* b);
   void RunTasks(const std::vector<Task>& tasks);
-  std::vector<Task> GroupsOf(std::size_t gi, const std::vector<std::size_t>& order) const;
+  std::vector<Task> GroupsOf(std::size_t u, const std::vector<std::size_t>& order) const;
+  std::vector<Task> TasksOfGoal(std::size_t gi, const std::vector<std::size_t>& order);
   // A failure, with the goal it came from; ThrowFirstError reports the first failing goal's.
   void Record(const std::exception& e, std::size_t goal) {
     std::lock_guard<std::mutex> lock(error_mutex_);
@@ -347,14 +369,13 @@ class BatchEvaluator {
   const std::vector<double>& base_costs_;
   std::vector<int> goals_;
   std::vector<std::vector<int>> by_goal_;  // demonstrations per goal
-  std::vector<std::shared_ptr<const GoalOrder>> orders_;
-  // Per goal: the positions of its demonstrations' starts, and per demonstration its index
-  // there (-1: the goal is unreachable from the start).
-  std::vector<std::vector<int>> starts_, start_index_;
-  std::size_t early_ = 0;  // goals whose orders are built before any solve
   std::vector<std::size_t> reps_, rep_of_;
-  std::vector<int> vector_sweeps_;  // per representative, at the first goal
-  long units_ = 0;
+  std::vector<std::vector<double>> rep_costs_;  // per representative: its row costs
+  std::vector<Cluster> clusters_;
+  std::vector<std::size_t> cluster_of_;       // per representative
+  std::vector<std::unique_ptr<Unit>> units_;  // goal-major: unit goal * clusters + cluster
+  std::vector<int> vector_sweeps_;            // per representative, at the first goal
+  long work_ = 0;
   std::atomic<long> done_{0}, sweeps_{0};
   BatchEvaluation out_;
   std::string error_;
@@ -373,38 +394,7 @@ void BatchEvaluator::GroupByGoal() {
     }
     by_goal_[it - goals_.begin()].push_back(static_cast<int>(j));
   }
-  orders_.resize(goals_.size());
-  starts_.resize(goals_.size());
-  start_index_.resize(goals_.size());
-}
-
-// The maxent likelihood needs V at the demonstrations' starts only (positions per goal);
-// expected counts need the policy everywhere, hence full solves (no targets).
-void BatchEvaluator::BuildOrder(std::size_t gi) {
-  orders_[gi] = model_.Order(goals_[gi]);
-  if (!expected_counts_)
-    for (int j : by_goal_[gi]) {
-      const int p = orders_[gi]->pos_of_node[model_.node(demos_[j].start())];
-      start_index_[gi].push_back(p >= 0 ? static_cast<int>(starts_[gi].size()) : -1);
-      if (p >= 0) starts_[gi].push_back(p);
-    }
-}
-
-// One distance order per goal (~0.1 s each at 512^2). The first two are built in parallel
-// before any solve; the others run as tasks behind the first goal's solves, where a thread would
-// otherwise wait for the last of those.
-void BatchEvaluator::BuildEarlyOrders() {
-  early_ = std::min<std::size_t>(goals_.size(), 2);
-  const std::size_t early = early_;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_)
-  for (std::size_t gi = 0; gi < early; ++gi) {
-    try {
-      BuildOrder(gi);
-    } catch (const std::exception& e) {
-      Record(e, gi);
-    }
-  }
-  if (!error_.empty()) ThrowFirstError();
+  for (int g : goals_) model_.node(g);  // an obstacle goal fails here, before any solve
 }
 
 // The cost field of w is fixed by the costs of the distinct feature rows (the solver's own
@@ -415,18 +405,112 @@ void BatchEvaluator::FindDistinctCostFields() {
   for (std::size_t i = 0; i < ws_.size(); ++i) {
     double kappa;
     std::vector<double> key = model_.solver().RowCosts(ws_[i], &kappa, BaseOf(i));
-    const auto [it, inserted] = first_with_key.emplace(std::move(key), i);
-    if (inserted) reps_.push_back(i);
+    const auto [it, inserted] = first_with_key.emplace(key, i);
+    if (inserted) {
+      reps_.push_back(i);
+      rep_costs_.push_back(std::move(key));
+    }
     rep_of_[i] = it->second;
   }
   vector_sweeps_.assign(reps_.size(), 0);
-  units_ = static_cast<long>(reps_.size() * goals_.size());
+  work_ = static_cast<long>(reps_.size() * goals_.size());
+}
+
+// Clusters for SweepOrder::kCost: the key of a vector is the ranking of the feature rows by its
+// costs (cheapest first, ties by row), cut to the longest prefix that leaves at most max_orders
+// keys; past that, the largest max_orders - 1 clusters by the cheapest row and one for the rest.
+// A cluster's order uses the mean over its members of each row's cost divided by the member's
+// mean row cost (the order is the same for costs scaled alike). kGeometric: one cluster, the
+// geometric order.
+void BatchEvaluator::ClusterByCostRanking() {
+  const std::size_t n = reps_.size();
+  cluster_of_.assign(n, 0);
+  const std::size_t max_orders = static_cast<std::size_t>(model_.options().max_orders);
+  if (model_.options().sweep_order == SweepOrder::kGeometric || n == 0 || max_orders == 1) {
+    clusters_.assign(1, Cluster{});
+    for (std::size_t k = 0; k < n; ++k) clusters_[0].members.push_back(k);
+    return;
+  }
+  const std::size_t rows = rep_costs_[0].size();
+  std::vector<std::vector<int>> ranking(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    ranking[k].resize(rows);
+    for (std::size_t r = 0; r < rows; ++r) ranking[k][r] = static_cast<int>(r);
+    const auto& c = rep_costs_[k];
+    std::stable_sort(ranking[k].begin(), ranking[k].end(),
+                     [&](int a, int b) { return c[a] < c[b]; });
+  }
+  std::map<std::vector<int>, std::vector<std::size_t>> by_key;
+  for (std::size_t prefix = rows; prefix >= 1; --prefix) {
+    by_key.clear();
+    for (std::size_t k = 0; k < n; ++k)
+      by_key[std::vector<int>(ranking[k].begin(), ranking[k].begin() + prefix)].push_back(k);
+    if (by_key.size() <= max_orders || prefix == 1) break;
+  }
+  std::vector<std::vector<std::size_t>> groups;
+  for (auto& [key, members] : by_key) groups.push_back(std::move(members));
+  if (groups.size() > max_orders) {
+    // Largest first (ties: the first member), the tail merged into one.
+    std::stable_sort(groups.begin(), groups.end(),
+                     [](const auto& a, const auto& b) { return a.size() > b.size(); });
+    for (std::size_t g = max_orders; g < groups.size(); ++g)
+      groups[max_orders - 1].insert(groups[max_orders - 1].end(), groups[g].begin(),
+                                    groups[g].end());
+    groups.resize(max_orders);
+  }
+  // Clusters in order of their first member, members ascending: independent of std::map's
+  // key order and of the thread count.
+  for (auto& g : groups) std::sort(g.begin(), g.end());
+  std::sort(groups.begin(), groups.end(),
+            [](const auto& a, const auto& b) { return a.front() < b.front(); });
+  for (auto& g : groups) {
+    Cluster c;
+    c.row_cost.assign(rows, 0.0);
+    for (std::size_t k : g) {
+      double mean = 0.0;
+      for (double x : rep_costs_[k]) mean += x;
+      mean /= static_cast<double>(rows);
+      for (std::size_t r = 0; r < rows; ++r) c.row_cost[r] += rep_costs_[k][r] / mean;
+      cluster_of_[k] = clusters_.size();
+    }
+    for (double& x : c.row_cost) x /= static_cast<double>(g.size());
+    c.members = std::move(g);
+    clusters_.push_back(std::move(c));
+  }
+}
+
+void BatchEvaluator::MakeUnits() {
+  for (std::size_t gi = 0; gi < goals_.size(); ++gi)
+    for (std::size_t c = 0; c < clusters_.size(); ++c) {
+      auto u = std::make_unique<Unit>();
+      u->goal = gi;
+      u->cluster = c;
+      units_.push_back(std::move(u));
+    }
+}
+
+// The unit's order and its demonstration starts, built by the first caller (the others wait).
+// The maxent likelihood needs V at the starts only; expected counts need full solves.
+BatchEvaluator::Unit& BatchEvaluator::EnsureOrder(std::size_t ui) {
+  Unit& u = *units_[ui];
+  std::call_once(u.built, [&] {
+    u.order =
+        MakeGoalOrder(model_.graph(), model_.node(goals_[u.goal]), clusters_[u.cluster].row_cost);
+    if (!expected_counts_)
+      for (int j : by_goal_[u.goal]) {
+        const int p = u.order->pos_of_node[model_.node(demos_[j].start())];
+        u.start_index.push_back(p >= 0 ? static_cast<int>(u.starts.size()) : -1);
+        if (p >= 0) u.starts.push_back(p);
+      }
+  });
+  return u;
 }
 
 // One group of vectors toward one goal: a lane-batched solve, then each demonstration's
 // log-likelihood (and expected counts) toward that goal.
 void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
-  const std::size_t gi = task.goal;
+  Unit& unit = EnsureOrder(task.unit);
+  const std::size_t gi = unit.goal;
   const std::vector<std::size_t>& group = task.vectors;
   b->ws.clear();
   b->bases.clear();
@@ -434,13 +518,13 @@ void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
     b->ws.push_back(ws_[reps_[k]]);
     b->bases.push_back(BaseOf(reps_[k]));
   }
-  const std::vector<int>& targets = starts_[gi];
+  const std::vector<int>& targets = unit.starts;
   // The likelihood needs V at the starts only; expected counts need full solves.
   const bool at_targets = !expected_counts_ && !targets.empty();
   if (at_targets)
-    model_.solver().SolveBatchAtTargets(orders_[gi], b->ws, targets, &b->tvs, &b->bases);
+    model_.solver().SolveBatchAtTargets(unit.order, b->ws, targets, &b->tvs, &b->bases);
   else
-    model_.solver().SolveBatch(orders_[gi], b->ws, &b->svs, targets.empty() ? nullptr : &targets,
+    model_.solver().SolveBatch(unit.order, b->ws, &b->svs, targets.empty() ? nullptr : &targets,
                                &b->bases);
   for (std::size_t c = 0; c < group.size(); ++c) {
     const std::size_t i = reps_[group[c]];
@@ -452,7 +536,7 @@ void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
       if (!at_targets) {
         out_.log_likelihood[i][j] = model_.LogLikelihood(b->svs[c], demos_[j]);
       } else {
-        const int s = start_index_[gi][k];
+        const int s = unit.start_index[k];
         out_.log_likelihood[i][j] = model_.LogLikelihood(
             b->tvs[c].weights, b->tvs[c].kappa,
             s >= 0 ? b->tvs[c].values[s] : std::numeric_limits<double>::infinity(), demos_[j]);
@@ -462,6 +546,8 @@ void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
             model_.ExpectedVisits(b->svs[c], demos_[j].start()).expected_features;
     }
   }
+  // The buffers keep their arrays for the next group, not the order.
+  for (auto& sv : b->svs) sv.order.reset();
 }
 
 void BatchEvaluator::RunTasks(const std::vector<Task>& tasks) {
@@ -470,28 +556,30 @@ void BatchEvaluator::RunTasks(const std::vector<Task>& tasks) {
     Buffers buffers;
 #pragma omp for schedule(dynamic, 1)
     for (std::size_t t = 0; t < tasks.size(); ++t) {
+      Unit& unit = *units_[tasks[t].unit];
       if (tasks[t].vectors.empty()) {
         try {
-          BuildOrder(tasks[t].goal);
+          EnsureOrder(tasks[t].unit);
         } catch (const std::exception& e) {
-          Record(e, tasks[t].goal);
+          Record(e, unit.goal);
         }
         continue;
       }
       try {
         SolveGroup(tasks[t], &buffers);
       } catch (const std::exception& e) {
-        Record(e, tasks[t].goal);
+        Record(e, unit.goal);
       }
+      if (--unit.pending == 0) unit.order.reset();  // its last group: the order goes
       const long d = (done_ += static_cast<long>(tasks[t].vectors.size()));
-      if (progress_ && omp_get_thread_num() == 0) progress_(d, units_);
+      if (progress_ && omp_get_thread_num() == 0) progress_(d, work_);
     }
   }
 }
 
-// Tasks: (goal, group of distinct vectors), each one lane-batched solve (SolveBatch), in which a
+// Tasks: (unit, group of distinct vectors), each one lane-batched solve (SolveBatch), in which a
 // lane takes the group's next vector as soon as its own has converged: `threads` groups per
-// goal (more for more than 64 vectors each), so that every thread has one. The longest solves
+// unit (more for more than 64 vectors each), so that every thread has one. The longest solves
 // should start first, so that the group's end is not one slow vector alone in its lanes. The
 // first goal's groups deal the vectors in enumeration order; the sweeps each vector took there
 // (they correlate 0.7-0.8 across goals on the 512^2 workload) order and deal them for the
@@ -499,30 +587,57 @@ void BatchEvaluator::RunTasks(const std::vector<Task>& tasks) {
 // changes no output. At most 64 vectors per group, so that the progress callback (called per
 // group) still moves on large spaces.
 std::vector<BatchEvaluator::Task> BatchEvaluator::GroupsOf(
-    std::size_t gi, const std::vector<std::size_t>& order) const {
+    std::size_t u, const std::vector<std::size_t>& order) const {
   constexpr std::size_t kMaxGroup = 64;
   const std::size_t lanes = SoftValueSolver::kBatchLanes;
+  // A unit's vectors are split over threads only where each group keeps its lanes full for a
+  // while (4 x lanes vectors); smaller units run side by side with other units instead.
   const std::size_t groups =
-      std::max<std::size_t>({1, std::min<std::size_t>(threads_, (order.size() + lanes - 1) / lanes),
+      std::max<std::size_t>({1, std::min<std::size_t>(threads_, order.size() / (4 * lanes)),
                              (order.size() + kMaxGroup - 1) / kMaxGroup});
-  std::vector<Task> tasks(groups, Task{gi, {}});
+  std::vector<Task> tasks(groups, Task{u, {}});
   for (std::size_t k = 0; k < order.size(); ++k) tasks[k % groups].vectors.push_back(order[k]);
+  return tasks;
+}
+
+// A goal's tasks, cluster by cluster: the build of the next unit's order (the next cluster's,
+// or the next goal's first), then this unit's groups, its vectors in the given order.
+std::vector<BatchEvaluator::Task> BatchEvaluator::TasksOfGoal(
+    std::size_t gi, const std::vector<std::size_t>& order) {
+  std::vector<Task> tasks;
+  const std::size_t nc = clusters_.size();
+  for (std::size_t c = 0; c < nc; ++c) {
+    const std::size_t u = gi * nc + c;
+    if (gi == 0 && c == 0) tasks.push_back({u, {}});
+    if (u + 1 < units_.size()) tasks.push_back({u + 1, {}});
+    std::vector<std::size_t> members;
+    for (std::size_t k : order)
+      if (cluster_of_[k] == c) members.push_back(k);
+    if (members.empty()) continue;
+    std::vector<Task> groups = GroupsOf(u, members);
+    units_[u]->pending = static_cast<int>(groups.size());
+    for (auto& t : groups) tasks.push_back(std::move(t));
+  }
   return tasks;
 }
 
 // Which vector a failing group names depends on how the vectors were dealt into groups, and so
 // on the thread count. The first failing goal (the same whatever the threads) is solved again
-// as one group in enumeration order, on this thread: its first failure is the message, the same
-// for every thread count.
+// as one group in enumeration order, in the geometric order, on this thread: its first failure
+// is the message, the same for every thread count.
 void BatchEvaluator::ThrowFirstError() {
   const std::size_t gi = error_goal_;
   if (reps_.empty() || out_.log_likelihood.empty()) throw Error(error_);  // an order failed
   std::vector<std::size_t> all(reps_.size());
   for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
   try {
-    if (!orders_[gi]) BuildOrder(gi);
+    clusters_.assign(1, Cluster{});
+    units_.clear();
+    auto u = std::make_unique<Unit>();
+    u->goal = gi;
+    units_.push_back(std::move(u));
     Buffers b;
-    SolveGroup(Task{gi, all}, &b);
+    SolveGroup(Task{0, all}, &b);
   } catch (const std::exception& e) {
     throw Error(e.what());
   }
@@ -531,26 +646,23 @@ void BatchEvaluator::ThrowFirstError() {
 
 BatchEvaluation BatchEvaluator::Run() {
   GroupByGoal();
-  BuildEarlyOrders();
   FindDistinctCostFields();
+  ClusterByCostRanking();
+  MakeUnits();
   out_.distinct_vectors = static_cast<long>(reps_.size());
   out_.log_likelihood.assign(ws_.size(), std::vector<double>(demos_.size(), 0.0));
   if (expected_counts_)
     out_.expected_features.assign(ws_.size(), std::vector<std::vector<double>>(demos_.size()));
   std::vector<std::size_t> order(reps_.size());
   for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
-  if (!goals_.empty()) {
-    std::vector<Task> first = GroupsOf(0, order);
-    for (std::size_t gi = early_; gi < goals_.size(); ++gi) first.push_back({gi, {}});
-    RunTasks(first);
-  }
+  if (!goals_.empty()) RunTasks(TasksOfGoal(0, order));
   if (error_.empty() && goals_.size() > 1) {
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
       return vector_sweeps_[a] > vector_sweeps_[b];
     });
     std::vector<Task> rest;
     for (std::size_t gi = 1; gi < goals_.size(); ++gi)
-      for (auto& t : GroupsOf(gi, order)) rest.push_back(std::move(t));
+      for (auto& t : TasksOfGoal(gi, order)) rest.push_back(std::move(t));
     RunTasks(rest);
   }
   if (!error_.empty()) ThrowFirstError();
@@ -560,12 +672,45 @@ BatchEvaluation BatchEvaluator::Run() {
       out_.log_likelihood[i] = out_.log_likelihood[rep_of_[i]];
       if (expected_counts_) out_.expected_features[i] = out_.expected_features[rep_of_[i]];
     }
-  if (progress_) progress_(units_, units_);
-  out_.solves = units_;
+  if (progress_) progress_(work_, work_);
+  out_.solves = work_;
   out_.sweeps = sweeps_;
+  out_.orders = static_cast<long>(units_.size());
   return std::move(out_);
 }
 }  // namespace
+
+std::string MemoryEstimate::Report() const {
+  // GiB, or MiB below one GiB.
+  const bool gib = total() >= 1024.0 * 1024.0 * 1024.0;
+  const double unit = gib ? 1024.0 * 1024.0 * 1024.0 : 1024.0 * 1024.0;
+  char buf[240];
+  std::snprintf(buf, sizeof buf,
+                "%.2f %s (map %.2f, motion graph %.2f, goal orders %.2f, solver %.2f, values %.2f)",
+                total() / unit, gib ? "GiB" : "MiB", map / unit, graph / unit, orders / unit,
+                solver / unit, values / unit);
+  return buf;
+}
+
+MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraph& graph, long vectors,
+                              int goals, bool full_solves, bool keep_all_orders, int threads) {
+  const double C = map.num_cells(), N = graph.num_nodes(), E = graph.num_edges(),
+               D = map.num_features();
+  const double t = std::max(1, threads);
+  MemoryEstimate m;
+  m.map = C * (4 * D + 5);
+  m.graph = 4 * C + N * (12 + 8 * D) + 5 * E;
+  const double k = keep_all_orders ? goals : std::min<double>(goals, t + 1);
+  m.orders = k * (16 * N + 13 * E) + 12 * N + 8 * E;
+  const double lanes = vectors > 1 ? SoftValueSolver::kBatchLanes : 1;
+  m.solver = t * lanes * 32 * N;
+  if (full_solves) {
+    // A thread's group: up to 64 vectors (EvaluateBatch), its share of them.
+    const double g = std::min<double>(64, std::ceil(static_cast<double>(vectors) / t));
+    m.values = t * g * (24 * N + 8 * E) + t * 105 * N;
+  }
+  return m;
+}
 
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
                               const std::vector<Demonstration>& demos, bool expected_counts,

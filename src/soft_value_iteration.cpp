@@ -10,7 +10,6 @@
 #include <cstring>
 #include <limits>
 #include <new>
-#include <queue>
 #include <sstream>
 #ifdef __linux__
 #include <sys/mman.h>
@@ -100,6 +99,25 @@ bool StringToSweepSchedule(const std::string& text, SweepSchedule* s) {
   return false;
 }
 
+const char* SweepOrderToString(SweepOrder o) {
+  switch (o) {
+    case SweepOrder::kGeometric:
+      return "geometric";
+    case SweepOrder::kCost:
+      return "cost";
+  }
+  return "?";
+}
+
+bool StringToSweepOrder(const std::string& text, SweepOrder* o) {
+  for (auto v : {SweepOrder::kGeometric, SweepOrder::kCost})
+    if (text == SweepOrderToString(v)) {
+      *o = v;
+      return true;
+    }
+  return false;
+}
+
 bool SolverOptions::Validate(std::string* error) const {
   auto fail = [&](const char* m) {
     if (error) *error = m;
@@ -111,6 +129,7 @@ bool SolverOptions::Validate(std::string* error) const {
     return fail("relative_tolerance must be >= 0");
   if (max_sweeps < 1) return fail("max_sweeps must be >= 1");
   if (threads < 1) return fail("threads must be >= 1");
+  if (max_orders < 1) return fail("max_orders must be >= 1");
   if (!(rebase_threshold >= 1e3 && rebase_threshold <= 1e300))
     return fail("rebase_threshold must be in [1e3, 1e300]");
   return true;
@@ -158,37 +177,68 @@ std::string FormatWeights(const std::vector<std::string>& names, const std::vect
   return o.str();
 }
 
-std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_node) {
+std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_node,
+                                               const std::vector<double>& row_cost) {
   if (goal_node < 0 || goal_node >= g.num_nodes()) throw Error("goal is not a free cell");
+  const int D = g.num_features;
+  const std::size_t rows = D > 0 ? g.distinct_rows.size() / D : 1;
+  if (!row_cost.empty() && row_cost.size() != rows)
+    throw Error("goal order: one cost per distinct feature row expected");
+  for (double c : row_cost)
+    if (!(c > 0.0) || !std::isfinite(c)) throw Error("goal order: row costs must be > 0");
   auto order = std::make_shared<GoalOrder>();
   order->goal_node = goal_node;
-  // Dijkstra with unit move lengths (1, sqrt 2): the geometric distance from the goal.
+  // Dijkstra backward from the goal: the move t -> n costs its length (1, sqrt 2) times the cost
+  // of the cell it enters, c(n) (1 for the geometric order), so dist is the geometric distance to
+  // the goal or the cost-to-go under row_cost. With buckets of width delta, the cheapest move
+  // (Dial's algorithm on real costs): a move adds at least delta, so a node reached from bucket k
+  // lands in a later bucket and every node of the bucket being settled already has its final
+  // distance; inside a bucket nodes are settled in the order they arrived. Linear time (the
+  // binary heap took 0.17 s of a 1024^2 order's 0.3 s); the order is by distance to within
+  // delta, and each node comes after the neighbour that reached it, which is all a sweep needs.
+  double cmin = 1.0, cmax = 1.0;
+  if (!row_cost.empty()) {
+    cmin = *std::min_element(row_cost.begin(), row_cost.end());
+    cmax = *std::max_element(row_cost.begin(), row_cost.end());
+  }
+  const double delta = cmin;
+  const long nb = static_cast<long>(std::ceil(kSqrt2 * cmax / delta)) + 2;
+  if (nb > (1L << 24))
+    throw Error("goal order: row costs span more than 2^24 (cheapest to dearest move)");
   std::vector<double> dist;
   Reserve(dist, g.num_nodes());
   dist.assign(g.num_nodes(), kInf);
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  std::vector<std::vector<int>> bucket(nb);
+  auto bucket_of = [&](double d) { return static_cast<long>(d / delta); };
   dist[goal_node] = 0.0;
-  open.push({0.0, goal_node});
+  bucket[0].push_back(goal_node);
   // Reserved up front and backed by huge pages: growing them cost ~12% of this function, and
   // 4 KB page faults are slow on virtual machines (~40 ms of the 512^2 order's ~100 ms).
   Reserve(order->pos_of_node, g.num_nodes());
   order->pos_of_node.assign(g.num_nodes(), -1);
   Reserve(order->node_of_pos, g.num_nodes());
-  while (!open.empty()) {
-    const auto [d, n] = open.top();
-    open.pop();
-    if (d > dist[n] || order->pos_of_node[n] >= 0) continue;
-    order->pos_of_node[n] = order->size();
-    order->node_of_pos.push_back(n);
-    for (int e = g.offsets[n]; e < g.offsets[n + 1]; ++e) {
-      const int t = g.targets[e];
-      const double nd = d + (g.diagonal[e] ? kSqrt2 : 1.0);
-      if (nd < dist[t]) {
-        dist[t] = nd;
-        open.push({nd, t});
+  long queued = 1;
+  for (long k = 0; queued > 0; ++k) {
+    std::vector<int>& here = bucket[k % nb];
+    // Indexed, not iterated: a rounding of d / delta may put a node into this same bucket.
+    for (std::size_t i = 0; i < here.size(); ++i) {
+      const int n = here[i];
+      --queued;
+      if (order->pos_of_node[n] >= 0 || bucket_of(dist[n]) != k) continue;  // settled or stale
+      order->pos_of_node[n] = order->size();
+      order->node_of_pos.push_back(n);
+      const double step = row_cost.empty() ? 1.0 : row_cost[g.row_of_node[n]];
+      for (int e = g.offsets[n]; e < g.offsets[n + 1]; ++e) {
+        const int t = g.targets[e];
+        const double nd = dist[n] + (g.diagonal[e] ? kSqrt2 : 1.0) * step;
+        if (nd < dist[t] && order->pos_of_node[t] < 0) {
+          dist[t] = nd;
+          bucket[bucket_of(nd) % nb].push_back(t);
+          ++queued;
+        }
       }
     }
+    here.clear();
   }
   // CSR over positions, each position's moves sorted by target position (insertion sort of
   // at most 8). Filled in node order, where a node's neighbours are near it in memory, not in

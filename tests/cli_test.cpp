@@ -496,6 +496,15 @@ TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {
   std::ofstream(dir + "/p.csv") << "x,y\n0.75,7.75\n5.0,8.25\n";
   ExpectOneLineError("evaluate --map " + kMap + " --path " + dir + "/p.csv --danger lava", "lava");
   EXPECT_FALSE(std::filesystem::exists(dir + "/m/model.json"));
+  // A job that will not fit in memory is refused before it starts, naming what it needs.
+  for (const std::string method : {"rabrl", "maxent"})
+    ExpectOneLineError("learn --map " + kMap + " --demos " + kDemos + " --method " + method +
+                           " --out " + dir + "/mem --memory-limit 0.000001",
+                       "needs about");
+  ExpectOneLineError("likelihood --map " + kMap + " --demos " + kDemos +
+                         " --weights grass=0,mud=-1,asphalt=1 --memory-limit 0.000001",
+                     "(--memory-limit)");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/mem"));
 }
 
 }  // namespace rabrl

@@ -107,11 +107,14 @@ TEST(Planner, ErrorsOnBadEndpoints) {
   EXPECT_THROW(PlanPath(cm, {-1, 0}, {1, 1}), Error);  // off the map
   // Cells named in the inputs' world coordinates first (1 m cells, origin 0, 3 rows: the cell
   // (col 2, row 2) has its centre at (2.5, 0.5)).
-  EXPECT_EQ(test::ErrorOf([&] { PlanPath(cm, {0, 0}, {2, 2}); }),
+  EXPECT_EQ(test::ErrorOf([&] {
+              PlanPath(cm, {0, 0}, {2, 2});
+            }),
             "goal (x 2.5, y 0.5 m; col 2, row 2 from the top) is unreachable from start (x 0.5, y "
             "2.5 m; col 0, row 0 from the top)");
-  EXPECT_NE(test::ErrorOf([&] { PlanPath(cm, {0, 0}, {2, 0}); })
-                .find("goal (x 2.5, y 2.5 m; col 2, row 0 from the top) is in an obstacle"),
+  EXPECT_NE(test::ErrorOf([&] {
+              PlanPath(cm, {0, 0}, {2, 0});
+            }).find("goal (x 2.5, y 2.5 m; col 2, row 0 from the top) is in an obstacle"),
             std::string::npos);
 }
 

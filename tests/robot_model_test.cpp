@@ -232,6 +232,55 @@ TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
   EXPECT_LT(batch.sweeps, full_sweeps);  // it did stop early
 }
 
+TEST(RobotModel, CostOrderedBatchesAgreeWithTheGeometricOrder) {
+  // SweepOrder::kCost sweeps each cluster of vectors (by the ranking of their row costs) in its
+  // own order: the fixed point is the same, so the log-likelihoods agree with full single solves
+  // (geometric order) to the solver's guarantee; the clusters and their orders do not depend on
+  // the thread count, so neither do the bits.
+  const int n = 80;
+  Rng rng(5);
+  const FeatureMap m = test::CharMap(test::BlockTerrain(n, 0.15, rng));
+  SolverOptions cost;
+  cost.sweep_order = SweepOrder::kCost;
+  const RobotModel model(m, cost), geometric(m, SolverOptions{});
+  std::vector<Demonstration> demos;
+  while (demos.size() < 3) {
+    const int goal = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
+    const int start = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
+    if (m.is_obstacle(goal) || m.is_obstacle(start) || goal == start) continue;
+    const SoftValues sv = geometric.Solve({-1, -2, 0.5}, goal);
+    if (!std::isfinite(sv.ValueAtNode(geometric.graph().node_of_cell[start]))) continue;
+    demos.push_back({std::string("d").append(std::to_string(demos.size())),
+                     geometric.SamplePath(sv, start, rng)});
+  }
+  std::vector<std::vector<double>> ws;
+  for (double g : {-2.0, -1.0, 0.0, 1.0})
+    for (double md : {-2.0, 0.0, 1.0})
+      for (double a : {-1.0, 1.0}) ws.push_back({g, md, a});
+  const BatchEvaluation one = EvaluateBatch(model, ws, demos, false, 1);
+  const BatchEvaluation two = EvaluateBatch(model, ws, demos, false, 2);
+  EXPECT_EQ(one.log_likelihood, two.log_likelihood);
+  EXPECT_EQ(one.orders, 3 * cost.max_orders);  // 3 goals, as many clusters as allowed
+  EXPECT_EQ(EvaluateBatch(geometric, ws, demos, false, 2).orders, 3);
+  for (std::size_t i = 0; i < ws.size(); ++i)
+    for (std::size_t j = 0; j < demos.size(); ++j) {
+      const SoftValues sv = geometric.Solve(ws[i], demos[j].goal());
+      const double v = std::abs(sv.ValueAtNode(geometric.node(demos[j].start())));
+      EXPECT_NEAR(one.log_likelihood[i][j], geometric.LogLikelihood(sv, demos[j]),
+                  std::max(1e-6, 1e-6 * v) + 1e-6)
+          << i << " " << j;
+    }
+  // Expected counts (full solves) in the cost orders: the same counts to the tolerance.
+  const BatchEvaluation full = EvaluateBatch(model, ws, demos, true, 2);
+  for (std::size_t i = 0; i < ws.size(); i += 5)
+    for (std::size_t j = 0; j < demos.size(); ++j) {
+      const DemoEvaluation ev = geometric.Evaluate(ws[i], demos[j]);
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(full.expected_features[i][j][k], ev.expected_feature_counts[k],
+                    1e-5 * (1 + std::abs(ev.expected_feature_counts[k])));
+    }
+}
+
 TEST(RobotModel, LikelihoodOnlyBatchesNameAnInvalidDemonstration) {
   // Two demonstrations toward one goal, so the batch solves at their starts: the second starts
   // in a walled-off pocket (its start is no position of the goal's order) and jumps the wall.
@@ -300,4 +349,57 @@ TEST(RobotModel, RelaxedFlowMatchesPlainGaussSeidelInFewerSweeps) {
   EXPECT_NEAR(a.arrival, 1.0, 1e-9);
 }
 
+}  // namespace rabrl
+
+namespace rabrl {
+namespace {
+template <class T>
+double Bytes(const std::vector<T>& v) {
+  return static_cast<double>(v.size() * sizeof(T));
+}
+
+TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
+  // The persistent arrays of the map, the motion graph and a goal order, counted from the
+  // objects themselves, against EstimateMemory's terms (the order's term carries one order's
+  // build transient on top: 12 N + 8 E bytes).
+  std::vector<std::string> rows;
+  for (int r = 0; r < 40; ++r) {
+    std::string row;
+    for (int c = 0; c < 60; ++c) row += ".gm"[(r / 4 + c / 5) % 3];  // no obstacle: all reachable
+    rows.push_back(row);
+  }
+  const FeatureMap map = test::CharMap(rows);
+  const RobotModel model(map, SolverOptions{});
+  const MotionGraph& g = model.graph();
+  double map_bytes = Bytes(map.obstacle_mask()) + Bytes(map.labels());
+  for (int f = 0; f < map.num_features(); ++f) map_bytes += Bytes(map.layer(f));
+  const double graph_bytes = Bytes(g.cell_of_node) + Bytes(g.node_of_cell) + Bytes(g.offsets) +
+                             Bytes(g.targets) + Bytes(g.diagonal) + Bytes(g.features) +
+                             Bytes(g.row_of_node) + Bytes(g.distinct_rows);
+  const auto o = MakeGoalOrder(g, model.node(map.index(30, 20)));
+  ASSERT_EQ(o->size(), g.num_nodes());
+  const double order_bytes = Bytes(o->node_of_pos) + Bytes(o->pos_of_node) + Bytes(o->offsets) +
+                             Bytes(o->targets) + Bytes(o->diagonal) + Bytes(o->move_kind) +
+                             Bytes(o->reverse) + Bytes(o->first_later);
+  const double N = g.num_nodes(), E = g.num_edges();
+  const MemoryEstimate one = EstimateMemory(map, g, 64, 1, false, true, 1);
+  EXPECT_NEAR(one.map, map_bytes, 0.001 * map_bytes);
+  EXPECT_NEAR(one.graph, graph_bytes, 0.01 * graph_bytes);
+  EXPECT_NEAR(one.orders - (12 * N + 8 * E), order_bytes, 0.001 * order_bytes);
+  EXPECT_EQ(one.solver, 8 * 32 * N);  // 8 lanes x (u, V0, next u: 8 B; J, next J: 4 B)
+  EXPECT_EQ(one.values, 0.0);
+  // Goals: EvaluateBatch keeps at most threads + 1 orders, MaxEnt IRL all of them.
+  const MemoryEstimate batch = EstimateMemory(map, g, 64, 10, false, false, 2);
+  const MemoryEstimate maxent = EstimateMemory(map, g, 1, 10, true, true, 2);
+  EXPECT_NEAR(batch.orders - (12 * N + 8 * E), 3 * order_bytes, 0.003 * order_bytes);
+  EXPECT_NEAR(maxent.orders - (12 * N + 8 * E), 10 * order_bytes, 0.01 * order_bytes);
+  EXPECT_EQ(batch.solver, 2 * one.solver);
+  EXPECT_EQ(maxent.solver, 2 * 32 * N);  // one lane
+  // Full solves keep per vector V0, u, the policy's normaliser (8 N each) and the move weights
+  // (8 E), and per thread the visitation's inflow table and visits (105 N).
+  EXPECT_EQ(maxent.values, 2 * (24 * N + 8 * E) + 2 * 105 * N);
+  EXPECT_GT(batch.total(), one.total());
+  EXPECT_NE(maxent.Report().find("goal orders"), std::string::npos);
+}
+}  // namespace
 }  // namespace rabrl

@@ -293,8 +293,13 @@ TEST(SoftValueIteration, BatchedSolvesEqualSingleSolvesBitForBit) {
   const FeatureMap m = RandomMap(60, 50, 0.15, 7);
   std::vector<std::vector<double>> ws = {{-5, -10, 0}, {0, 0, 0}, {1, -1, 0.5}};
   Rng rng(3);
-  while (ws.size() < 11)
+  while (ws.size() < 8)
     ws.push_back({-2 + 3 * rng.uniform(), -2 + 3 * rng.uniform(), -2 + 3 * rng.uniform()});
+  // The refilled lanes' vectors have wide spreads, so that their u passes variant 4's re-base
+  // threshold whatever the order of equidistant cells.
+  ws.push_back({-6, -12, 0});
+  ws.push_back({-4, -9, 1});
+  ws.push_back({0.5, -8, -3});
   // 11 vectors in 8 lanes: in the forward and Jacobi schedules lanes take vectors 8-10 as they
   // free up, in the alternating one only when all 8 are done. Variant 4 re-bases often, in
   // refilled lanes too.

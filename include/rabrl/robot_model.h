@@ -98,7 +98,32 @@ struct BatchEvaluation {
   long distinct_vectors = 0;
   long solves = 0;
   long sweeps = 0;
+  long orders = 0;  // goal orders built (SolverOptions::sweep_order)
 };
+// The peak memory of EvaluateBatch (and of MaxEnt IRL's solves), from the map and the job's
+// shape, before any of it is allocated: the CLI refuses a job that will not fit (docs/scale.md has
+// the formula and its check against measured peaks). Per free cell N, edge E (moves, ~7.5 N),
+// cell C and feature D, in bytes:
+//   map      C (4 D + 5)                        the feature layers, labels and obstacle mask
+//   graph    4 C + N (12 + 8 D) + 5 E           the motion graph
+//   orders   k (16 N + 13 E) + 12 N + 8 E       k goal orders alive at once, one being built
+//   solver   t 256 N                            8 lanes x (u, J, V0, and the next lanes' u, J)
+//   values   t g (24 N + 8 E) + t 105 N         full solves only (expected counts, MaxEnt):
+//                                               each of the g vectors of a thread's group keeps
+//                                               V, its move weights and the visitation table
+// with t threads and k = min(goals, t + 1) (EvaluateBatch drops a goal's order after its last
+// group and builds the next one ahead; MaxEnt IRL keeps every goal's order: k = goals).
+struct MemoryEstimate {
+  double map = 0, graph = 0, orders = 0, solver = 0, values = 0;
+  double total() const { return map + graph + orders + solver + values; }
+  // "2.31 GiB (map 0.10, graph 0.40, goal orders 1.10, solver 0.60, values 0.11)"
+  std::string Report() const;
+};
+// vectors: how many reward vectors the batch solves per goal (MaxEnt IRL: 1); goals: distinct
+// demonstration goals; full_solves: expected counts or MaxEnt (every goal's order kept).
+MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraph& graph, long vectors,
+                              int goals, bool full_solves, bool keep_all_orders, int threads);
+
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
                               const std::vector<Demonstration>& demos, bool expected_counts,
                               int threads,

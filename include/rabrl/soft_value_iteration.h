@@ -55,6 +55,14 @@ enum class SweepSchedule { kAlternating, kForward, kJacobi };
 const char* SweepScheduleToString(SweepSchedule s);
 bool StringToSweepSchedule(const std::string& text, SweepSchedule* s);
 
+// The position order of the posterior's batched solves (EvaluateBatch; GoalOrder has the why).
+// kGeometric: one order per goal, by geometric distance. kCost: the reward vectors are grouped
+// by how their costs rank the map's feature rows, and each group is swept in the order of the
+// cost-to-go under its mean normalised costs, built, used and dropped per (goal, group).
+enum class SweepOrder { kGeometric, kCost };
+const char* SweepOrderToString(SweepOrder o);
+bool StringToSweepOrder(const std::string& text, SweepOrder* o);
+
 struct SolverOptions {
   double base_cost = 2.0;   // b: the most preferred terrain costs b per cell length
   double tolerance = 1e-6;  // error bound on V at every cell, in nats
@@ -82,6 +90,11 @@ struct SolverOptions {
   // the 1-thread result within the tolerance. Batches already run in parallel, one solve per
   // thread (EvaluateBatch), so this is for single large solves.
   int threads = 1;
+  // EvaluateBatch's orders (SweepOrder), and with kCost the most groups per goal: each is one
+  // order to build (~0.35 s at 1024^2, a solve's worth of sweeps of 8 lanes). Single solves
+  // (RobotModel::Solve) use the goal's geometric order.
+  SweepOrder sweep_order = SweepOrder::kGeometric;
+  int max_orders = 3;
   // Returns false and says why when an option is out of range.
   bool Validate(std::string* error) const;
 };
@@ -105,8 +118,15 @@ struct SolveSummary {
   std::string FullReport() const;
 };
 
-// Reachable nodes of a goal, ordered by geometric distance from it, with the motion graph
-// relabelled by position so that sweeps stream through memory.
+// Reachable nodes of a goal, ordered by distance from it, with the motion graph relabelled by
+// position so that sweeps stream through memory. Any such order gives the same fixed point (to
+// the tolerance); the order sets how fast Gauss-Seidel gets there. Information flows outward
+// along the order in one sweep and inward by about one cell per sweep, so a soft-optimal path
+// that runs against the order costs sweeps. The geometric distance (unit move costs) is the
+// default; with row_cost (one cost per MotionGraph::distinct_rows entry, > 0) the distance is the
+// cost-to-go under those cell costs, and the optimal paths of a reward vector whose costs rank
+// the rows alike run with the order (docs/model.md "Sweep order": at 2048^2 a vector's own cost
+// order needs ~50 sweeps where the geometric one needs 90-340).
 struct GoalOrder {
   int goal_node = -1;
   std::vector<int> node_of_pos;  // position 0 is the goal
@@ -123,7 +143,8 @@ struct GoalOrder {
   std::vector<int> first_later;
   int size() const { return static_cast<int>(node_of_pos.size()); }
 };
-std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goal_node);
+std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goal_node,
+                                               const std::vector<double>& row_cost = {});
 
 struct SoftValues {
   std::shared_ptr<const GoalOrder> order;
