@@ -12,28 +12,12 @@
 #include "rabrl/random.h"
 #include "rabrl/robot_model.h"
 #include "rabrl/vector_math.h"
+#include "random_terrain.h"
 
 namespace rabrl {
 namespace {
 
-// Random terrain: blobs of grass / mud / asphalt, 20% obstacles, seeded.
-FeatureMap RandomTerrain(int n, std::uint64_t seed, double obstacles = 0.2) {
-  Rng rng(seed);
-  std::vector<TerrainClass> classes = {{"grass", {0, 128, 0}, false, -1},
-                                       {"mud", {139, 69, 19}, false, -1},
-                                       {"asphalt", {128, 128, 128}, false, -1},
-                                       {"building", {0, 0, 0}, true, -1}};
-  std::vector<int> labels(static_cast<std::size_t>(n) * n);
-  // Smooth-ish labels: 8 x 8 blocks with random class, 20% of single cells obstacles.
-  const int bs = 8;
-  std::vector<int> block((n / bs + 1) * (n / bs + 1));
-  for (auto& b : block) b = static_cast<int>(rng.below(3));
-  for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c)
-      labels[r * n + c] = rng.uniform() < obstacles ? 3 : block[(r / bs) * (n / bs + 1) + c / bs];
-  labels[0] = 2;
-  return FeatureMap::FromLabels(n, n, 0.5, {}, classes, labels);
-}
+using bench::RandomTerrain;
 
 struct Fixture {
   FeatureMap map;

@@ -1,7 +1,7 @@
 // The posterior's batched solves against map size, in the geometric and in the cost orders
 // (SolverOptions::sweep_order; docs/benchmarks.md):
 //   sweep_order_bench [THREADS [SIZES...]]   (default 2 threads, 512 1024 2048)
-// Random terrain like bench_solver's (8 x 8 blocks of grass, mud, asphalt; 20% obstacles,
+// bench/random_terrain.h's terrain (8 x 8 blocks of grass, mud, asphalt; 20% obstacles,
 // seed 42), 5 demonstrations sampled from w = (-1, -2, 0.5) between seeded random cells, the 64
 // vectors of W^3, W = {-2, -1, 0, 1}: EvaluateBatch, V at the starts (the learn workload without
 // the gauge and tau). Prints per size and order the sweeps per solve, the orders built, the
@@ -13,24 +13,9 @@
 
 #include "rabrl/random.h"
 #include "rabrl/robot_model.h"
+#include "random_terrain.h"
 
 namespace {
-rabrl::FeatureMap RandomTerrain(int n, std::uint64_t seed) {
-  rabrl::Rng rng(seed);
-  std::vector<rabrl::TerrainClass> classes = {{"grass", {0, 128, 0}, false, -1},
-                                              {"mud", {139, 69, 19}, false, -1},
-                                              {"asphalt", {128, 128, 128}, false, -1},
-                                              {"building", {0, 0, 0}, true, -1}};
-  std::vector<int> labels(static_cast<std::size_t>(n) * n);
-  const int bs = 8;
-  std::vector<int> block((n / bs + 1) * (n / bs + 1));
-  for (auto& b : block) b = static_cast<int>(rng.below(3));
-  for (int r = 0; r < n; ++r)
-    for (int c = 0; c < n; ++c)
-      labels[r * n + c] = rng.uniform() < 0.2 ? 3 : block[(r / bs) * (n / bs + 1) + c / bs];
-  return rabrl::FeatureMap::FromLabels(n, n, 0.5, {}, classes, labels);
-}
-
 std::vector<rabrl::Demonstration> FiveDemos(const rabrl::FeatureMap& map,
                                             const rabrl::RobotModel& model) {
   std::vector<rabrl::Demonstration> demos;
@@ -68,7 +53,7 @@ int main(int argc, char** argv) {
       for (int c = -2; c <= 1; ++c) ws.push_back({double(a), double(b), double(c)});
   std::printf("size,order,sweeps_per_solve,orders,seconds,max_loglik_diff\n");
   for (int n : sizes) {
-    const rabrl::FeatureMap map = RandomTerrain(n, 42);
+    const rabrl::FeatureMap map = rabrl::bench::RandomTerrain(n, 42);
     const rabrl::RobotModel sampler(map, rabrl::SolverOptions{});
     const auto demos = FiveDemos(map, sampler);
     std::vector<std::vector<double>> first;

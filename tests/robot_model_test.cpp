@@ -39,6 +39,24 @@ double CentralDifference(const std::function<double(const std::vector<double>&)>
   return (f(wp) - f(wm)) / (2 * h);
 }
 
+// count paths sampled from w = (-1, -2, 0.5) between random free cells of the model's map.
+std::vector<Demonstration> SampledDemos(const RobotModel& model, std::size_t count, Rng& rng) {
+  const FeatureMap& m = model.map();
+  std::vector<Demonstration> demos;
+  while (demos.size() < count) {
+    const int goal =
+        m.index(static_cast<int>(rng.below(m.width())), static_cast<int>(rng.below(m.height())));
+    const int start =
+        m.index(static_cast<int>(rng.below(m.width())), static_cast<int>(rng.below(m.height())));
+    if (m.is_obstacle(goal) || m.is_obstacle(start) || goal == start) continue;
+    const SoftValues sv = model.Solve({-1, -2, 0.5}, goal);
+    if (!std::isfinite(sv.ValueAtNode(model.graph().node_of_cell[start]))) continue;
+    demos.push_back(
+        {std::string("d").append(std::to_string(demos.size())), model.SamplePath(sv, start, rng)});
+  }
+  return demos;
+}
+
 }  // namespace
 
 TEST(RobotModel, ExpectedCountsAreTheDerivativeOfLogZ) {
@@ -204,16 +222,7 @@ TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
   std::vector<std::string> rows = test::BlockTerrain(n, 0.15, rng);
   const FeatureMap m = test::CharMap(rows);
   const RobotModel model(m, SolverOptions{});
-  std::vector<Demonstration> demos;
-  while (demos.size() < 4) {
-    const int goal = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
-    const int start = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
-    if (m.is_obstacle(goal) || m.is_obstacle(start) || goal == start) continue;
-    const SoftValues sv = model.Solve({-1, -2, 0.5}, goal);
-    if (!std::isfinite(sv.ValueAtNode(model.graph().node_of_cell[start]))) continue;
-    demos.push_back(
-        {std::string("d") += std::to_string(demos.size()), model.SamplePath(sv, start, rng)});
-  }
+  const std::vector<Demonstration> demos = SampledDemos(model, 4, rng);
   std::vector<std::vector<double>> ws;
   for (double g : {-2.0, -1.0, 0.0})
     for (double a : {-1.0, 1.0}) ws.push_back({g, -1.0, a});
@@ -243,16 +252,7 @@ TEST(RobotModel, CostOrderedBatchesAgreeWithTheGeometricOrder) {
   SolverOptions cost;
   cost.sweep_order = SweepOrder::kCost;
   const RobotModel model(m, cost), geometric(m, SolverOptions{});
-  std::vector<Demonstration> demos;
-  while (demos.size() < 3) {
-    const int goal = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
-    const int start = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
-    if (m.is_obstacle(goal) || m.is_obstacle(start) || goal == start) continue;
-    const SoftValues sv = geometric.Solve({-1, -2, 0.5}, goal);
-    if (!std::isfinite(sv.ValueAtNode(geometric.graph().node_of_cell[start]))) continue;
-    demos.push_back({std::string("d").append(std::to_string(demos.size())),
-                     geometric.SamplePath(sv, start, rng)});
-  }
+  const std::vector<Demonstration> demos = SampledDemos(geometric, 3, rng);
   std::vector<std::vector<double>> ws;
   for (double g : {-2.0, -1.0, 0.0, 1.0})
     for (double md : {-2.0, 0.0, 1.0})
