@@ -239,13 +239,22 @@ double MemAvailableBytes() {
   std::fclose(f);
   return kib * 1024.0;
 }
+
+double MemoryLimitBytes() {
+  return globals().memory_limit_gib > 0 ? globals().memory_limit_gib * 1024.0 * 1024.0 * 1024.0
+                                        : MemAvailableBytes();
+}
 }  // namespace
+
+bool FitsInMemory(const MemoryEstimate& need) {
+  const double limit = MemoryLimitBytes();
+  return limit <= 0.0 || need.total() <= limit;
+}
 
 void CheckMemory(const MemoryEstimate& need, const std::string& what) {
   constexpr double kGiB = 1024.0 * 1024.0 * 1024.0;
-  const double limit =
-      globals().memory_limit_gib > 0 ? globals().memory_limit_gib * kGiB : MemAvailableBytes();
-  if (limit <= 0.0 || need.total() <= limit) return;
+  const double limit = MemoryLimitBytes();
+  if (FitsInMemory(need)) return;
   char have[64];
   if (limit >= kGiB)
     std::snprintf(have, sizeof have, "%.2f GiB", limit / kGiB);

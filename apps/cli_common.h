@@ -23,6 +23,8 @@ Globals& globals();
 // exceeds --memory-limit, or the machine's MemAvailable (/proc/meminfo) when no limit is given;
 // no check where neither is known.
 void CheckMemory(const MemoryEstimate& need, const std::string& what);
+// Whether `need` is within that limit (true where no limit is known).
+bool FitsInMemory(const MemoryEstimate& need);
 // The number of distinct goals of the demonstrations (one goal order each).
 int DistinctGoals(const std::vector<Demonstration>& demos);
 // --threads as a count (0 there: all cores).

@@ -120,6 +120,26 @@ void AddLearn(CLI::App& root) {
          const auto demos = io::ReadDemonstrations(demos_path, map);
          SolverOptions so;
          so.base_cost = base;
+         // Memory, before anything large is allocated. MaxEnt IRL keeps every goal's order (the
+         // model caches them) and solves in full. The posterior keeps the goals' orders across
+         // its batches where they fit, and otherwise builds each per batch and drops it.
+         const int goals = DistinctGoals(demos);
+         if (method == "maxent") {
+           CheckMemory(EstimateMemory(map, 1, goals, true, true, ThreadCount()),
+                       "learn --method maxent");
+         } else {
+           const bool full = likelihood == "paper";
+           const MemoryEstimate kept =
+               EstimateMemory(map, 1L << 40, goals, full, true, ThreadCount());
+           so.keep_goal_orders = FitsInMemory(kept);
+           if (!so.keep_goal_orders)
+             Note("goal orders are built per batch and dropped: keeping them would need " +
+                  kept.Report());
+           CheckMemory(so.keep_goal_orders
+                           ? kept
+                           : EstimateMemory(map, 1L << 40, goals, full, false, ThreadCount()),
+                       "learn");
+         }
          StringToSweepOrder(sweep_order, &so.sweep_order);
          const RobotModel model(map, so);
          nlohmann::json j;
@@ -153,10 +173,6 @@ void AddLearn(CLI::App& root) {
            mo.initial_tau = ro.tau_min;
            if (!init.empty())
              mo.initial_weights = io::ParseNamedValues(init, map.feature_names(), "--init");
-           // Every goal's order is kept (RobotModel caches them) and each solve is a full one.
-           CheckMemory(EstimateMemory(map, model.graph(), 1, DistinctGoals(demos), true, true,
-                                      ThreadCount()),
-                       "learn --method maxent");
            const auto r = FitMaxEntIrl(model, demos, mo);
            j["weights"] = r.weights;
            j["selected"] = r.weights;
@@ -197,10 +213,6 @@ void AddLearn(CLI::App& root) {
              StringToGauge(gauge, &g);
              po.gauge = g;
            }
-           CheckMemory(
-               EstimateMemory(map, model.graph(), 1L << 40, DistinctGoals(demos),
-                              po.likelihood == LikelihoodKind::kPaper, false, ThreadCount()),
-               "learn");
            Progress bar("posterior");
            const Posterior p = ComputePosterior(model, demos, po, std::ref(bar));
            j["settings"].update({{"prior", prior},

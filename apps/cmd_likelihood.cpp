@@ -33,8 +33,7 @@ void AddLikelihood(CLI::App& root) {
          SolverOptions so;
          so.base_cost = tau * base;
          const RobotModel model(map, so);
-         CheckMemory(EstimateMemory(map, model.graph(), 1, DistinctGoals(demos), true, true, 1),
-                     "likelihood");
+         CheckMemory(EstimateMemory(map, 1, DistinctGoals(demos), true, true, 1), "likelihood");
          std::vector<double> tw = w;
          for (double& x : tw) x *= tau;
          nlohmann::json out;

@@ -7,6 +7,25 @@
 #include "rabrl/planner.h"
 
 namespace rabrl {
+namespace {
+// The move m from free cell c exists: its target is free, and a diagonal's two orthogonal
+// neighbours are too (no corner cutting).
+bool MoveExists(const FeatureMap& map, Cell c, const Move& m) {
+  if (!map.is_free(c.col + m.dcol, c.row + m.drow)) return false;
+  return m.dcol == 0 || m.drow == 0 ||
+         (map.is_free(c.col + m.dcol, c.row) && map.is_free(c.col, c.row + m.drow));
+}
+}  // namespace
+
+MotionGraphSize MotionGraph::SizeOf(const FeatureMap& map) {
+  MotionGraphSize s;
+  for (int i = 0; i < map.num_cells(); ++i) {
+    if (map.is_obstacle(i)) continue;
+    ++s.nodes;
+    for (const Move& m : kMoves) s.edges += MoveExists(map, map.cell(i), m);
+  }
+  return s;
+}
 
 MotionGraph MotionGraph::Build(const FeatureMap& map) {
   MotionGraph g;
@@ -27,12 +46,8 @@ MotionGraph MotionGraph::Build(const FeatureMap& map) {
   for (int n = 0; n < g.num_nodes(); ++n) {
     const Cell c = map.cell(g.cell_of_node[n]);
     for (const Move& m : kMoves) {
-      const int col = c.col + m.dcol, row = c.row + m.drow;
-      if (!map.is_free(col, row)) continue;
-      if (m.dcol != 0 && m.drow != 0 &&
-          (!map.is_free(c.col + m.dcol, c.row) || !map.is_free(c.col, c.row + m.drow)))
-        continue;
-      g.targets.push_back(g.node_of_cell[map.index(col, row)]);
+      if (!MoveExists(map, c, m)) continue;
+      g.targets.push_back(g.node_of_cell[map.index(c.col + m.dcol, c.row + m.drow)]);
       g.diagonal.push_back(m.dcol != 0 && m.drow != 0);
     }
     g.offsets.push_back(g.num_edges());

@@ -494,8 +494,10 @@ void BatchEvaluator::MakeUnits() {
 BatchEvaluator::Unit& BatchEvaluator::EnsureOrder(std::size_t ui) {
   Unit& u = *units_[ui];
   std::call_once(u.built, [&] {
-    u.order =
-        MakeGoalOrder(model_.graph(), model_.node(goals_[u.goal]), clusters_[u.cluster].row_cost);
+    const std::vector<double>& cost = clusters_[u.cluster].row_cost;
+    u.order = cost.empty() && model_.options().keep_goal_orders
+                  ? model_.Order(goals_[u.goal])
+                  : MakeGoalOrder(model_.graph(), model_.node(goals_[u.goal]), cost);
     if (!expected_counts_)
       for (int j : by_goal_[u.goal]) {
         const int p = u.order->pos_of_node[model_.node(demos_[j].start())];
@@ -692,10 +694,11 @@ std::string MemoryEstimate::Report() const {
   return buf;
 }
 
-MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraph& graph, long vectors,
-                              int goals, bool full_solves, bool keep_all_orders, int threads) {
-  const double C = map.num_cells(), N = graph.num_nodes(), E = graph.num_edges(),
-               D = map.num_features();
+MemoryEstimate EstimateMemory(const FeatureMap& map, long vectors, int goals, bool full_solves,
+                              bool keep_all_orders, int threads) {
+  const MotionGraphSize size = MotionGraph::SizeOf(map);
+  const double C = map.num_cells(), N = static_cast<double>(size.nodes),
+               E = static_cast<double>(size.edges), D = map.num_features();
   const double t = std::max(1, threads);
   MemoryEstimate m;
   m.map = C * (4 * D + 5);

@@ -257,11 +257,19 @@ TEST(RobotModel, CostOrderedBatchesAgreeWithTheGeometricOrder) {
   for (double g : {-2.0, -1.0, 0.0, 1.0})
     for (double md : {-2.0, 0.0, 1.0})
       for (double a : {-1.0, 1.0}) ws.push_back({g, md, a});
+  // Orders built per batch and dropped give the bits of the cached ones.
+  SolverOptions streamed;
+  streamed.keep_goal_orders = false;
+  const RobotModel dropping(m, streamed);
+  const BatchEvaluation kept = EvaluateBatch(geometric, ws, demos, false, 2);
+  EXPECT_EQ(EvaluateBatch(dropping, ws, demos, false, 2).log_likelihood, kept.log_likelihood);
+  EXPECT_EQ(EvaluateBatch(dropping, ws, demos, true, 2).expected_features,
+            EvaluateBatch(geometric, ws, demos, true, 2).expected_features);
   const BatchEvaluation one = EvaluateBatch(model, ws, demos, false, 1);
   const BatchEvaluation two = EvaluateBatch(model, ws, demos, false, 2);
   EXPECT_EQ(one.log_likelihood, two.log_likelihood);
   EXPECT_EQ(one.orders, 3 * cost.max_orders);  // 3 goals, as many clusters as allowed
-  EXPECT_EQ(EvaluateBatch(geometric, ws, demos, false, 2).orders, 3);
+  EXPECT_EQ(kept.orders, 3);
   for (std::size_t i = 0; i < ws.size(); ++i)
     for (std::size_t j = 0; j < demos.size(); ++j) {
       const SoftValues sv = geometric.Solve(ws[i], demos[j].goal());
@@ -382,15 +390,15 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
                              Bytes(o->targets) + Bytes(o->diagonal) + Bytes(o->move_kind) +
                              Bytes(o->reverse) + Bytes(o->first_later);
   const double N = g.num_nodes(), E = g.num_edges();
-  const MemoryEstimate one = EstimateMemory(map, g, 64, 1, false, true, 1);
+  const MemoryEstimate one = EstimateMemory(map, 64, 1, false, true, 1);
   EXPECT_NEAR(one.map, map_bytes, 0.001 * map_bytes);
   EXPECT_NEAR(one.graph, graph_bytes, 0.01 * graph_bytes);
   EXPECT_NEAR(one.orders - (12 * N + 8 * E), order_bytes, 0.001 * order_bytes);
   EXPECT_EQ(one.solver, 8 * 32 * N);  // 8 lanes x (u, V0, next u: 8 B; J, next J: 4 B)
   EXPECT_EQ(one.values, 0.0);
   // Goals: EvaluateBatch keeps at most threads + 1 orders, MaxEnt IRL all of them.
-  const MemoryEstimate batch = EstimateMemory(map, g, 64, 10, false, false, 2);
-  const MemoryEstimate maxent = EstimateMemory(map, g, 1, 10, true, true, 2);
+  const MemoryEstimate batch = EstimateMemory(map, 64, 10, false, false, 2);
+  const MemoryEstimate maxent = EstimateMemory(map, 1, 10, true, true, 2);
   EXPECT_NEAR(batch.orders - (12 * N + 8 * E), 3 * order_bytes, 0.003 * order_bytes);
   EXPECT_NEAR(maxent.orders - (12 * N + 8 * E), 10 * order_bytes, 0.01 * order_bytes);
   EXPECT_EQ(batch.solver, 2 * one.solver);

@@ -10,6 +10,10 @@
 
 namespace rabrl {
 
+struct MotionGraphSize {
+  long nodes = 0, edges = 0;
+};
+
 struct MotionGraph {
   int width = 0, height = 0, num_features = 0;
   std::vector<std::string> feature_names;
@@ -26,6 +30,8 @@ struct MotionGraph {
   int num_edges() const { return static_cast<int>(targets.size()); }
 
   static MotionGraph Build(const FeatureMap& map);
+  // num_nodes() and num_edges() of Build(map), counted without building it.
+  static MotionGraphSize SizeOf(const FeatureMap& map);
   // r(s) = w . phi(s) for every node.
   std::vector<double> Rewards(const std::vector<double>& weights) const;
 };

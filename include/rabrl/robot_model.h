@@ -121,8 +121,9 @@ struct MemoryEstimate {
 };
 // vectors: how many reward vectors the batch solves per goal (MaxEnt IRL: 1); goals: distinct
 // demonstration goals; full_solves: expected counts or MaxEnt (every goal's order kept).
-MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraph& graph, long vectors,
-                              int goals, bool full_solves, bool keep_all_orders, int threads);
+// Needs the map only (MotionGraph::SizeOf), so it can run before the model is built.
+MemoryEstimate EstimateMemory(const FeatureMap& map, long vectors, int goals, bool full_solves,
+                              bool keep_all_orders, int threads);
 
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
                               const std::vector<Demonstration>& demos, bool expected_counts,

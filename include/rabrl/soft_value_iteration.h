@@ -95,6 +95,11 @@ struct SolverOptions {
   // (RobotModel::Solve) use the goal's geometric order.
   SweepOrder sweep_order = SweepOrder::kGeometric;
   int max_orders = 3;
+  // EvaluateBatch's geometric orders: true, from RobotModel::Order's cache (kept for the model's
+  // life and reused by its later batches: the tau quadrature runs 3-6); false, built per batch
+  // when first needed and dropped after the goal's last group, so that at most threads + 1 are
+  // alive (the CLI's choice when the kept set would not fit: docs/scale.md).
+  bool keep_goal_orders = true;
   // Returns false and says why when an option is out of range.
   bool Validate(std::string* error) const;
 };
