@@ -1,6 +1,10 @@
+#include <algorithm>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "cli_common.h"
+#include "rabrl/error.h"
 #include "rabrl/io.h"
 #include "rabrl/robot_model.h"
 
@@ -33,7 +37,9 @@ void AddLikelihood(CLI::App& root) {
          SolverOptions so;
          so.base_cost = tau * base;
          const RobotModel model(map, so);
-         CheckMemory(EstimateMemory(map, 1, DistinctGoals(demos), true, true, 1), "likelihood");
+         const int threads = std::max(1, std::min<int>(ThreadCount(), demos.size()));
+         CheckMemory(EstimateMemory(map, 1, DistinctGoals(demos), true, true, threads),
+                     "likelihood");
          std::vector<double> tw = w;
          for (double& x : tw) x *= tau;
          nlohmann::json out;
@@ -43,9 +49,24 @@ void AddLikelihood(CLI::App& root) {
          out["base_cost"] = base;
          out["tau"] = tau;
          out["units"] = "nats; path_cost is tau C_w(xi), C_w in costmap units per cell length";
+         // The demonstrations in parallel, one full solve and flow each; the output in their
+         // order, and the first failing demonstration's error whatever the threads.
+         std::vector<DemoEvaluation> evals(demos.size());
+         std::vector<std::string> errors(demos.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+         for (std::size_t j = 0; j < demos.size(); ++j) {
+           try {
+             evals[j] = model.Evaluate(tw, demos[j]);
+           } catch (const std::exception& e) {
+             errors[j] = e.what();
+           }
+         }
+         for (const std::string& e : errors)
+           if (!e.empty()) throw Error(e);
          double total = 0.0;
-         for (const auto& d : demos) {
-           const auto ev = model.Evaluate(tw, d);
+         for (std::size_t j = 0; j < demos.size(); ++j) {
+           const Demonstration& d = demos[j];
+           const DemoEvaluation& ev = evals[j];
            total += ev.log_likelihood;
            out["demonstrations"].push_back({{"demo", d.name},
                                             {"cells", d.cells.size()},

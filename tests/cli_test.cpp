@@ -273,6 +273,20 @@ TEST(Cli, LearnPlanEvaluate) {
   EXPECT_EQ(row.substr(0, 7), "route7,") << row;
 }
 
+TEST(Cli, LikelihoodIsTheSameOnEveryThreadCount) {
+  // The demonstrations are evaluated in parallel; the JSON is written in their order, the same
+  // bytes for 1, 2 and 3 threads.
+  std::string one, out;
+  const std::string args = "likelihood --map " + kMap + " --demos " + kDemos +
+                           " --weights grass=-1,mud=-0.5,asphalt=1 --threads ";
+  ASSERT_EQ(Rabrl(args + "1", &one), 0) << one;
+  EXPECT_NE(one.find("expected_feature_counts"), std::string::npos);
+  for (const char* t : {"2", "3"}) {
+    ASSERT_EQ(Rabrl(args + t, &out), 0) << out;
+    EXPECT_EQ(out, one) << t;
+  }
+}
+
 TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {
   // The posterior of `learn` (flat prior) equals one computed from `rabrl likelihood` per vector.
   const std::string dir = test::TempDir("cli_post");
