@@ -124,20 +124,21 @@ void AddLearn(CLI::App& root) {
          // model caches them) and solves in full. The posterior keeps the goals' orders across
          // its batches where they fit, and otherwise builds each per batch and drops it.
          const int goals = DistinctGoals(demos);
+         const MotionGraphSize size = MotionGraph::SizeOf(map);
          if (method == "maxent") {
-           CheckMemory(EstimateMemory(map, 1, goals, true, true, ThreadCount()),
+           CheckMemory(EstimateMemory(map, size, 1, goals, true, true, ThreadCount()),
                        "learn --method maxent");
          } else {
            const bool full = likelihood == "paper";
            const MemoryEstimate kept =
-               EstimateMemory(map, 1L << 40, goals, full, true, ThreadCount());
+               EstimateMemory(map, size, 1L << 40, goals, full, true, ThreadCount());
            so.keep_goal_orders = FitsInMemory(kept);
            if (!so.keep_goal_orders)
              Note("goal orders are built per batch and dropped: keeping them would need " +
                   kept.Report());
            CheckMemory(so.keep_goal_orders
                            ? kept
-                           : EstimateMemory(map, 1L << 40, goals, full, false, ThreadCount()),
+                           : EstimateMemory(map, size, 1L << 40, goals, full, false, ThreadCount()),
                        "learn");
          }
          StringToSweepOrder(sweep_order, &so.sweep_order);

@@ -38,7 +38,8 @@ void AddLikelihood(CLI::App& root) {
          so.base_cost = tau * base;
          const RobotModel model(map, so);
          const int threads = std::max(1, std::min<int>(ThreadCount(), demos.size()));
-         CheckMemory(EstimateMemory(map, 1, DistinctGoals(demos), true, true, threads),
+         CheckMemory(EstimateMemory(map, MotionGraph::SizeOf(map), 1, DistinctGoals(demos), true,
+                                    true, threads),
                      "likelihood");
          std::vector<double> tw = w;
          for (double& x : tw) x *= tau;

@@ -156,26 +156,6 @@ void BM_LogSumExp8(benchmark::State& state) {
 BENCHMARK(BM_LogSumExp8);
 
 // The posterior workload: 64 reward vectors x 5 goals (5 demonstrations) on 512^2.
-std::vector<Demonstration> FiveDemos(const Fixture& f, int n) {
-  std::vector<Demonstration> demos;
-  Rng rng(9);
-  const std::vector<double> w = {-1.0, -2.0, 0.5};
-  for (int k = 0; k < 5; ++k) {
-    int goal;
-    do goal = f.map.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
-    while (f.map.is_obstacle(goal));
-    const SoftValues sv = f.model->Solve(w, goal);
-    int start;
-    do start = f.map.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
-    while (f.map.is_obstacle(start) || start == goal ||
-           !std::isfinite(sv.ValueAtNode(f.model->graph().node_of_cell[start])));
-    Demonstration d;
-    d.name = std::string("d") += std::to_string(k);
-    d.cells = f.model->SamplePath(sv, start, rng);
-    demos.push_back(d);
-  }
-  return demos;
-}
 
 std::vector<double>& BatchedLogLikelihoods() {
   static std::vector<double> v;
@@ -189,7 +169,7 @@ double& BatchedBeta() {
 void BM_PosteriorWorkload(benchmark::State& state) {
   const int n = 512;
   Fixture& f = Get(n, SweepSchedule::kForward);
-  static const auto demos = FiveDemos(f, n);
+  static const auto demos = bench::FiveDemos(f.map, *f.model);
   PosteriorOptions o;
   o.prior = PriorKind::kFlat;  // all 64 vectors solved
   o.threads = static_cast<int>(state.range(0));
@@ -208,7 +188,7 @@ void BM_PosteriorVectorByVector(benchmark::State& state) {
   // Baseline: no batching, each (vector, demonstration) solved on its own, one thread.
   const int n = 512;
   Fixture& f = Get(n, SweepSchedule::kForward);
-  static const auto demos = FiveDemos(f, n);
+  static const auto demos = bench::FiveDemos(f.map, *f.model);
   const RewardSpace space(f.map.feature_names(), {-2, -1, 0, 1});
   std::vector<double> full(space.size(), 0.0);
   for (auto _ : state) {

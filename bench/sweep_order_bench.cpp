@@ -15,33 +15,6 @@
 #include "rabrl/robot_model.h"
 #include "random_terrain.h"
 
-namespace {
-std::vector<rabrl::Demonstration> FiveDemos(const rabrl::FeatureMap& map,
-                                            const rabrl::RobotModel& model) {
-  std::vector<rabrl::Demonstration> demos;
-  rabrl::Rng rng(9);
-  const int n = map.width();
-  auto free_cell = [&] {
-    int c;
-    do c = map.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
-    while (map.is_obstacle(c));
-    return c;
-  };
-  for (int k = 0; k < 5; ++k) {
-    const int goal = free_cell();
-    const rabrl::SoftValues sv = model.Solve({-1.0, -2.0, 0.5}, goal);
-    int start;
-    do start = free_cell();
-    while (start == goal || !std::isfinite(sv.ValueAtNode(model.graph().node_of_cell[start])));
-    rabrl::Demonstration d;
-    d.name = std::string("d").append(std::to_string(k));
-    d.cells = model.SamplePath(sv, start, rng);
-    demos.push_back(d);
-  }
-  return demos;
-}
-}  // namespace
-
 int main(int argc, char** argv) {
   const int threads = argc > 1 ? std::atoi(argv[1]) : 2;
   std::vector<int> sizes;
@@ -55,7 +28,7 @@ int main(int argc, char** argv) {
   for (int n : sizes) {
     const rabrl::FeatureMap map = rabrl::bench::RandomTerrain(n, 42);
     const rabrl::RobotModel sampler(map, rabrl::SolverOptions{});
-    const auto demos = FiveDemos(map, sampler);
+    const auto demos = rabrl::bench::FiveDemos(map, sampler);
     std::vector<std::vector<double>> first;
     for (auto order : {rabrl::SweepOrder::kGeometric, rabrl::SweepOrder::kCost}) {
       rabrl::SolverOptions o;

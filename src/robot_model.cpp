@@ -694,9 +694,8 @@ std::string MemoryEstimate::Report() const {
   return buf;
 }
 
-MemoryEstimate EstimateMemory(const FeatureMap& map, long vectors, int goals, bool full_solves,
-                              bool keep_all_orders, int threads) {
-  const MotionGraphSize size = MotionGraph::SizeOf(map);
+MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size, long vectors,
+                              int goals, bool full_solves, bool keep_all_orders, int threads) {
   const double C = map.num_cells(), N = static_cast<double>(size.nodes),
                E = static_cast<double>(size.edges), D = map.num_features();
   const double t = std::max(1, threads);

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rabrl/io.h"
+#include "rabrl/robot_model.h"
 #include "test_util.h"
 
 namespace rabrl {
@@ -285,6 +286,41 @@ TEST(Cli, LikelihoodIsTheSameOnEveryThreadCount) {
     ASSERT_EQ(Rabrl(args + t, &out), 0) << out;
     EXPECT_EQ(out, one) << t;
   }
+}
+
+TEST(Cli, LearnStreamsGoalOrdersWhereKeepingThemWouldNotFit) {
+  // Four drives toward four goals (the example's two and the same two driven back) on 1 thread:
+  // keeping every goal's order needs 4 of them, streaming at most 2. With a limit between the
+  // two estimates learn streams them, says so, and writes the posterior of an unlimited run.
+  const std::string dir = test::TempDir("cli_stream");
+  {
+    std::ofstream out(dir + "/demos.csv");
+    out << "demo,x,y,t\n"
+        << "a,0.75,7.75,0\na,5.0,8.25,1\na,9.75,8.0,2\na,9.75,11.0,3\na,9.75,14.25,4\n"
+        << "b,19.25,8.0,0\nb,14.0,7.75,1\nb,9.75,8.25,2\nb,9.75,4.0,3\nb,9.25,0.25,4\n"
+        << "ra,9.75,14.25,0\nra,9.75,11.0,1\nra,9.75,8.0,2\nra,5.0,8.25,3\nra,0.75,7.75,4\n"
+        << "rb,9.25,0.25,0\nrb,9.75,4.0,1\nrb,9.75,8.25,2\nrb,14.0,7.75,3\nrb,19.25,8.0,4\n";
+  }
+  const FeatureMap map = io::ReadMap(kMap);
+  const MotionGraphSize size = MotionGraph::SizeOf(map);
+  const double kept = EstimateMemory(map, size, 1L << 40, 4, false, true, 1).total();
+  const double streamed = EstimateMemory(map, size, 1L << 40, 4, false, false, 1).total();
+  ASSERT_GT(kept, streamed);
+  char limit[64];
+  std::snprintf(limit, sizeof limit, "%.17g", (kept + streamed) / 2 / (1024.0 * 1024.0 * 1024.0));
+  const std::string args = "--threads 1 learn --prior flat --tau 1 --gauge none --map " + kMap +
+                           " --demos " + dir + "/demos.csv --out ";
+  std::string out;
+  ASSERT_EQ(Rabrl(args + dir + "/s --memory-limit " + limit, &out), 0) << out;
+  EXPECT_NE(out.find("goal orders are built per batch and dropped"), std::string::npos) << out;
+  ASSERT_EQ(Rabrl(args + dir + "/k", &out), 0) << out;
+  EXPECT_EQ(out.find("built per batch"), std::string::npos) << out;
+  auto bytes = [](const std::string& path) {
+    std::ifstream f(path);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  EXPECT_FALSE(bytes(dir + "/k/posterior.csv").empty());
+  EXPECT_EQ(bytes(dir + "/s/posterior.csv"), bytes(dir + "/k/posterior.csv"));
 }
 
 TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {

@@ -390,15 +390,20 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
                              Bytes(o->targets) + Bytes(o->diagonal) + Bytes(o->move_kind) +
                              Bytes(o->reverse) + Bytes(o->first_later);
   const double N = g.num_nodes(), E = g.num_edges();
-  const MemoryEstimate one = EstimateMemory(map, 64, 1, false, true, 1);
+  const MotionGraphSize size = MotionGraph::SizeOf(map);
+  EXPECT_EQ(size.nodes, g.num_nodes());
+  EXPECT_EQ(size.edges, g.num_edges());
+  EXPECT_EQ(MotionGraph::SizeOf(test::CharMap(kRows)).edges,
+            MotionGraph::Build(test::CharMap(kRows)).num_edges());  // obstacles, corners
+  const MemoryEstimate one = EstimateMemory(map, size, 64, 1, false, true, 1);
   EXPECT_NEAR(one.map, map_bytes, 0.001 * map_bytes);
   EXPECT_NEAR(one.graph, graph_bytes, 0.01 * graph_bytes);
   EXPECT_NEAR(one.orders - (12 * N + 8 * E), order_bytes, 0.001 * order_bytes);
   EXPECT_EQ(one.solver, 8 * 32 * N);  // 8 lanes x (u, V0, next u: 8 B; J, next J: 4 B)
   EXPECT_EQ(one.values, 0.0);
   // Goals: EvaluateBatch keeps at most threads + 1 orders, MaxEnt IRL all of them.
-  const MemoryEstimate batch = EstimateMemory(map, 64, 10, false, false, 2);
-  const MemoryEstimate maxent = EstimateMemory(map, 1, 10, true, true, 2);
+  const MemoryEstimate batch = EstimateMemory(map, size, 64, 10, false, false, 2);
+  const MemoryEstimate maxent = EstimateMemory(map, size, 1, 10, true, true, 2);
   EXPECT_NEAR(batch.orders - (12 * N + 8 * E), 3 * order_bytes, 0.003 * order_bytes);
   EXPECT_NEAR(maxent.orders - (12 * N + 8 * E), 10 * order_bytes, 0.01 * order_bytes);
   EXPECT_EQ(batch.solver, 2 * one.solver);

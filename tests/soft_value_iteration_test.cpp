@@ -647,3 +647,56 @@ TEST(SoftValueIteration, VeryCostlyTerrainSolvesOrIsRefusedWithAClearError) {
 }
 
 }  // namespace rabrl
+
+namespace rabrl {
+namespace {
+TEST(SoftValueIteration, CostOrdersPutEachCellAfterItsCheapestWay) {
+  // A cost order (MakeGoalOrder with row costs) is by cost-to-go to within the cheapest move:
+  // against a Dijkstra on the same costs (brute force over the small graph, in doubles), every
+  // position is no more than delta = min cost behind one of its predecessors in distance, every
+  // position > 0 has an earlier neighbour, and the geometric order is the unit-cost one.
+  const FeatureMap m = RandomMap(30, 20, 0.2, 4);
+  const RobotModel model(m, SolverOptions{});
+  const MotionGraph& g = model.graph();
+  const int rows = static_cast<int>(g.distinct_rows.size()) / g.num_features;
+  std::vector<double> cost(rows);
+  for (int r = 0; r < rows; ++r) cost[r] = 1.0 + 2.5 * r;
+  const int goal = model.node(m.index(0, 0));
+  const auto o = MakeGoalOrder(g, goal, cost);
+  // Bellman-Ford to a fixed point: dist(n) = min over moves n -> t of len c(t) + dist(t).
+  std::vector<double> dist(g.num_nodes(), 1e300);
+  dist[goal] = 0;
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int n = 0; n < g.num_nodes(); ++n)
+      for (int e = g.offsets[n]; e < g.offsets[n + 1]; ++e) {
+        const int t = g.targets[e];
+        const double d = dist[t] + (g.diagonal[e] ? std::sqrt(2.0) : 1.0) * cost[g.row_of_node[t]];
+        if (d < dist[n] - 1e-12) {
+          dist[n] = d;
+          changed = true;
+        }
+      }
+  }
+  double running_max = 0.0;
+  for (int p = 0; p < o->size(); ++p) {
+    const double d = dist[o->node_of_pos[p]];
+    EXPECT_GE(d, running_max - 1.0 - 1e-9) << p;  // delta = the cheapest cost, 1
+    running_max = std::max(running_max, d);
+    if (p > 0) {
+      EXPECT_GT(o->first_later[p], o->offsets[p]) << p;  // an earlier neighbour
+    }
+  }
+  EXPECT_EQ(MakeGoalOrder(g, goal, std::vector<double>(rows, 3.0))->node_of_pos,
+            MakeGoalOrder(g, goal)->node_of_pos);
+  // Bad row costs are refused.
+  EXPECT_NE(test::ErrorOf([&] { MakeGoalOrder(g, goal, {1.0}); }).find("one cost per"),
+            std::string::npos);
+  std::vector<double> bad = cost;
+  bad[0] = 0.0;
+  EXPECT_NE(test::ErrorOf([&] { MakeGoalOrder(g, goal, bad); }).find("> 0"), std::string::npos);
+  bad[0] = 1e-9;
+  EXPECT_NE(test::ErrorOf([&] { MakeGoalOrder(g, goal, bad); }).find("2^24"), std::string::npos);
+}
+}  // namespace
+}  // namespace rabrl

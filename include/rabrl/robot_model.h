@@ -98,7 +98,7 @@ struct BatchEvaluation {
   long distinct_vectors = 0;
   long solves = 0;
   long sweeps = 0;
-  long orders = 0;  // goal orders built (SolverOptions::sweep_order)
+  long orders = 0;  // goal orders used, one per goal and cluster (SolverOptions::sweep_order)
 };
 // The peak memory of EvaluateBatch (and of MaxEnt IRL's solves), from the map and the job's
 // shape, before any of it is allocated: the CLI refuses a job that will not fit (docs/scale.md has
@@ -121,9 +121,10 @@ struct MemoryEstimate {
 };
 // vectors: how many reward vectors the batch solves per goal (MaxEnt IRL: 1); goals: distinct
 // demonstration goals; full_solves: expected counts or MaxEnt (every goal's order kept).
-// Needs the map only (MotionGraph::SizeOf), so it can run before the model is built.
-MemoryEstimate EstimateMemory(const FeatureMap& map, long vectors, int goals, bool full_solves,
-                              bool keep_all_orders, int threads);
+// Needs the map and its graph's size only (MotionGraph::SizeOf, counted once for several
+// estimates), so it can run before the model is built.
+MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size, long vectors,
+                              int goals, bool full_solves, bool keep_all_orders, int threads);
 
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
                               const std::vector<Demonstration>& demos, bool expected_counts,
