@@ -113,10 +113,18 @@ if(RABRL_HAVE_ROSBAG)
                              ${RABRL_ROSBAG_INCLUDES})
   target_link_libraries(rabrl_rosbag INTERFACE ${RABRL_ROSBAG_LIBS})
   target_compile_definitions(rabrl_rosbag INTERFACE RABRL_HAVE_ROSBAG)
-  target_link_libraries(rabrl_io PRIVATE rabrl_rosbag)
-  # ROS 1's message headers need C++17 (std::allocator<void>::rebind); the reader is alone.
-  target_sources(rabrl_io PRIVATE src/io/ros_bag_reader.cpp)
-  set_source_files_properties(src/io/ros_bag_reader.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17")
+  # The reader is a module that rabrl_io loads when a bag is read (src/io/bag_io.cpp): linking
+  # the ROS libraries into every program cost each process ~10 ms of loading and 450 page
+  # faults at start-up (docs/benchmarks.md). It sits beside the programs in the build tree.
+  # ROS 1's message headers need C++17 (std::allocator<void>::rebind): its own target.
+  add_library(rabrl_rosbag_reader MODULE src/io/ros_bag_reader.cpp)
+  set_target_properties(rabrl_rosbag_reader PROPERTIES CXX_STANDARD 17
+                        LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  target_link_libraries(rabrl_rosbag_reader PRIVATE rabrl_rosbag)
+  target_compile_definitions(rabrl_io PRIVATE RABRL_HAVE_ROSBAG
+    RABRL_ROSBAG_MODULE_BUILT="$<TARGET_FILE:rabrl_rosbag_reader>")
+  target_link_libraries(rabrl_io PRIVATE ${CMAKE_DL_LIBS})
+  add_dependencies(rabrl_io rabrl_rosbag_reader)
   message(STATUS "rabrl: ROS 1 bag support on")
 else()
   message(WARNING "rabrl: ROS 1 bag headers or libraries not found: `rabrl demos --bag` is off "

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -161,6 +162,19 @@ TEST(Drives, RosBagWrittenAndReadBack) {
   EXPECT_NE(out.find("drives: 2"), std::string::npos) << out;
   EXPECT_NE(out.find("frame: odom"), std::string::npos) << out;
   EXPECT_EQ(io::ReadDemonstrations(dir + "/demos.csv", io::ReadMap(map)).size(), 2u);
+  // The reader is a module loaded on the first bag: the program itself does not load the ROS
+  // libraries, and a module that cannot be loaded is one line and no output file.
+  ASSERT_EQ(test::Run("ldd " + std::string(RABRL_BINARY), &out), 0) << out;
+  EXPECT_EQ(out.find("librosbag"), std::string::npos) << out;
+  const std::string missing = dir + "/no_such_module.so";
+  EXPECT_NE(test::Run("RABRL_ROSBAG_MODULE=" + missing + " " + std::string(RABRL_BINARY) +
+                          " demos --bag " + dir + "/run.bag --topic /odom --map " + map +
+                          " --out " + dir + "/none.csv",
+                      &out),
+            0);
+  EXPECT_NE(out.find("the reader module did not load (" + missing), std::string::npos) << out;
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 1) << out;
+  EXPECT_FALSE(std::ifstream(dir + "/none.csv").good());
 }
 #endif
 

@@ -24,7 +24,7 @@ RawPose FromPose(const geometry_msgs::Pose& p, const ros::Time& stamp, const ros
 
 }  // namespace
 
-Result Read(const std::string& path, const std::string& topic) {
+static Result Read(const std::string& path, const std::string& topic) {
   Result out;
   try {
     rosbag::Bag bag(path, rosbag::bagmode::Read);
@@ -55,3 +55,8 @@ Result Read(const std::string& path, const std::string& topic) {
 }
 
 }  // namespace rabrl::io::ros_bag
+
+extern "C" void rabrl_ros_bag_read(const std::string& path, const std::string& topic,
+                                   rabrl::io::ros_bag::Result* out) {
+  *out = rabrl::io::ros_bag::Read(path, topic);
+}

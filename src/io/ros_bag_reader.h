@@ -1,6 +1,8 @@
 #pragma once
-// The ROS side of bag reading, in its own C++17 translation unit (ROS 1's message headers use
-// std::allocator<void>::rebind, gone in C++20): plain standard types only.
+// The ROS side of bag reading: a module of its own (librabrl_rosbag_reader.so, C++17 because
+// ROS 1's message headers use std::allocator<void>::rebind, gone in C++20) that bag_io.cpp
+// loads when a bag is read, so that no other program loads the ROS libraries. Plain standard
+// types only across the boundary.
 #include <string>
 #include <vector>
 
@@ -18,6 +20,8 @@ struct Result {
   bool has_topic = false;
 };
 
-Result Read(const std::string& path, const std::string& topic);
-
 }  // namespace rabrl::io::ros_bag
+
+// The module's one entry point, found by name: fills *out (its error says what went wrong).
+extern "C" void rabrl_ros_bag_read(const std::string& path, const std::string& topic,
+                                   rabrl::io::ros_bag::Result* out);
