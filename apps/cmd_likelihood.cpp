@@ -34,10 +34,14 @@ void AddLikelihood(CLI::App& root) {
          const auto demos = io::ReadDemonstrations(demos_path, map);
          const auto w = io::ParseNamedValues(weights, map.feature_names(), "--weights");
          // tau (kappa_w - r_w) is the cost field of weights tau w with base cost tau b.
+         const int threads = std::max(1, std::min<int>(ThreadCount(), demos.size()));
          SolverOptions so;
          so.base_cost = tau * base;
+         // Each solve sweeps two ranges of positions (on maps of 32768 free cells or more), on
+         // the threads the demonstrations leave: the same bits on every --threads.
+         so.ranges = 2;
+         so.threads = std::max(1, ThreadCount() / threads);
          const RobotModel model(map, so);
-         const int threads = std::max(1, std::min<int>(ThreadCount(), demos.size()));
          CheckMemory(EstimateMemory(map, MotionGraph::SizeOf(map), 1, DistinctGoals(demos), true,
                                     true, threads),
                      "likelihood");

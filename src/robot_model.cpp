@@ -52,47 +52,93 @@ SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const 
 namespace {
 // The inflow of every position p > 0 in 8 slots (a cell has at most 8 moves): slot k holds a
 // neighbour t and pi(t -> p), 0 where the slot is empty (its t is then the goal, whose D is 0)
-// or t is the goal (which absorbs); slots in the order of t, so the first `earlier[p]` have
-// t < p. Why a fixed width: a variable-length loop over the moves, with its mispredicted exits,
-// took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8 slots with a tree sum and table
-// masks 9.8-12.9 ns (docs/benchmarks.md).
+// or t is the goal (which absorbs). Why a fixed width: a variable-length loop over the moves,
+// with its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8
+// slots with a tree sum and table masks 9.8-12.9 ns (docs/benchmarks.md).
+// With R ranges of positions (swept in parallel, SolverOptions::ranges) a slot whose t lies
+// in another range reads t's D as it was at the start of the sweep, from a copy at t + n: the
+// slot's index says which. Bit k of stale[p] is set where slot k's value is not yet updated
+// when a backward sweep reaches p (t < p in p's range, or t in another range).
 struct InflowTable {
   static constexpr int kSlots = 8;
-  std::vector<int> neighbour;
+  std::vector<int> index;  // into [D | D at the sweep's start], 2n entries
   std::vector<double> probability;
-  std::vector<std::uint8_t> earlier;
+  std::vector<std::uint8_t> stale;
+  std::vector<int> bounds;  // range k is positions [bounds[k], bounds[k + 1])
 };
 
-InflowTable MakeInflowTable(const SoftValues& sv) {
+InflowTable MakeInflowTable(const SoftValues& sv, int ranges) {
   const GoalOrder& o = *sv.order;
   const int n = o.size();
   InflowTable in;
-  in.neighbour.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0);
+  for (int k = 0; k <= ranges; ++k)
+    in.bounds.push_back(1 + static_cast<int>((static_cast<long>(n - 1) * k) / ranges));
+  in.index.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0);
   in.probability.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0.0);
-  in.earlier.assign(n, 0);
-  for (int p = 1; p < n; ++p) {
-    const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-    for (int e = o.offsets[p], k = 0; e < o.offsets[p + 1]; ++e, ++k) {
-      const int t = o.targets[e];
-      in.neighbour[at + k] = t;
-      if (t > 0) in.probability[at + k] = sv.policy(t, o.reverse[e]);
+  in.stale.assign(n, 0);
+  for (int r = 0; r < ranges; ++r) {
+    const int lo = in.bounds[r], hi = in.bounds[r + 1];
+    for (int p = lo; p < hi; ++p) {
+      const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+      for (int e = o.offsets[p], k = 0; e < o.offsets[p + 1]; ++e, ++k) {
+        const int t = o.targets[e];
+        if (t == 0) continue;  // the goal absorbs: probability 0, index 0
+        const bool own = t >= lo && t < hi;
+        in.index[at + k] = own ? t : t + n;
+        in.probability[at + k] = sv.policy(t, o.reverse[e]);
+        if (!own || t < p) in.stale[p] |= static_cast<std::uint8_t>(1u << k);
+      }
     }
-    in.earlier[p] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
   }
   return in;
 }
 
-// kSlotMask[c][k] = 1 for the first c slots: the moves from earlier positions.
-constexpr auto MakeSlotMask() {
-  std::array<std::array<double, InflowTable::kSlots>, InflowTable::kSlots + 1> m{};
-  for (int c = 0; c <= InflowTable::kSlots; ++c)
-    for (int k = 0; k < InflowTable::kSlots; ++k) m[c][k] = k < c ? 1.0 : 0.0;
+// kStaleMask[b][k] = bit k of b, as 0 or 1.
+constexpr auto MakeStaleMask() {
+  std::array<std::array<double, InflowTable::kSlots>, 256> m{};
+  for (int b = 0; b < 256; ++b)
+    for (int k = 0; k < InflowTable::kSlots; ++k) m[b][k] = (b >> k) & 1 ? 1.0 : 0.0;
   return m;
 }
-constexpr auto kSlotMask = MakeSlotMask();
+constexpr auto kStaleMask = MakeStaleMask();
 
 double SlotSum(const double* v) {
   return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
+}
+
+// One sweep of positions [lo, hi) of the flow; the largest |change| and D into res, dmax.
+// With SolverOptions::adaptive_relaxation the flow gets the value sweep's over-relaxation (its
+// math at SweepRange in soft_value_iteration.cpp: x is the share of the cell's sum from cells
+// not yet updated in this sweep), and every sweep runs backward, the way the flow runs (toward
+// the goal, toward lower positions). Without it (scale 0), plain Gauss-Seidel. Branch-free,
+// cells whose D is still 0 included: branches mispredict along the wavefront.
+void SweepFlow(const InflowTable& in, int lo, int hi, int start, bool backward, double scale,
+               double* d, double* res, double* dmax) {
+  double r = 0.0, m = 0.0;
+  auto update = [&](int p) {
+    const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+    const double* stale = kStaleMask[in.stale[p]].data();
+    double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
+    for (int k = 0; k < InflowTable::kSlots; ++k) {
+      v[k] = d[in.index[at + k]] * in.probability[at + k];
+      not_updated[k] = v[k] * stale[k];  // read only where scale > 0: backward sweeps
+    }
+    double s = (p == start ? 1.0 : 0.0) + SlotSum(v);
+    const double old = d[p];
+    // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
+    const double x = SlotSum(not_updated) / std::max(old, 1e-300);
+    const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
+    s = std::max(0.5 * s, s + f * (s - old));
+    r = std::max(r, std::abs(s - old));
+    m = std::max(m, s);
+    d[p] = s;
+  };
+  if (backward)
+    for (int p = hi - 1; p >= lo; --p) update(p);
+  else
+    for (int p = lo; p < hi; ++p) update(p);
+  *res = r;
+  *dmax = m;
 }
 }  // namespace
 
@@ -106,51 +152,44 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   if (sp < 0)
     throw Error("goal " + CellText(map_, graph_.cell_of_node[o.goal_node]) +
                 " is unreachable from " + CellText(map_, start_cell));
-  // The update gathers: D(p) = [p = s] + sum_t D(t) pi(t -> p).
-  const InflowTable in = MakeInflowTable(sv);
+  // The update gathers: D(p) = [p = s] + sum_t D(t) pi(t -> p). Ranges and threads as the
+  // value solver's (SolverOptions::ranges, threads): the bits depend on the ranges only.
+  const SolverOptions& so = solver_.options();
+  const int ranges = std::max(1, std::min(so.ranges > 0 ? so.ranges : so.threads, (n - 1) / 16384));
+  const int team = std::max(1, std::min(so.threads, ranges));
+  const InflowTable in = MakeInflowTable(sv, ranges);
   Visitation vis;
   auto& d = vis.visits;
-  d.assign(n, 0.0);
+  d.assign(ranges > 1 ? 2 * static_cast<std::size_t>(n) : n, 0.0);
+  std::vector<double> range_res(ranges), range_max(ranges);
   double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
-  const int max_sweeps = solver_.options().max_sweeps;
+  const int max_sweeps = so.max_sweeps;
   bool converged = false;
-  // With SolverOptions::adaptive_relaxation (the default) the flow gets the value sweep's
-  // over-relaxation (its math at SweepRange in soft_value_iteration.cpp: x is the share of the
-  // cell's sum from cells not yet updated in this sweep), with the same stall cut, and every
-  // sweep runs backward, the way the flow runs (toward the goal, toward lower positions):
-  // 238 -> 71 sweeps for a 512^2 start-to-centre flow, 1.8x faster (BM_ExpectedVisits), and
-  // the paper likelihood's expected counts agree within 7e-12 relative. Without it, plain
-  // Gauss-Seidel alternating backward and forward, as before.
-  const bool relaxed = solver_.options().adaptive_relaxation;
+  // With adaptive relaxation (the default) 238 -> 71 sweeps for a 512^2 start-to-centre flow,
+  // 1.8x faster (BM_ExpectedVisits), and the paper likelihood's expected counts agree within
+  // 7e-12 relative. Without it, Gauss-Seidel alternating backward and forward.
+  const bool relaxed = so.adaptive_relaxation;
   double scale = relaxed ? 1.0 : 0.0, best = std::numeric_limits<double>::infinity();
   int since_best = 0;
   for (int sweep = 1; sweep <= max_sweeps && !converged; ++sweep) {
-    double res = 0.0, dmax = 0.0;
     const bool backward = relaxed || sweep % 2 == 1;
-    // Branch-free, cells whose D is still 0 included: branches mispredict along the wavefront.
-    auto update = [&](int p) {
-      const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-      const double* earlier = kSlotMask[in.earlier[p]].data();
-      double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
-      for (int k = 0; k < InflowTable::kSlots; ++k) {
-        v[k] = d[in.neighbour[at + k]] * in.probability[at + k];
-        // From cells not yet updated in this sweep: the earlier ones when going backward.
-        not_updated[k] = v[k] * (backward ? earlier[k] : 1.0 - earlier[k]);
+    if (ranges == 1) {
+      SweepFlow(in, 1, n, sp, backward, scale, d.data(), &range_res[0], &range_max[0]);
+    } else {
+#pragma omp parallel num_threads(team)
+      {
+        const int size = omp_get_num_threads(), me = omp_get_thread_num();
+        for (int k = me; k < ranges; k += size)
+          std::copy(d.begin() + in.bounds[k], d.begin() + in.bounds[k + 1],
+                    d.begin() + n + in.bounds[k]);
+#pragma omp barrier
+        for (int k = me; k < ranges; k += size)
+          SweepFlow(in, in.bounds[k], in.bounds[k + 1], sp, backward, scale, d.data(),
+                    &range_res[k], &range_max[k]);
       }
-      double s = (p == sp ? 1.0 : 0.0) + SlotSum(v);
-      const double old = d[p];
-      // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
-      const double x = SlotSum(not_updated) / std::max(old, 1e-300);
-      const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
-      s = std::max(0.5 * s, s + f * (s - old));
-      res = std::max(res, std::abs(s - old));
-      dmax = std::max(dmax, s);
-      d[p] = s;
-    };
-    if (backward)
-      for (int p = n - 1; p >= 1; --p) update(p);
-    else
-      for (int p = 1; p < n; ++p) update(p);
+    }
+    const double res = *std::max_element(range_res.begin(), range_res.end());
+    const double dmax = *std::max_element(range_max.begin(), range_max.end());
     vis.sweeps = sweep;
     if (!std::isfinite(res)) throw Error("expected visitation diverged");
     if (res <= relative_tolerance * dmax * 1e-3) converged = true;
@@ -170,6 +209,7 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
     }
   }
   if (!converged) throw Error("expected visitation did not converge");
+  d.resize(n);
   const int D = graph_.num_features;
   vis.expected_features.assign(D, 0.0);
   for (int e = o.offsets[0]; e < o.offsets[1]; ++e)

@@ -129,6 +129,7 @@ bool SolverOptions::Validate(std::string* error) const {
     return fail("relative_tolerance must be >= 0");
   if (max_sweeps < 1) return fail("max_sweeps must be >= 1");
   if (threads < 1) return fail("threads must be >= 1");
+  if (ranges < 0) return fail("ranges must be >= 0");
   if (max_orders < 1) return fail("max_orders must be >= 1");
   if (!(rebase_threshold >= 1e3 && rebase_threshold <= 1e300))
     return fail("rebase_threshold must be in [1e3, 1e300]");
@@ -526,7 +527,8 @@ class LaneSolver {
   std::vector<double> kappa_;
   std::vector<std::vector<double>> uc_rows_;
   std::vector<double> move_cost_;  // Prepare's table of the vectors it prepares
-  int threads_ = 1;
+  int ranges_ = 1;  // contiguous position ranges (SolverOptions::ranges): they fix the bits
+  int team_ = 1;    // threads that sweep them (SolverOptions::threads)
   std::vector<int> bounds_;
   std::vector<double> thread_stats_;
   int nt_ = 0;
@@ -586,14 +588,16 @@ LaneSolver<L>::LaneSolver(const MotionGraph& graph, const SolverOptions& options
   kappa_.resize(count_);
   uc_rows_.resize(count_);
   move_cost_.resize(static_cast<std::size_t>(kinds_) * L);
-  // Threads (options.threads) split the positions into contiguous ranges of equal size, each of
-  // at least 16384 (below that the per-sweep synchronisation costs more than it saves: 128^2
-  // took 0.011 s on 2 threads against 0.006 s on 1).
-  threads_ = std::max(1, std::min(options.threads, (n_ - 1) / 16384));
-  bounds_.resize(threads_ + 1);
-  for (int k = 0; k <= threads_; ++k)
-    bounds_[k] = 1 + static_cast<int>((static_cast<long>(n_ - 1) * k) / threads_);
-  thread_stats_.resize(4 * L * threads_);
+  // The positions split into contiguous ranges of equal size (options.ranges, else one per
+  // thread), each of at least 16384 (below that the per-sweep synchronisation costs more than
+  // it saves: 128^2 took 0.011 s on 2 threads against 0.006 s on 1); threads deal them.
+  ranges_ = std::max(
+      1, std::min(options.ranges > 0 ? options.ranges : options.threads, (n_ - 1) / 16384));
+  team_ = std::max(1, std::min(options.threads, ranges_));
+  bounds_.resize(ranges_ + 1);
+  for (int k = 0; k <= ranges_; ++k)
+    bounds_[k] = 1 + static_cast<int>((static_cast<long>(n_ - 1) * k) / ranges_);
+  thread_stats_.resize(4 * L * ranges_);
   nt_ = targets ? static_cast<int>(targets->size()) : 0;
   target_old_.resize(static_cast<std::size_t>(nt_) * L);
 }
@@ -689,7 +693,7 @@ template <int L>
 void LaneSolver<L>::MoveWeights(int l, double* g_out) const {
   for (int e = o_.offsets[0]; e < o_.offsets[1]; ++e) g_out[e] = 0.0;
   const int n = n_;
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+#pragma omp parallel for schedule(static) num_threads(team_) if (team_ > 1)
   for (int p = 1; p < n; ++p) {
     const std::int32_t jp = ref_exp_[p * L + l];
     for (int e = o_.offsets[p]; e < o_.offsets[p + 1]; ++e) {
@@ -744,7 +748,7 @@ void LaneSolver<L>::FinishLane(int l) {
   Reserve(norm, n_);
   norm.assign(n_, 1.0);
   const int n = n_;
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1)
+#pragma omp parallel for schedule(static) num_threads(team_) if (team_ > 1)
   for (int p = 1; p < n; ++p) {
     double z = 0.0;
     for (int e = o_.offsets[p]; e < o_.offsets[p + 1]; ++e)
@@ -779,7 +783,7 @@ void LaneSolver<L>::FillFirstLanes() {
     MoveWeights(0, g1_.data());
   }
   if (jacobi_) u_next_ = u_;
-  if (threads_ > 1 && !jacobi_) snapshot_.assign(nl_, 1.0);  // the goal's u = 1 is read from here
+  if (ranges_ > 1 && !jacobi_) snapshot_.assign(nl_, 1.0);  // the goal's u = 1 is read from here
   running_ = next_;
 }
 
@@ -803,7 +807,7 @@ void LaneSolver<L>::Sweep(double* res, double* umax) {
   }
   const double* src = u_.data();
   double* dst = jacobi_ ? u_next_.data() : u_.data();
-  if (threads_ == 1) {
+  if (ranges_ == 1) {
     SweepRange<L, false>(o_, factor_mant_.data(), factor_exp_.data(), ref_exp_.data(),
                          L == 1 ? g1_.data() : nullptr, active_, 1, n_, backward, relax, src, src,
                          dst, stats);
@@ -813,16 +817,16 @@ void LaneSolver<L>::Sweep(double* res, double* umax) {
     // the timing (but not whatever the number of threads).
     // Ranges are dealt to however many threads OpenMP gives (one inside an outer parallel
     // region): the result depends on the number of ranges only.
-#pragma omp parallel num_threads(threads_)
+#pragma omp parallel num_threads(team_)
     {
       const int team = omp_get_num_threads(), me = omp_get_thread_num();
       if (!jacobi_)
-        for (int k = me; k < threads_; k += team)
+        for (int k = me; k < ranges_; k += team)
           std::copy(u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L,
                     u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k + 1]) * L,
                     snapshot_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L);
 #pragma omp barrier
-      for (int k = me; k < threads_; k += team) {
+      for (int k = me; k < ranges_; k += team) {
         double* r = &thread_stats_[static_cast<std::size_t>(k) * 4 * L];
         for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
         SweepRange<L, true>(o_, factor_mant_.data(), factor_exp_.data(), ref_exp_.data(),
@@ -830,7 +834,7 @@ void LaneSolver<L>::Sweep(double* res, double* umax) {
                             backward, relax, src, jacobi_ ? src : snapshot_.data(), dst, r);
       }
     }
-    for (int k = 0; k < threads_; ++k)
+    for (int k = 0; k < ranges_; ++k)
       for (int i = 0; i < 4 * L; ++i)
         stats[i] = i / L == 1 ? std::min(stats[i], thread_stats_[k * 4 * L + i])
                               : std::max(stats[i], thread_stats_[k * 4 * L + i]);

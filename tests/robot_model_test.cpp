@@ -357,6 +357,41 @@ TEST(RobotModel, RelaxedFlowMatchesPlainGaussSeidelInFewerSweeps) {
   EXPECT_NEAR(a.arrival, 1.0, 1e-9);
 }
 
+TEST(RobotModel, FlowSweptInRangesMatchesOneRangeAndIsTheSameOnEveryThreadCount) {
+  // 200^2 blocks (~34,000 free cells: two ranges of positions), a start far from the goal so
+  // that the flow crosses both. Two ranges, each reading the other as it was at the start of
+  // the sweep (SolverOptions::ranges), give the one-range visits and counts within the
+  // tolerance, the same bits on 1 and 2 threads, and bits of their own (the split ran).
+  Rng rng(7);
+  std::vector<std::string> rows = test::BlockTerrain(200, 0.15, rng);
+  rows[190][5] = rows[8][190] = '.';
+  const FeatureMap m = test::CharMap(rows);
+  const std::vector<double> w = {-1, -2, 0.5};
+  const int start = m.index(5, 190), goal = m.index(190, 8);
+  SolverOptions one_range, split1, split2;
+  split1.ranges = split2.ranges = 2;
+  split2.threads = 2;
+  const RobotModel model(m, one_range), model1(m, split1), model2(m, split2);
+  const SoftValues sv = model.Solve(w, goal);
+  ASSERT_GT(sv.order->size(), 2 * 16384 + 1);  // two ranges of at least 16384 positions
+  const Visitation a = model.ExpectedVisits(sv, start);
+  const Visitation b = model1.ExpectedVisits(sv, start);
+  const Visitation c = model2.ExpectedVisits(sv, start);
+  EXPECT_EQ(b.visits, c.visits);
+  EXPECT_EQ(b.expected_features, c.expected_features);
+  EXPECT_NE(a.visits, b.visits);
+  double dmax = 0.0;
+  for (double v : a.visits) dmax = std::max(dmax, v);
+  ASSERT_EQ(a.visits.size(), b.visits.size());
+  for (std::size_t p = 0; p < a.visits.size(); ++p)
+    EXPECT_NEAR(a.visits[p], b.visits[p], 1e-9 * dmax) << p;
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(a.expected_features[k], b.expected_features[k],
+                1e-9 * std::abs(a.expected_features[k]))
+        << k;
+  EXPECT_NEAR(b.arrival, 1.0, 1e-9);
+}
+
 }  // namespace rabrl
 
 namespace rabrl {

@@ -446,6 +446,12 @@ TEST(SoftValueIteration, ThreadedSolvesMeetTheToleranceAndAreDeterministic) {
       nested = model.Solve(w, goal);
     }
     EXPECT_EQ(nested.scale, a.scale) << SweepScheduleToString(schedule);
+    // The bits are the ranges', not the threads': two ranges on one thread.
+    SolverOptions ranged = o;
+    ranged.threads = 1;
+    ranged.ranges = 2;
+    EXPECT_EQ(RobotModel(m, ranged).Solve(w, goal).scale, a.scale)
+        << SweepScheduleToString(schedule);
     // The split really ran: Gauss-Seidel reads other ranges one sweep late, so its bits differ
     // from one thread's; Jacobi reads only the previous sweep anyway, so its bits do not.
     o.threads = 1;
@@ -488,7 +494,7 @@ TEST(SoftValueIteration, OptionsValidate) {
            [](SolverOptions& x) { x.relative_tolerance = NAN; },
            [](SolverOptions& x) { x.max_sweeps = 0; },
            [](SolverOptions& x) { x.rebase_threshold = 10; },
-           [](SolverOptions& x) { x.threads = 0; }}) {
+           [](SolverOptions& x) { x.threads = 0; }, [](SolverOptions& x) { x.ranges = -1; }}) {
     SolverOptions x;
     bad(x);
     err.clear();
