@@ -47,6 +47,7 @@ add_library(rabrl
   src/vector_math.cpp
   src/sweep_kernel.cpp
   src/soft_value_iteration.cpp
+  src/fork_join.cpp
   src/robot_model.cpp
   src/maxent_irl.cpp
   src/reward_space.cpp
@@ -62,7 +63,16 @@ add_library(rabrl
   src/experiment.cpp
 )
 target_include_directories(rabrl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rabrl PUBLIC OpenMP::OpenMP_CXX PRIVATE hwy::hwy Boost::boost)
+target_link_libraries(rabrl PUBLIC OpenMP::OpenMP_CXX PRIVATE Boost::boost)
+# Highway: on x86 its headers only, with the two dispatch functions in src/simd_targets.cpp
+# (libhwy.so costs every process ~2.5 ms at load); elsewhere libhwy.so.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  target_sources(rabrl PRIVATE src/simd_targets.cpp)
+  target_include_directories(rabrl SYSTEM PRIVATE
+                             $<TARGET_PROPERTY:hwy::hwy,INTERFACE_INCLUDE_DIRECTORIES>)
+else()
+  target_link_libraries(rabrl PRIVATE hwy::hwy)
+endif()
 
 # Adapters: file formats.
 add_library(rabrl_io

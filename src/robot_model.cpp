@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 
+#include "fork_join.h"
 #include "rabrl/error.h"
 
 namespace rabrl {
@@ -158,6 +159,7 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   const int ranges = std::max(1, std::min(so.ranges > 0 ? so.ranges : so.threads, (n - 1) / 16384));
   const int team = std::max(1, std::min(so.threads, ranges));
   const InflowTable in = MakeInflowTable(sv, ranges);
+  ForkJoin pool(team);
   Visitation vis;
   auto& d = vis.visits;
   d.assign(ranges > 1 ? 2 * static_cast<std::size_t>(n) : n, 0.0);
@@ -176,17 +178,22 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
     if (ranges == 1) {
       SweepFlow(in, 1, n, sp, backward, scale, d.data(), &range_res[0], &range_max[0]);
     } else {
-#pragma omp parallel num_threads(team)
-      {
-        const int size = omp_get_num_threads(), me = omp_get_thread_num();
-        for (int k = me; k < ranges; k += size)
+      // Each range reads the others from a copy taken at the start of the sweep.
+      auto ranges_of = [&](int me, auto&& body) {
+        for (int k = me; k < ranges; k += pool.size()) body(k);
+      };
+      pool.Run([&](int me) {
+        ranges_of(me, [&](int k) {
           std::copy(d.begin() + in.bounds[k], d.begin() + in.bounds[k + 1],
                     d.begin() + n + in.bounds[k]);
-#pragma omp barrier
-        for (int k = me; k < ranges; k += size)
+        });
+      });
+      pool.Run([&](int me) {
+        ranges_of(me, [&](int k) {
           SweepFlow(in, in.bounds[k], in.bounds[k + 1], sp, backward, scale, d.data(),
                     &range_res[k], &range_max[k]);
-      }
+        });
+      });
     }
     const double res = *std::max_element(range_res.begin(), range_res.end());
     const double dmax = *std::max_element(range_max.begin(), range_max.end());

@@ -9,12 +9,14 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <new>
 #include <sstream>
 #ifdef __linux__
 #include <sys/mman.h>
 #endif
 
+#include "fork_join.h"
 #include "rabrl/error.h"
 #include "rabrl/vector_math.h"
 #include "src/sweep_kernel.h"
@@ -529,6 +531,7 @@ class LaneSolver {
   std::vector<double> move_cost_;  // Prepare's table of the vectors it prepares
   int ranges_ = 1;  // contiguous position ranges (SolverOptions::ranges): they fix the bits
   int team_ = 1;    // threads that sweep them (SolverOptions::threads)
+  std::unique_ptr<ForkJoin> pool_;  // team_ threads, where team_ > 1
   std::vector<int> bounds_;
   std::vector<double> thread_stats_;
   int nt_ = 0;
@@ -594,6 +597,7 @@ LaneSolver<L>::LaneSolver(const MotionGraph& graph, const SolverOptions& options
   ranges_ = std::max(
       1, std::min(options.ranges > 0 ? options.ranges : options.threads, (n_ - 1) / 16384));
   team_ = std::max(1, std::min(options.threads, ranges_));
+  if (team_ > 1) pool_ = std::make_unique<ForkJoin>(team_);
   bounds_.resize(ranges_ + 1);
   for (int k = 0; k <= ranges_; ++k)
     bounds_[k] = 1 + static_cast<int>((static_cast<long>(n_ - 1) * k) / ranges_);
@@ -692,16 +696,18 @@ void LaneSolver<L>::StartLane(int l, int i) {
 template <int L>
 void LaneSolver<L>::MoveWeights(int l, double* g_out) const {
   for (int e = o_.offsets[0]; e < o_.offsets[1]; ++e) g_out[e] = 0.0;
-  const int n = n_;
-#pragma omp parallel for schedule(static) num_threads(team_) if (team_ > 1)
-  for (int p = 1; p < n; ++p) {
+  auto position = [&](int p) {
     const std::int32_t jp = ref_exp_[p * L + l];
     for (int e = o_.offsets[p]; e < o_.offsets[p + 1]; ++e) {
       const std::size_t k = static_cast<std::size_t>(o_.move_kind[e]) * L + l;
       const std::int32_t x = factor_exp_[k] + jp - ref_exp_[o_.targets[e] * L + l];
       g_out[e] = ScaleByPow2(factor_mant_[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
     }
-  }
+  };
+  if (pool_)
+    pool_->ParallelFor(1, n_, position);
+  else
+    for (int p = 1; p < n_; ++p) position(p);
 }
 
 // The results of the vector in lane l.
@@ -747,14 +753,16 @@ void LaneSolver<L>::FinishLane(int l) {
   auto& norm = out.policy_norm;
   Reserve(norm, n_);
   norm.assign(n_, 1.0);
-  const int n = n_;
-#pragma omp parallel for schedule(static) num_threads(team_) if (team_ > 1)
-  for (int p = 1; p < n; ++p) {
+  auto position = [&](int p) {
     double z = 0.0;
     for (int e = o_.offsets[p]; e < o_.offsets[p + 1]; ++e)
       z += out.edge_weight[e] * out.scale[o_.targets[e]];
     norm[p] = z;
-  }
+  };
+  if (pool_)
+    pool_->ParallelFor(1, n_, position);
+  else
+    for (int p = 1; p < n_; ++p) position(p);
 }
 
 // The first L vectors go straight into the lanes (the rest are staged L at a time by Refill).
@@ -814,25 +822,34 @@ void LaneSolver<L>::Sweep(double* res, double* umax) {
   } else {
     // Each thread sweeps its own range of positions in place and reads the other ranges
     // from a copy taken at the start of the sweep: race-free, and the same bits whatever
-    // the timing (but not whatever the number of threads).
-    // Ranges are dealt to however many threads OpenMP gives (one inside an outer parallel
-    // region): the result depends on the number of ranges only.
-#pragma omp parallel num_threads(team_)
-    {
-      const int team = omp_get_num_threads(), me = omp_get_thread_num();
-      if (!jacobi_)
-        for (int k = me; k < ranges_; k += team)
-          std::copy(u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L,
-                    u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k + 1]) * L,
-                    snapshot_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L);
-#pragma omp barrier
-      for (int k = me; k < ranges_; k += team) {
+    // the timing (but not whatever the number of ranges). Ranges are dealt to the team's
+    // threads (one inside an outer parallel region): the bits depend on the ranges only.
+    const int team_size = pool_ ? pool_->size() : 1;
+    auto ranges_of = [&](int me, auto&& body) {
+      for (int k = me; k < ranges_; k += team_size) body(k);
+    };
+    auto copy = [&](int me) {
+      ranges_of(me, [&](int k) {
+        std::copy(u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L,
+                  u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k + 1]) * L,
+                  snapshot_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L);
+      });
+    };
+    auto sweep = [&](int me) {
+      ranges_of(me, [&](int k) {
         double* r = &thread_stats_[static_cast<std::size_t>(k) * 4 * L];
         for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
         SweepRange<L, true>(o_, factor_mant_.data(), factor_exp_.data(), ref_exp_.data(),
                             L == 1 ? g1_.data() : nullptr, active_, bounds_[k], bounds_[k + 1],
                             backward, relax, src, jacobi_ ? src : snapshot_.data(), dst, r);
-      }
+      });
+    };
+    if (pool_) {
+      if (!jacobi_) pool_->Run(copy);
+      pool_->Run(sweep);
+    } else {
+      if (!jacobi_) copy(0);
+      sweep(0);
     }
     for (int k = 0; k < ranges_; ++k)
       for (int i = 0; i < 4 * L; ++i)

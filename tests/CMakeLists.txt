@@ -26,6 +26,7 @@ set(RABRL_TESTS
   cost_distribution_test
   cvar_planner_test
   experiment_test
+  simd_targets_test
 )
 foreach(t ${RABRL_TESTS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
