@@ -140,7 +140,19 @@ else()
   message(WARNING "rabrl: ROS 1 bag headers or libraries not found: `rabrl demos --bag` is off "
                   "(scripts/install-deps.sh installs them)")
 endif()
-target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
+# yaml-cpp: programs that set RABRL_STATIC_YAML (the command line) link its static archive
+# where there is one (one shared object fewer to load); shared objects (the Python module) and
+# the rest link libyaml-cpp.so (the archive is not position-independent throughout).
+find_library(RABRL_YAML_CPP_STATIC libyaml-cpp.a)
+target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json)
+if(RABRL_YAML_CPP_STATIC)
+  target_include_directories(rabrl_io SYSTEM PRIVATE
+                             $<TARGET_PROPERTY:yaml-cpp,INTERFACE_INCLUDE_DIRECTORIES>)
+  target_link_libraries(rabrl_io PRIVATE
+    $<IF:$<BOOL:$<TARGET_PROPERTY:RABRL_STATIC_YAML>>,${RABRL_YAML_CPP_STATIC},yaml-cpp>)
+else()
+  target_link_libraries(rabrl_io PRIVATE yaml-cpp)
+endif()
 # stb's headers only: its implementation is compiled in src/io/stb_impl.cpp (not libstb.so).
 target_include_directories(rabrl_io PRIVATE ${STB_INCLUDE_DIRS})
 set_source_files_properties(src/io/stb_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")
@@ -167,6 +179,11 @@ target_compile_definitions(rabrl_cli PRIVATE
   RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   RABRL_PYTHON="${Python3_EXECUTABLE}")
 target_link_libraries(rabrl_cli PRIVATE rabrl_io CLI11::CLI11)
+# The C++ runtime linked in: loading libstdc++.so took ~1.5 ms of every command's start-up
+# (docs/benchmarks.md). Nothing the program loads shares C++ objects with it but the bag
+# reader module, which passes plain strings and vectors allocated with malloc.
+target_link_options(rabrl_cli PRIVATE -static-libstdc++ -static-libgcc)
+set_target_properties(rabrl_cli PROPERTIES RABRL_STATIC_YAML ON)
 
 # rabrl_node (ROS 1, optional; docs/ros.md): Debian's libroscpp-dev. The node is C++17 (ROS 1's
 # message headers); it reaches rabrl through apps/ros/costmap_bridge.h, compiled as C++20.

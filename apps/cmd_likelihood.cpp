@@ -42,8 +42,9 @@ void AddLikelihood(CLI::App& root) {
          so.ranges = 2;
          so.threads = std::max(1, ThreadCount() / threads);
          const RobotModel model(map, so);
-         CheckMemory(EstimateMemory(map, MotionGraph::SizeOf(map), 1, DistinctGoals(demos), true,
-                                    true, threads),
+         // The graph is built (a small part of the total): its own size, not a recount.
+         const MotionGraphSize size{model.graph().num_nodes(), model.graph().num_edges()};
+         CheckMemory(EstimateMemory(map, size, 1, DistinctGoals(demos), true, true, threads),
                      "likelihood");
          std::vector<double> tw = w;
          for (double& x : tw) x *= tau;

@@ -68,7 +68,7 @@ struct InflowTable {
   std::vector<int> bounds;  // range k is positions [bounds[k], bounds[k + 1])
 };
 
-InflowTable MakeInflowTable(const SoftValues& sv, int ranges) {
+InflowTable MakeInflowTable(const SoftValues& sv, int ranges, ForkJoin& pool) {
   const GoalOrder& o = *sv.order;
   const int n = o.size();
   InflowTable in;
@@ -77,20 +77,23 @@ InflowTable MakeInflowTable(const SoftValues& sv, int ranges) {
   in.index.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0);
   in.probability.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0.0);
   in.stale.assign(n, 0);
-  for (int r = 0; r < ranges; ++r) {
-    const int lo = in.bounds[r], hi = in.bounds[r + 1];
-    for (int p = lo; p < hi; ++p) {
-      const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-      for (int e = o.offsets[p], k = 0; e < o.offsets[p + 1]; ++e, ++k) {
-        const int t = o.targets[e];
-        if (t == 0) continue;  // the goal absorbs: probability 0, index 0
-        const bool own = t >= lo && t < hi;
-        in.index[at + k] = own ? t : t + n;
-        in.probability[at + k] = sv.policy(t, o.reverse[e]);
-        if (!own || t < p) in.stale[p] |= static_cast<std::uint8_t>(1u << k);
+  // Position by position (independent: split over the pool's threads).
+  pool.Run([&](int me) {
+    for (int r = me; r < ranges; r += pool.size()) {
+      const int lo = in.bounds[r], hi = in.bounds[r + 1];
+      for (int p = lo; p < hi; ++p) {
+        const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+        for (int e = o.offsets[p], k = 0; e < o.offsets[p + 1]; ++e, ++k) {
+          const int t = o.targets[e];
+          if (t == 0) continue;  // the goal absorbs: probability 0, index 0
+          const bool own = t >= lo && t < hi;
+          in.index[at + k] = own ? t : t + n;
+          in.probability[at + k] = sv.policy(t, o.reverse[e]);
+          if (!own || t < p) in.stale[p] |= static_cast<std::uint8_t>(1u << k);
+        }
       }
     }
-  }
+  });
   return in;
 }
 
@@ -158,8 +161,8 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   const SolverOptions& so = solver_.options();
   const int ranges = std::max(1, std::min(so.ranges > 0 ? so.ranges : so.threads, (n - 1) / 16384));
   const int team = std::max(1, std::min(so.threads, ranges));
-  const InflowTable in = MakeInflowTable(sv, ranges);
   ForkJoin pool(team);
+  const InflowTable in = MakeInflowTable(sv, ranges, pool);
   Visitation vis;
   auto& d = vis.visits;
   d.assign(ranges > 1 ? 2 * static_cast<std::size_t>(n) : n, 0.0);
@@ -218,18 +221,31 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   if (!converged) throw Error("expected visitation did not converge");
   d.resize(n);
   const int D = graph_.num_features;
-  vis.expected_features.assign(D, 0.0);
   for (int e = o.offsets[0]; e < o.offsets[1]; ++e)
     vis.arrival += d[o.targets[e]] * sv.policy(o.targets[e], o.reverse[e]);
-  for (int p = 1; p < n; ++p) {
-    if (d[p] == 0.0) continue;
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-      const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
-      vis.expected_length += flow;
-      const double* phi =
-          &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
-      for (int k = 0; k < D; ++k) vis.expected_features[k] += flow * phi[k];
+  // mu and E[L]: per range (D + 1 sums each), added in range order: the bits depend on the
+  // ranges, not on the threads.
+  std::vector<double> sums(static_cast<std::size_t>(ranges) * (D + 1), 0.0);
+  pool.Run([&](int me) {
+    for (int r = me; r < ranges; r += pool.size()) {
+      double* sum = &sums[static_cast<std::size_t>(r) * (D + 1)];
+      for (int p = in.bounds[r]; p < in.bounds[r + 1]; ++p) {
+        if (d[p] == 0.0) continue;
+        for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+          const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
+          sum[D] += flow;
+          const double* phi =
+              &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
+          for (int k = 0; k < D; ++k) sum[k] += flow * phi[k];
+        }
+      }
     }
+  });
+  vis.expected_features.assign(D, 0.0);
+  for (int r = 0; r < ranges; ++r) {
+    const double* sum = &sums[static_cast<std::size_t>(r) * (D + 1)];
+    for (int k = 0; k < D; ++k) vis.expected_features[k] += sum[k];
+    vis.expected_length += sum[D];
   }
   return vis;
 }

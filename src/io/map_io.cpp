@@ -73,17 +73,24 @@ FeatureMap ReadLabelMap(const std::string& path, const YAML::Node& root, double 
                   "' have the same color");
   }
   std::vector<int> labels(static_cast<std::size_t>(img.width) * img.height);
+  // The last colour's class first: neighbouring pixels mostly share a class.
+  std::uint32_t last_key = 0;
+  int last_label = -1;
   for (int row = 0; row < img.height; ++row)
     for (int col = 0; col < img.width; ++col) {
       const unsigned char* p =
           &img.pixels[(static_cast<std::size_t>(row) * img.width + col) * img.channels];
       const std::uint32_t key = (p[0] << 16) | (p[1] << 8) | p[2];
-      const auto it = by_color.find(key);
-      if (it == by_color.end())
-        throw Error(image_path + ": pixel (x " + std::to_string(col) + ", y " +
-                    std::to_string(row) + ") has color " + ColorText(p) + " which no class in " +
-                    path + " declares");
-      labels[static_cast<std::size_t>(row) * img.width + col] = it->second;
+      if (key != last_key || last_label < 0) {
+        const auto it = by_color.find(key);
+        if (it == by_color.end())
+          throw Error(image_path + ": pixel (x " + std::to_string(col) + ", y " +
+                      std::to_string(row) + ") has color " + ColorText(p) + " which no class in " +
+                      path + " declares");
+        last_key = key;
+        last_label = it->second;
+      }
+      labels[static_cast<std::size_t>(row) * img.width + col] = last_label;
     }
   return FeatureMap::FromLabels(img.width, img.height, res, origin, std::move(classes),
                                 std::move(labels));
