@@ -56,76 +56,73 @@ namespace {
 // or t is the goal (which absorbs). Why a fixed width: a variable-length loop over the moves,
 // with its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8
 // slots with a tree sum and table masks 9.8-12.9 ns (docs/benchmarks.md).
-// With R ranges of positions (swept in parallel, SolverOptions::ranges) a slot whose t lies
-// in another range reads t's D as it was at the start of the sweep, from a copy at t + n: the
-// slot's index says which. Bit k of stale[p] is set where slot k's value is not yet updated
-// when a backward sweep reaches p (t < p in p's range, or t in another range).
+// Slots are in the order of t, so the first `earlier[p]` have t < p. `reach[p]` is the
+// highest position next to any position up to p: with D = 0 above position h, a backward sweep
+// can make D non-zero only below reach[h - 1] + 1 (the flow climbs at most one move per
+// backward sweep), so it sweeps no further. The cells above would compute exactly 0.
 struct InflowTable {
   static constexpr int kSlots = 8;
-  std::vector<int> index;  // into [D | D at the sweep's start], 2n entries
+  std::vector<int> neighbour;
   std::vector<double> probability;
-  std::vector<std::uint8_t> stale;
-  std::vector<int> bounds;  // range k is positions [bounds[k], bounds[k + 1])
+  std::vector<std::uint8_t> earlier;
+  std::vector<int> reach;
 };
 
-InflowTable MakeInflowTable(const SoftValues& sv, int ranges, ForkJoin& pool) {
+InflowTable MakeInflowTable(const SoftValues& sv, ForkJoin& pool) {
   const GoalOrder& o = *sv.order;
   const int n = o.size();
   InflowTable in;
-  for (int k = 0; k <= ranges; ++k)
-    in.bounds.push_back(1 + static_cast<int>((static_cast<long>(n - 1) * k) / ranges));
-  in.index.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0);
+  in.neighbour.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0);
   in.probability.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0.0);
-  in.stale.assign(n, 0);
+  in.earlier.assign(n, 0);
+  in.reach.assign(n, 0);
   // Position by position (independent: split over the pool's threads).
-  pool.Run([&](int me) {
-    for (int r = me; r < ranges; r += pool.size()) {
-      const int lo = in.bounds[r], hi = in.bounds[r + 1];
-      for (int p = lo; p < hi; ++p) {
-        const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-        for (int e = o.offsets[p], k = 0; e < o.offsets[p + 1]; ++e, ++k) {
-          const int t = o.targets[e];
-          if (t == 0) continue;  // the goal absorbs: probability 0, index 0
-          const bool own = t >= lo && t < hi;
-          in.index[at + k] = own ? t : t + n;
-          in.probability[at + k] = sv.policy(t, o.reverse[e]);
-          if (!own || t < p) in.stale[p] |= static_cast<std::uint8_t>(1u << k);
-        }
-      }
+  pool.ParallelFor(1, n, [&](int p) {
+    const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+    for (int e = o.offsets[p], k = 0; e < o.offsets[p + 1]; ++e, ++k) {
+      const int t = o.targets[e];
+      in.reach[p] = std::max(in.reach[p], t);
+      if (t == 0) continue;  // the goal absorbs: probability 0
+      in.neighbour[at + k] = t;
+      in.probability[at + k] = sv.policy(t, o.reverse[e]);
     }
+    in.earlier[p] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
   });
+  for (int p = 1; p < n; ++p) in.reach[p] = std::max(in.reach[p], in.reach[p - 1]);
   return in;
 }
-
-// kStaleMask[b][k] = bit k of b, as 0 or 1.
-constexpr auto MakeStaleMask() {
-  std::array<std::array<double, InflowTable::kSlots>, 256> m{};
-  for (int b = 0; b < 256; ++b)
-    for (int k = 0; k < InflowTable::kSlots; ++k) m[b][k] = (b >> k) & 1 ? 1.0 : 0.0;
-  return m;
-}
-constexpr auto kStaleMask = MakeStaleMask();
 
 double SlotSum(const double* v) {
   return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
 }
 
-// One sweep of positions [lo, hi) of the flow; the largest |change| and D into res, dmax.
-// With SolverOptions::adaptive_relaxation the flow gets the value sweep's over-relaxation (its
-// math at SweepRange in soft_value_iteration.cpp: x is the share of the cell's sum from cells
-// not yet updated in this sweep), and every sweep runs backward, the way the flow runs (toward
-// the goal, toward lower positions). Without it (scale 0), plain Gauss-Seidel. Branch-free,
-// cells whose D is still 0 included: branches mispredict along the wavefront.
-void SweepFlow(const InflowTable& in, int lo, int hi, int start, bool backward, double scale,
+// One sweep of positions [lo, hi) of the flow, in a range that owns positions [own_lo,
+// own_hi): a neighbour outside it is read as it was at the start of the sweep, from d + n
+// (SolverOptions::ranges; with one range every position is owned). The largest |change| and
+// D into res, dmax. With SolverOptions::adaptive_relaxation the flow gets the value sweep's
+// over-relaxation (its math at SweepRange in soft_value_iteration.cpp: x is the share of the
+// cell's sum from cells not yet updated in this sweep: earlier ones in the range, and those of
+// other ranges), and every sweep runs backward, the way the flow runs (toward the goal, toward
+// lower positions). Without it (scale 0), plain Gauss-Seidel. Branch-free, cells whose D is
+// still 0 included: branches mispredict along the wavefront.
+struct FlowRange {
+  int lo, hi, own_lo, own_hi;
+};
+
+void SweepFlow(const InflowTable& in, int n, FlowRange r, int start, bool backward, double scale,
                double* d, double* res, double* dmax) {
-  double r = 0.0, m = 0.0;
+  double rmax = 0.0, m = 0.0;
+  const auto own_lo = static_cast<unsigned>(r.own_lo);
+  const auto own_size = static_cast<unsigned>(r.own_hi - r.own_lo);
   auto update = [&](int p) {
     const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-    const double* stale = kStaleMask[in.stale[p]].data();
+    const int earlier = in.earlier[p];
     double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
     for (int k = 0; k < InflowTable::kSlots; ++k) {
-      v[k] = d[in.index[at + k]] * in.probability[at + k];
-      not_updated[k] = v[k] * stale[k];  // read only where scale > 0: backward sweeps
+      const int t = in.neighbour[at + k];
+      const bool other = static_cast<unsigned>(t) - own_lo >= own_size;
+      v[k] = d[t + (other ? n : 0)] * in.probability[at + k];
+      not_updated[k] = (k < earlier || other) ? v[k] : 0.0;  // read only where scale > 0
     }
     double s = (p == start ? 1.0 : 0.0) + SlotSum(v);
     const double old = d[p];
@@ -133,15 +130,15 @@ void SweepFlow(const InflowTable& in, int lo, int hi, int start, bool backward, 
     const double x = SlotSum(not_updated) / std::max(old, 1e-300);
     const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
     s = std::max(0.5 * s, s + f * (s - old));
-    r = std::max(r, std::abs(s - old));
+    rmax = std::max(rmax, std::abs(s - old));
     m = std::max(m, s);
     d[p] = s;
   };
   if (backward)
-    for (int p = hi - 1; p >= lo; --p) update(p);
+    for (int p = r.hi - 1; p >= r.lo; --p) update(p);
   else
-    for (int p = lo; p < hi; ++p) update(p);
-  *res = r;
+    for (int p = r.lo; p < r.hi; ++p) update(p);
+  *res = rmax;
   *dmax = m;
 }
 }  // namespace
@@ -162,11 +159,24 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   const int ranges = std::max(1, std::min(so.ranges > 0 ? so.ranges : so.threads, (n - 1) / 16384));
   const int team = std::max(1, std::min(so.threads, ranges));
   ForkJoin pool(team);
-  const InflowTable in = MakeInflowTable(sv, ranges, pool);
+  const InflowTable in = MakeInflowTable(sv, pool);
   Visitation vis;
   auto& d = vis.visits;
   d.assign(ranges > 1 ? 2 * static_cast<std::size_t>(n) : n, 0.0);
   std::vector<double> range_res(ranges), range_max(ranges);
+  // The ranges of [1, hi): equal parts, the first owning the goal's position and the last
+  // everything above hi (where D is 0).
+  auto split = [ranges, n](int hi) {
+    std::vector<FlowRange> r(ranges);
+    for (int k = 0; k < ranges; ++k) {
+      r[k].lo = 1 + static_cast<int>((static_cast<long>(hi - 1) * k) / ranges);
+      r[k].hi = 1 + static_cast<int>((static_cast<long>(hi - 1) * (k + 1)) / ranges);
+      r[k].own_lo = k == 0 ? 0 : r[k].lo;
+      r[k].own_hi = k == ranges - 1 ? n : r[k].hi;
+    }
+    return r;
+  };
+  int nonzero = sp + 1;  // D = 0 at positions >= nonzero
   double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
   const int max_sweeps = so.max_sweeps;
   bool converged = false;
@@ -178,8 +188,12 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   int since_best = 0;
   for (int sweep = 1; sweep <= max_sweeps && !converged; ++sweep) {
     const bool backward = relaxed || sweep % 2 == 1;
+    // A backward sweep goes no higher than the flow can climb; a forward one carries it
+    // any distance.
+    nonzero = backward ? std::max(nonzero, std::min(n, in.reach[nonzero - 1] + 1)) : n;
+    const std::vector<FlowRange> parts = split(nonzero);
     if (ranges == 1) {
-      SweepFlow(in, 1, n, sp, backward, scale, d.data(), &range_res[0], &range_max[0]);
+      SweepFlow(in, n, parts[0], sp, backward, scale, d.data(), &range_res[0], &range_max[0]);
     } else {
       // Each range reads the others from a copy taken at the start of the sweep.
       auto ranges_of = [&](int me, auto&& body) {
@@ -187,14 +201,12 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
       };
       pool.Run([&](int me) {
         ranges_of(me, [&](int k) {
-          std::copy(d.begin() + in.bounds[k], d.begin() + in.bounds[k + 1],
-                    d.begin() + n + in.bounds[k]);
+          std::copy(d.begin() + parts[k].lo, d.begin() + parts[k].hi, d.begin() + n + parts[k].lo);
         });
       });
       pool.Run([&](int me) {
         ranges_of(me, [&](int k) {
-          SweepFlow(in, in.bounds[k], in.bounds[k + 1], sp, backward, scale, d.data(),
-                    &range_res[k], &range_max[k]);
+          SweepFlow(in, n, parts[k], sp, backward, scale, d.data(), &range_res[k], &range_max[k]);
         });
       });
     }
@@ -226,10 +238,11 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   // mu and E[L]: per range (D + 1 sums each), added in range order: the bits depend on the
   // ranges, not on the threads.
   std::vector<double> sums(static_cast<std::size_t>(ranges) * (D + 1), 0.0);
+  const std::vector<FlowRange> parts = split(n);
   pool.Run([&](int me) {
     for (int r = me; r < ranges; r += pool.size()) {
       double* sum = &sums[static_cast<std::size_t>(r) * (D + 1)];
-      for (int p = in.bounds[r]; p < in.bounds[r + 1]; ++p) {
+      for (int p = parts[r].lo; p < parts[r].hi; ++p) {
         if (d[p] == 0.0) continue;
         for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
           const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
