@@ -37,9 +37,11 @@ void AddLikelihood(CLI::App& root) {
          const int threads = std::max(1, std::min<int>(ThreadCount(), demos.size()));
          SolverOptions so;
          so.base_cost = tau * base;
-         // Each solve sweeps two ranges of positions (on maps of 32768 free cells or more), on
-         // the threads the demonstrations leave: the same bits on every --threads.
-         so.ranges = 2;
+         // One demonstration: its solve sweeps two ranges of positions (on maps of 32768 free
+         // cells or more) on two threads. Several: one range each, the demonstrations in
+         // parallel (two ranges on one thread took 10% longer at 1024^2). A rule of the job,
+         // not of the threads: the same bits on every --threads.
+         so.ranges = demos.size() == 1 ? 2 : 1;
          so.threads = std::max(1, ThreadCount() / threads);
          const RobotModel model(map, so);
          // The graph is built (a small part of the total): its own size, not a recount.

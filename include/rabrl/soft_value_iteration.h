@@ -92,7 +92,7 @@ struct SolverOptions {
   int threads = 1;
   // The ranges one solve's positions are split into (each at least 16384 positions; the
   // threads deal them); 0: one per thread. The result depends on the ranges only, so a fixed
-  // count gives the same bits on every thread count (`rabrl likelihood` uses 2).
+  // count gives the same bits on every thread count (`rabrl likelihood` gives one drive 2).
   int ranges = 0;
   // EvaluateBatch's orders (SweepOrder), and with kCost the most groups per goal: each is one
   // order to build (~0.35 s at 1024^2, a solve's worth of sweeps of 8 lanes). Single solves
