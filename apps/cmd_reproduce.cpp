@@ -53,7 +53,8 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
      << ", base cost = " << o.base_cost << ", Dirichlet alpha " << list(o.alpha)
      << ", demonstrator weights " << list(o.demonstrator_weights) << " (features in the order of "
      << "the tables), label noise " << o.label_noise << ", boundary flip " << o.boundary_flip
-     << ", blobs " << o.blobs << ".\n\n";
+     << ", blobs " << o.blobs << ", footprint radius " << o.FootprintRadius()
+     << " m (every model's costs under the robot's footprint).\n\n";
   md << "## Table I: marginal entropy H(w_i) (normalised: Shannon entropy over log |W|, 0..1)\n\n"
      << header << "\n"
      << rule << "\n";
@@ -176,6 +177,7 @@ nlohmann::json Results(const ExperimentResult& r) {
                    {"label_noise", o.label_noise},
                    {"boundary_flip", o.boundary_flip},
                    {"blobs", o.blobs},
+                   {"footprint_radius", o.FootprintRadius()},
                    {"danger", r.world.danger}};
   j["features"] = r.observed_training.feature_names();
   j["map"] = {{"width", map.width()},
@@ -286,6 +288,10 @@ void AddReproduce(CLI::App& root) {
   app->add_option("--resolution", o.village.resolution, "Metres per cell")->capture_default_str();
   app->add_option("--beta", o.beta, "Confidence in the demonstrator")->capture_default_str();
   app->add_option("--epsilon", o.epsilon, "Risk threshold")->capture_default_str();
+  app->add_option("--footprint-radius", o.footprint_radius,
+                  "Robot footprint radius in metres: each cell costs the worst terrain under it "
+                  "(0: a point robot; -1: the world's, 1 m on the village, 0 on the gridworld)")
+      ->capture_default_str();
   app->add_flag("--no-figures", no_figures, "Skip the matplotlib figures");
   app->add_option("--planner", o.planner,
                   "grid (8-connected A*) or lattice (16 headings, the paper's setup)")

@@ -1,5 +1,6 @@
 #include "rabrl/costmap.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -61,6 +62,31 @@ Costmap UniformCostmap(const FeatureMap& map) {
   for (int i = 0; i < map.num_cells(); ++i)
     cm.cost[i] = map.is_obstacle(i) ? Costmap::kLethal : 1.0;
   return cm;
+}
+
+Costmap FootprintCostmap(const Costmap& cm, double radius) {
+  if (!(radius >= 0.0) || !std::isfinite(radius))
+    throw Error("footprint radius must be a non-negative number of metres");
+  const double r = radius / cm.resolution;  // in cells
+  const int reach = static_cast<int>(std::floor(r + 1e-9));
+  std::vector<Cell> disc;  // offsets (col, row) of the cells whose centres are within r
+  for (int dy = -reach; dy <= reach; ++dy)
+    for (int dx = -reach; dx <= reach; ++dx)
+      if (dx * dx + dy * dy <= r * r + 1e-9) disc.push_back({dx, dy});
+  Costmap out = cm;
+  for (int row = 0; row < cm.height; ++row)
+    for (int col = 0; col < cm.width; ++col) {
+      const int i = cm.index({col, row});
+      if (cm.is_lethal(i)) continue;
+      double worst = cm.cost[i];
+      for (const Cell& d : disc) {
+        const Cell c{col + d.col, row + d.row};
+        if (!cm.contains(c) || cm.is_lethal(cm.index(c))) continue;
+        worst = std::max(worst, cm.cost[cm.index(c)]);
+      }
+      out.cost[i] = worst;
+    }
+  return out;
 }
 
 bool ParseUncertainPolicy(const std::string& text, UncertainPolicy* policy, std::string* error) {

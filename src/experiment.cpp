@@ -67,6 +67,8 @@ bool ExperimentOptions::Validate(std::string* error) const {
   if (!(cvar_level >= 0 && cvar_level < 1)) return fail("the CVaR level must be in [0, 1)");
   for (double a : frontier_levels)
     if (!(a >= 0 && a < 1)) return fail("the frontier's CVaR levels must be in [0, 1)");
+  if (!(footprint_radius >= 0 || footprint_radius == -1.0) || !std::isfinite(footprint_radius))
+    return fail("the footprint radius must be a non-negative number of metres (-1: the world's)");
   if (!(lattice_turning_radius >= 0) || !std::isfinite(lattice_turning_radius))
     return fail("the lattice turning radius must be a non-negative number of metres");
   return true;
@@ -244,8 +246,9 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
   const FeatureMap& truth = res.world.map;
   // Every scenario planned on one costmap; risk and length on the true map. With allow_fail a
   // scenario without a path gets NaN (a variant's lethal terrain may close every way).
-  auto plan_scenarios = [&](const Costmap& cm, const std::string& key, int run, bool allow_fail,
-                            std::vector<RunResult>* out) {
+  auto plan_scenarios = [&](const Costmap& model_costs, const std::string& key, int run,
+                            bool allow_fail, std::vector<RunResult>* out) {
+    const Costmap cm = FootprintCostmap(model_costs, o.FootprintRadius());
     std::optional<LatticePlanner> lattice;
     std::optional<AStarPlanner> grid;
     if (o.planner == "lattice")

@@ -30,6 +30,34 @@ TEST(Costmap, CostIsRmaxMinusRewardPlusBase) {
   EXPECT_DOUBLE_EQ(cm2.cost[1], 2.0 + 0.55);
 }
 
+TEST(Costmap, FootprintCostIsTheWorstTerrainUnderTheRobot) {
+  // 11 x 11 cells of 0.5 m, cost 1, one cell of cost 5 at the centre and one lethal cell. A 1 m
+  // footprint is 2 cells: the centres within 2 cells of the costly one are the 13 lattice points
+  // with dx^2 + dy^2 <= 4 (1 + 4 + 4 + 4: the cell, 4 at distance 1, 4 diagonals at sqrt 2, 4
+  // at distance 2). The lethal cell stays lethal and spreads nothing.
+  Costmap cm{11, 11, 0.5, {}, std::vector<double>(121, 1.0), 2.0, 0.0};
+  cm.cost[cm.index({5, 5})] = 5.0;
+  cm.cost[cm.index({1, 1})] = Costmap::kLethal;
+  const Costmap f = FootprintCostmap(cm, 1.0);
+  int raised = 0;
+  for (int row = 0; row < 11; ++row)
+    for (int col = 0; col < 11; ++col) {
+      const int i = cm.index({col, row});
+      const int dx = col - 5, dy = row - 5;
+      if (i == cm.index({1, 1})) {
+        EXPECT_TRUE(f.is_lethal(i));
+        continue;
+      }
+      EXPECT_EQ(f.cost[i], dx * dx + dy * dy <= 4 ? 5.0 : 1.0) << col << "," << row;
+      raised += f.cost[i] == 5.0;
+    }
+  EXPECT_EQ(raised, 13);
+  EXPECT_EQ(FootprintCostmap(cm, 0.0).cost, cm.cost);
+  EXPECT_EQ(FootprintCostmap(cm, 0.49).cost, cm.cost);  // under a cell: the cell alone
+  EXPECT_THROW(FootprintCostmap(cm, -1.0), Error);
+  EXPECT_THROW(FootprintCostmap(cm, NAN), Error);
+}
+
 TEST(Costmap, RejectsBadInput) {
   const FeatureMap m = test::CharMap({"g."});
   EXPECT_THROW(MakeCostmap(m, {1.0, 2.0}), Error);

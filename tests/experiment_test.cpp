@@ -111,8 +111,11 @@ TEST(Experiment, LatticeRunsKeepTheModelsAndThePattern) {
     const auto b = map.cell_to_world(map.cell(r.path.back()));
     EXPECT_GE(r.length, std::hypot(a[0] - b[0], a[1] - b[1]) - 1e-9);
   }
+  // Where the danger can be avoided RABRL's risk is at most MaxEnt's; where it cannot (T1) both
+  // cross it and their shares differ by the cell or two of where they cross.
   for (const auto& s : lattice.world.scenarios)
-    EXPECT_LE(lattice.Mean(s.name, "rabrl_uniform", true), lattice.Mean(s.name, "maxent", true))
+    EXPECT_LE(lattice.Mean(s.name, "rabrl_uniform", true),
+              lattice.Mean(s.name, "maxent", true) + (s.danger_avoidable ? 0.0 : 0.05))
         << s.name;
   ExperimentOptions bad;
   bad.planner = "rrt";

@@ -41,6 +41,13 @@ Costmap MakeCostmap(const FeatureMap& map, const std::vector<double>& weights,
 // Unit costs on every free cell: planning on it gives the geometric shortest path.
 Costmap UniformCostmap(const FeatureMap& map);
 
+// The cost a robot with a circular footprint of `radius` metres pays at each cell: the largest
+// cost of the free cells whose centres lie within the radius of the cell's centre (the worst
+// terrain under the robot, the way SBPL's x-y-theta lattice costs a footprint). Lethal cells stay
+// lethal and are not spread (obstacle inflation is the planners' robot radius). radius 0 returns
+// the costmap as it is; a negative or non-finite radius throws Error.
+Costmap FootprintCostmap(const Costmap& costmap, double radius);
+
 // What a costmap does with the uncertain terrain of a RABRL model (the features at
 // H >= 1 - epsilon, which the paper's rule gives the lowest weight): kLowest leaves the costs as
 // the weights make them (the paper); kLethal makes their cells obstacles; kInflate multiplies

@@ -43,6 +43,15 @@ struct ExperimentOptions {
   // cells; start and goal headings free). docs/planning.md.
   std::string planner = "grid";
   double lattice_turning_radius = 0.0;
+  // Every model's costmap is planned as the cost under a circular footprint of this radius in
+  // metres (FootprintCostmap: the worst terrain under the robot, as SBPL's lattice costs its
+  // footprint); 1.0 is the circumscribed radius of the paper's Clearpath Warthog (1.52 m x
+  // 1.38 m), the village's default; the gridworld of Fig. 1 has a point agent (0). -1: the
+  // world's default. Risk is measured at the path's cells, on the true map.
+  double footprint_radius = -1.0;
+  double FootprintRadius() const {
+    return footprint_radius >= 0 ? footprint_radius : world == "gridworld" ? 0.0 : 1.0;
+  }
   // Beyond the paper: each RABRL model also planned with its CVaR costmap at cvar_level
   // (cost_distribution.h) and with its uncertain terrain lethal (costmap.h), and the uniform
   // model's risk-length frontier over frontier_levels of CVaR (0 = the posterior mean cost).
