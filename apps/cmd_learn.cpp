@@ -44,7 +44,9 @@ void AddLearn(CLI::App& root) {
   static double beta = 0.3, epsilon = 0.01, base = 2.0, max_vectors = 1e6, l2 = 0.0;
   static double tau_min = 1.0, tau_max = 64.0, tau_fixed = 0.0;
   static std::string gauge = "auto";
-  static std::string sweep_order = "geometric";
+  // Cost orders by default: the tau quadrature's batches at 512^2 took 8.0-8.4 s against
+  // 13.1-14.1 s in the geometric order (docs/benchmarks.md).
+  static std::string sweep_order = "cost";
   static int iterations = 200;
   app->add_option("--map", map_path, "Training map")->required();
   static MapEditFlags region;
@@ -130,18 +132,25 @@ void AddLearn(CLI::App& root) {
                        "learn --method maxent");
          } else {
            const bool full = likelihood == "paper";
-           const MemoryEstimate kept =
-               EstimateMemory(map, size, 1L << 40, goals, full, true, ThreadCount());
-           so.keep_goal_orders = FitsInMemory(kept);
-           if (!so.keep_goal_orders)
-             Note("goal orders are built per batch and dropped: keeping them would need " +
-                  kept.Report());
-           CheckMemory(so.keep_goal_orders
-                           ? kept
-                           : EstimateMemory(map, size, 1L << 40, goals, full, false, ThreadCount()),
-                       "learn");
+           StringToSweepOrder(sweep_order, &so.sweep_order);
+           if (so.sweep_order == SweepOrder::kCost) {
+             // An order per (goal, cluster), built per batch and dropped after its last group.
+             CheckMemory(EstimateMemory(map, size, 1L << 40, goals * so.max_orders, full, false,
+                                        ThreadCount()),
+                         "learn");
+           } else {
+             const MemoryEstimate kept =
+                 EstimateMemory(map, size, 1L << 40, goals, full, true, ThreadCount());
+             so.keep_goal_orders = FitsInMemory(kept);
+             if (!so.keep_goal_orders)
+               Note("goal orders are built per batch and dropped: keeping them would need " +
+                    kept.Report());
+             CheckMemory(so.keep_goal_orders ? kept
+                                             : EstimateMemory(map, size, 1L << 40, goals, full,
+                                                              false, ThreadCount()),
+                         "learn");
+           }
          }
-         StringToSweepOrder(sweep_order, &so.sweep_order);
          const RobotModel model(map, so);
          nlohmann::json j;
          j["method"] = method;

@@ -61,8 +61,13 @@ time_learn() {
   end=$(date +%s%N)
   echo $(((end - start) / 1000000))
 }
-base=$(time_learn --gauge none --tau 1 --out "$OUT/model-tau1")
+# The baseline of the 2x target: the model before tau as the command ran when the target was set
+# (geometric sweep orders, the default then); the same in the cost orders (today's default);
+# and the default model.
+base=$(time_learn --gauge none --tau 1 --sweep-order geometric --out "$OUT/model-tau1")
+base_cost=$(time_learn --gauge none --tau 1 --out "$OUT/model-tau1-cost")
 full=$(time_learn --out "$OUT/model")
-echo "rabrl learn, 512^2, 5 demonstrations, 2 threads: tau fixed at 1 and W^D (64 vectors): $base ms"
-echo "rabrl learn, the same with tau marginalised (37 gauge vectors): $full ms ($(awk "BEGIN {printf \"%.2f\", $full / $base}")x)"
+echo "rabrl learn, 512^2, 5 demonstrations, 2 threads: tau fixed at 1 and W^D (64 vectors), geometric orders: $base ms"
+echo "the same in cost orders (the default): $base_cost ms"
+echo "the default model, tau marginalised (37 gauge vectors): $full ms ($(awk "BEGIN {printf \"%.2f\", $full / $base}")x the first, $(awk "BEGIN {printf \"%.2f\", $full / $base_cost}")x the second)"
 grep -o '"evaluations": *[0-9]*' "$OUT/model/model.json" || true

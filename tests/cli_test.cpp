@@ -308,8 +308,9 @@ TEST(Cli, LearnStreamsGoalOrdersWhereKeepingThemWouldNotFit) {
   ASSERT_GT(kept, streamed);
   char limit[64];
   std::snprintf(limit, sizeof limit, "%.17g", (kept + streamed) / 2 / (1024.0 * 1024.0 * 1024.0));
-  const std::string args = "--threads 1 learn --prior flat --tau 1 --gauge none --map " + kMap +
-                           " --demos " + dir + "/demos.csv --out ";
+  const std::string args =
+      "--threads 1 learn --sweep-order geometric --prior flat --tau 1 --gauge none --map " + kMap +
+      " --demos " + dir + "/demos.csv --out ";
   std::string out;
   ASSERT_EQ(Rabrl(args + dir + "/s --memory-limit " + limit, &out), 0) << out;
   EXPECT_NE(out.find("goal orders are built per batch and dropped"), std::string::npos) << out;

@@ -115,7 +115,8 @@ def learn(map: FeatureMap, demos: Sequence[Demonstration], method: str = "rabrl"
           base_cost: float = 2.0, threads: int = 0,
           progress: Optional[Callable[[int, int], None]] = None, init: Optional[Weights] = None,
           l2: float = 0.0, iterations: int = 200,
-          features: Optional[Sequence[str]] = None) -> Union[Posterior, MaxEntResult]: ...
+          features: Optional[Sequence[str]] = None,
+          sweep_order: str = "cost") -> Union[Posterior, MaxEntResult]: ...
 def costmap(map: FeatureMap, weights: Weights, base_cost: float = 2.0,
             uncertain: Sequence[str] = (), policy: str = "lowest") -> npt.NDArray[np.float64]: ...
 def risk_costmap(map: FeatureMap, posterior: Posterior, risk: str = "cvar:0.9",

@@ -462,12 +462,15 @@ PYBIND11_MODULE(_rabrl, m) {
          const std::string& likelihood, double beta, double epsilon, const std::string& gauge,
          double tau_min, double tau_max, std::optional<double> tau, double max_vectors,
          double base_cost, int threads, py::object progress, py::object init, double l2,
-         int iterations, std::optional<std::vector<std::string>> features) -> py::object {
+         int iterations, std::optional<std::vector<std::string>> features,
+         const std::string& sweep_order) -> py::object {
         // features: select and order the map's features (`rabrl learn --features`).
         const FeatureMap selected = features ? SelectFeatures(full, *features) : FeatureMap{};
         const FeatureMap& map = features ? selected : full;
         SolverOptions so;
         so.base_cost = base_cost;
+        if (!StringToSweepOrder(sweep_order, &so.sweep_order))
+          throw Error("sweep_order must be geometric or cost, got '" + sweep_order + "'");
         RationalityOptions ro;
         ro.tau_min = tau ? *tau : tau_min;
         ro.tau_max = tau ? *tau : tau_max;
@@ -532,6 +535,7 @@ PYBIND11_MODULE(_rabrl, m) {
       py::arg("tau") = std::nullopt, py::arg("max_vectors") = 1e6, py::arg("base_cost") = 2.0,
       py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("init") = py::none(),
       py::arg("l2") = 0.0, py::arg("iterations") = 200, py::arg("features") = std::nullopt,
+      py::arg("sweep_order") = "cost",
       "`rabrl learn`: method 'rabrl' returns a Posterior, 'maxent' a MaxEntResult. Every option "
       "of the command line (docs/cli.md); alpha and init as {feature: value}. progress(done, "
       "total) is called from the computation (with the GIL) as solves finish.");
