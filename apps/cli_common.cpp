@@ -62,7 +62,13 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
   return *c;
 }
 
-void AddModelCostOptions(CLI::App* app, std::string* uncertain, std::string* risk) {
+void AddModelCostOptions(CLI::App* app, std::string* uncertain, std::string* risk,
+                         double* footprint_radius) {
+  app->add_option("--footprint-radius", *footprint_radius,
+                  "Robot footprint radius in metres: each cell costs the worst terrain whose "
+                  "cell centre lies under it (0: a point robot)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app->add_option("--uncertain", *uncertain,
                   "With --model: the uncertain terrain (H >= 1 - epsilon) at its lowest weight "
                   "(lowest, the paper), as obstacles (lethal), or its costs times K (inflate:K)")

@@ -60,8 +60,10 @@ Cell ParseCell(const FeatureMap& map, const std::string& spec, const std::string
 // --weights asks for; false when neither was given.
 // With --model, `uncertain` (--uncertain lowest|lethal|inflate:K) says what the model's uncertain
 // features become (costmap.h); it needs --model.
-// costmap's and plan's --uncertain and --risk (with --model).
-void AddModelCostOptions(CLI::App* app, std::string* uncertain, std::string* risk);
+// costmap's and plan's --uncertain and --risk (with --model), and --footprint-radius (any
+// costs: FootprintCostmap, the worst terrain under a circular robot; 0 = a point).
+void AddModelCostOptions(CLI::App* app, std::string* uncertain, std::string* risk,
+                         double* footprint_radius);
 
 // The posterior table (posterior.csv next to model.json) with its vectors in the map's feature
 // order; an error naming the file when it lacks a map feature (unseen classes summed out).

@@ -164,14 +164,14 @@ void AddPlan(CLI::App& root) {
   static std::string map_path, weights, costmap, model, start, goal, out,
       name = "plan", uncertain = "lowest", risk = "rabrl", planner = "auto";
   static LatticeFlags lattice;
-  static double base = 2.0;
+  static double base = 2.0, footprint = 0.0;
   app->add_option("--map", map_path, "Map file")->required();
   auto* w = app->add_option("--weights", weights, "Weights name=value,...");
   auto* c =
       app->add_option("--costmap", costmap, "Costmap .npy or .yaml written by `rabrl costmap`")
           ->excludes(w);
   app->add_option("--model", model, "model.json from `rabrl learn`")->excludes(w)->excludes(c);
-  AddModelCostOptions(app, &uncertain, &risk);
+  AddModelCostOptions(app, &uncertain, &risk, &footprint);
   static CLI::Option* base_opt;
   base_opt = app->add_option("--base-cost", base, "Base cost")->check(CLI::PositiveNumber);
   auto* start_opt =
@@ -204,6 +204,9 @@ void AddPlan(CLI::App& root) {
            // certify it (cvar_planner.h).
            if (model.empty()) throw Error("--risk path-cvar:A needs --model");
            if (planner == "lattice") throw Error("--risk path-cvar:A plans on the grid only");
+           if (footprint > 0)
+             throw Error("--footprint-radius does not apply to --risk path-cvar:A (it costs paths, "
+                         "not cells)");
            CvarPlanOptions po;
            po.alpha = io::ParseNumber(risk.substr(10), "--risk path-cvar:A");
            po.iterations = cvar_iterations;
@@ -241,6 +244,7 @@ void AddPlan(CLI::App& root) {
                                         uncertain, risk)) {
            cm = UniformCostmap(map);
          }
+         if (footprint > 0) cm = FootprintCostmap(cm, footprint);
          if (!pairs.empty()) return PlanPairs(map, cm, pairs, results, out, planner, lattice);
          if (start.empty() || goal.empty())
            throw Error("plan needs --start and --goal, or --pairs");

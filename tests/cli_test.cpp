@@ -139,6 +139,46 @@ TEST(Cli, PlotDrawsTheMapAndCostmaps) {
 
 // plan --risk path-cvar:A: the path's CVaR is between the certified lower bound and what the
 // printed path costs; the path file is a path evaluate reads.
+TEST(Cli, FootprintCostsTheWorstTerrainUnderTheRobot) {
+  // The small example at 0.5 m: a 0.75 m footprint covers the centres within 1.5 cells (the 3 x 3
+  // block). Each cell's cost is the largest of the point robot's costs there, obstacles apart;
+  // plan takes the option too.
+  const std::string dir = test::TempDir("cli_footprint");
+  const std::string args = "costmap --map " + kMap + " --weights grass=-1,mud=-2,asphalt=1 --out ";
+  std::string out;
+  ASSERT_EQ(Rabrl(args + dir + "/point", &out), 0) << out;
+  ASSERT_EQ(Rabrl(args + dir + "/robot --footprint-radius 0.75", &out), 0) << out;
+  const Costmap point = io::ReadCostmap(dir + "/point.npy");
+  const Costmap robot = io::ReadCostmap(dir + "/robot.npy");
+  int raised = 0;
+  for (int row = 0; row < point.height; ++row)
+    for (int col = 0; col < point.width; ++col) {
+      const int i = point.index({col, row});
+      if (point.is_lethal(i)) {
+        EXPECT_TRUE(robot.is_lethal(i));
+        continue;
+      }
+      double worst = point.cost[i];
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const Cell c{col + dx, row + dy};
+          if (point.contains(c) && !point.is_lethal(point.index(c)))
+            worst = std::max(worst, point.cost[point.index(c)]);
+        }
+      EXPECT_EQ(robot.cost[i], worst) << col << "," << row;
+      raised += robot.cost[i] > point.cost[i];
+    }
+  EXPECT_GT(raised, 0);
+  ASSERT_EQ(Rabrl("plan --map " + kMap +
+                      " --weights grass=-1,mud=-2,asphalt=1 --footprint-radius 0.75 --start "
+                      "0.75,7.75 --goal 19.25,8.0 --out " +
+                      dir + "/p.csv",
+                  &out),
+            0)
+      << out;
+  EXPECT_NE(Rabrl(args + dir + "/bad --footprint-radius -1", &out), 0);
+}
+
 TEST(Cli, PlanPathCvar) {
   const std::string dir = test::TempDir("cli_pathcvar");
   std::string out;
