@@ -72,45 +72,41 @@ constexpr std::uint64_t kGroupAVX3 =
 constexpr std::uint64_t kGroupAVX3_DL = Bit(kVNNI) | Bit(kVPCLMULQDQ) | Bit(kVBMI) | Bit(kVBMI2) |
                                         Bit(kVAES) | Bit(kPOPCNTDQ) | Bit(kBITALG) | kGroupAVX3;
 
-// The CPU's extensions as Feature bits.
+// Where CPUID reports each extension: leaf (sub-leaf 0), register (0-3 = eax, ebx, ecx, edx)
+// and bit.
+struct CpuidFlag {
+  std::uint32_t leaf;
+  int reg, bit;
+  Feature feature;
+};
+constexpr CpuidFlag kCpuidFlags[] = {
+    {1, 3, 25, kSSE},      {1, 3, 26, kSSE2},       {1, 2, 0, kSSE3},
+    {1, 2, 1, kCLMUL},     {1, 2, 9, kSSSE3},       {1, 2, 12, kFMA},
+    {1, 2, 19, kSSE41},    {1, 2, 20, kSSE42},      {1, 2, 25, kAES},
+    {1, 2, 28, kAVX},      {1, 2, 29, kF16C},       {0x80000001U, 2, 5, kLZCNT},
+    {7, 1, 3, kBMI},       {7, 1, 5, kAVX2},        {7, 1, 8, kBMI2},
+    {7, 1, 16, kAVX512F},  {7, 1, 17, kAVX512DQ},   {7, 1, 30, kAVX512BW},
+    {7, 1, 31, kAVX512VL}, {7, 2, 1, kVBMI},        {7, 2, 6, kVBMI2},
+    {7, 2, 9, kVAES},      {7, 2, 10, kVPCLMULQDQ}, {7, 2, 11, kVNNI},
+    {7, 2, 12, kBITALG},   {7, 2, 14, kPOPCNTDQ},
+};
+
+// The CPU's extensions as Feature bits: each leaf asked once (CPUID traps in a virtual
+// machine), leaf 7 only where the CPU has it.
 std::uint64_t CpuFeatures(bool* has_osxsave) {
-  std::uint64_t flags = 0;
   std::uint32_t abcd[4];
-  auto set = [&flags](bool on, Feature f) { flags |= on ? Bit(f) : 0; };
   Cpuid(0, 0, abcd);
   const std::uint32_t max_level = abcd[0];
-  Cpuid(1, 0, abcd);
-  set(IsBitSet(abcd[3], 25), kSSE);
-  set(IsBitSet(abcd[3], 26), kSSE2);
-  set(IsBitSet(abcd[2], 0), kSSE3);
-  set(IsBitSet(abcd[2], 1), kCLMUL);
-  set(IsBitSet(abcd[2], 9), kSSSE3);
-  set(IsBitSet(abcd[2], 12), kFMA);
-  set(IsBitSet(abcd[2], 19), kSSE41);
-  set(IsBitSet(abcd[2], 20), kSSE42);
-  set(IsBitSet(abcd[2], 25), kAES);
-  set(IsBitSet(abcd[2], 28), kAVX);
-  set(IsBitSet(abcd[2], 29), kF16C);
-  *has_osxsave = IsBitSet(abcd[2], 27);
-  Cpuid(0x80000001U, 0, abcd);
-  set(IsBitSet(abcd[2], 5), kLZCNT);
-  if (max_level >= 7) {
-    Cpuid(7, 0, abcd);
-    set(IsBitSet(abcd[1], 3), kBMI);
-    set(IsBitSet(abcd[1], 5), kAVX2);
-    set(IsBitSet(abcd[1], 8), kBMI2);
-    set(IsBitSet(abcd[1], 16), kAVX512F);
-    set(IsBitSet(abcd[1], 17), kAVX512DQ);
-    set(IsBitSet(abcd[1], 30), kAVX512BW);
-    set(IsBitSet(abcd[1], 31), kAVX512VL);
-    set(IsBitSet(abcd[2], 1), kVBMI);
-    set(IsBitSet(abcd[2], 6), kVBMI2);
-    set(IsBitSet(abcd[2], 9), kVAES);
-    set(IsBitSet(abcd[2], 10), kVPCLMULQDQ);
-    set(IsBitSet(abcd[2], 11), kVNNI);
-    set(IsBitSet(abcd[2], 12), kBITALG);
-    set(IsBitSet(abcd[2], 14), kPOPCNTDQ);
+  const std::uint32_t leaves[] = {1, 0x80000001U, 7};
+  std::uint32_t regs[3][4] = {};
+  for (int k = 0; k < 3; ++k)
+    if (leaves[k] != 7 || max_level >= 7) Cpuid(leaves[k], 0, regs[k]);
+  std::uint64_t flags = 0;
+  for (const CpuidFlag& f : kCpuidFlags) {
+    const int k = f.leaf == 1 ? 0 : f.leaf == 7 ? 2 : 1;
+    if (IsBitSet(regs[k][f.reg], f.bit)) flags |= Bit(f.feature);
   }
+  *has_osxsave = IsBitSet(regs[0][2], 27);
   return flags;
 }
 

@@ -328,6 +328,19 @@ TEST(RobotModel, EquivalentVectorsShareOneSolve) {
     }
 }
 
+// Visits within `rel` of the reference's largest, expected counts within `rel` relative.
+static void ExpectFlowsAgree(const Visitation& reference, const Visitation& other, double rel) {
+  double dmax = 0.0;
+  for (double v : reference.visits) dmax = std::max(dmax, v);
+  ASSERT_EQ(reference.visits.size(), other.visits.size());
+  for (std::size_t p = 0; p < reference.visits.size(); ++p)
+    EXPECT_NEAR(other.visits[p], reference.visits[p], rel * dmax) << p;
+  for (std::size_t k = 0; k < reference.expected_features.size(); ++k)
+    EXPECT_NEAR(other.expected_features[k], reference.expected_features[k],
+                rel * std::abs(reference.expected_features[k]))
+        << k;
+}
+
 TEST(RobotModel, RelaxedFlowMatchesPlainGaussSeidelInFewerSweeps) {
   // 128^2 blocks of terrain, a start far from the goal: the over-relaxed backward flow sweeps
   // (the default) and plain alternating Gauss-Seidel reach the same expected visits and
@@ -345,15 +358,7 @@ TEST(RobotModel, RelaxedFlowMatchesPlainGaussSeidelInFewerSweeps) {
   const Visitation a = relaxed_model.ExpectedVisits(sv, start);
   const Visitation b = plain_model.ExpectedVisits(sv, start);
   EXPECT_LT(a.sweeps * 2, b.sweeps) << a.sweeps << " vs " << b.sweeps;
-  double dmax = 0.0;
-  for (double v : b.visits) dmax = std::max(dmax, v);
-  ASSERT_EQ(a.visits.size(), b.visits.size());
-  for (std::size_t p = 0; p < a.visits.size(); ++p)
-    EXPECT_NEAR(a.visits[p], b.visits[p], 1e-9 * dmax) << p;
-  for (int k = 0; k < 3; ++k)
-    EXPECT_NEAR(a.expected_features[k], b.expected_features[k],
-                1e-9 * std::abs(b.expected_features[k]))
-        << k;
+  ExpectFlowsAgree(b, a, 1e-9);
   EXPECT_NEAR(a.arrival, 1.0, 1e-9);
 }
 
@@ -380,15 +385,7 @@ TEST(RobotModel, FlowSweptInRangesMatchesOneRangeAndIsTheSameOnEveryThreadCount)
   EXPECT_EQ(b.visits, c.visits);
   EXPECT_EQ(b.expected_features, c.expected_features);
   EXPECT_NE(a.visits, b.visits);
-  double dmax = 0.0;
-  for (double v : a.visits) dmax = std::max(dmax, v);
-  ASSERT_EQ(a.visits.size(), b.visits.size());
-  for (std::size_t p = 0; p < a.visits.size(); ++p)
-    EXPECT_NEAR(a.visits[p], b.visits[p], 1e-9 * dmax) << p;
-  for (int k = 0; k < 3; ++k)
-    EXPECT_NEAR(a.expected_features[k], b.expected_features[k],
-                1e-9 * std::abs(a.expected_features[k]))
-        << k;
+  ExpectFlowsAgree(a, b, 1e-9);
   EXPECT_NEAR(b.arrival, 1.0, 1e-9);
 }
 
