@@ -544,7 +544,8 @@ PYBIND11_MODULE(_rabrl, m) {
   m.def(
       "costmap",
       [](const FeatureMap& map, py::object weights, double base_cost,
-         const std::vector<std::string>& uncertain, const std::string& policy) {
+         const std::vector<std::string>& uncertain, const std::string& policy,
+         double footprint_radius) {
         const auto w = WeightsOf(map, weights, "weights");
         Costmap cm = MakeCostmap(map, w, base_cost);
         UncertainPolicy p;
@@ -557,14 +558,18 @@ PYBIND11_MODULE(_rabrl, m) {
           flags[k] = true;
         }
         ApplyUncertainPolicy(map, flags, p, &cm);
+        if (footprint_radius != 0.0) cm = FootprintCostmap(cm, footprint_radius);
         return CostArray(std::move(cm));
       },
       py::arg("map"), py::arg("weights"), py::arg("base_cost") = 2.0,
       py::arg("uncertain") = std::vector<std::string>{}, py::arg("policy") = "lowest",
+      py::arg("footprint_radius") = 0.0,
       "(height, width) float64 costs per cell length, r_max - w.phi + b, inf at obstacles "
       "(owned: the C++ costmap's buffer, no copy). `uncertain` names features (e.g. those of "
       "a Posterior whose rule is 'lowest') and `policy` what they become: 'lowest' (as the "
-      "weights make them), 'lethal' (obstacles) or 'inflate:K' (costs times K).");
+      "weights make them), 'lethal' (obstacles) or 'inflate:K' (costs times K). "
+      "footprint_radius (metres): each cell costs the worst terrain under a circular robot "
+      "(`costmap --footprint-radius`).");
   m.def(
       "risk_costmap",
       [](const FeatureMap& map, const Posterior& post, const std::string& risk, double base_cost) {

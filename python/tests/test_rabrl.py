@@ -284,6 +284,23 @@ def test_plan_and_costmap_agree_with_the_command_line():
     assert np.isinf(c[m.obstacles().astype(bool)]).all()
 
 
+def test_footprint_costmap_matches_the_command_line(tmp_path):
+    m = rabrl.read_map(SMALL_MAP)
+    w = {"grass": -1, "mud": -2, "asphalt": 1}
+    c = rabrl.costmap(m, w, footprint_radius=0.75)
+    subprocess.run([RABRL, "costmap", "--map", SMALL_MAP, "--weights", "grass=-1,mud=-2,asphalt=1",
+                    "--footprint-radius", "0.75", "--out", str(tmp_path / "c")], check=True,
+                   stdout=subprocess.DEVNULL)
+    cli = np.load(tmp_path / "c.npy")
+    free = np.isfinite(c)
+    np.testing.assert_array_equal(np.isfinite(cli), free)
+    np.testing.assert_allclose(cli[free], c[free], rtol=1e-6)  # the .npy is float32
+    point = rabrl.costmap(m, w)
+    assert (c[free] >= point[free]).all() and (c[free] > point[free]).any()
+    with pytest.raises(ValueError, match="footprint radius"):
+        rabrl.costmap(m, w, footprint_radius=-1)
+
+
 def test_example_script_writes_its_figure(tmp_path):
     out = tmp_path / "fig.png"
     subprocess.run([sys.executable, os.path.join(ROOT, "examples", "python", "learn_and_plot.py"),
