@@ -253,19 +253,23 @@ def test_uncertain_terrain_policy_matches_the_command_line(tmp_path):
     assert np.isinf(c[m.layer("mud") > 0.5]).all()
 
 
+def assert_cli_costmap(tmp_path, costs, *options):
+    """`rabrl costmap` on the small map with these options writes `costs` (to float32)."""
+    subprocess.run([RABRL, "costmap", "--map", SMALL_MAP, *options, "--out", str(tmp_path / "c")],
+                   check=True, stdout=subprocess.DEVNULL)
+    cli = np.load(tmp_path / "c.npy")
+    free = np.isfinite(costs)
+    np.testing.assert_array_equal(np.isfinite(cli), free)
+    np.testing.assert_allclose(cli[free], costs[free], rtol=1e-6)  # the .npy is float32
+
+
 def test_risk_costmap_matches_the_command_line(tmp_path):
     m = rabrl.read_map(SMALL_MAP)
     subprocess.run([RABRL, "--quiet", "learn", "--map", SMALL_MAP, "--demos", SMALL_DEMOS,
                     "--out", str(tmp_path / "m")], check=True)
     p = rabrl.learn(m, rabrl.read_demonstrations(SMALL_DEMOS, m))
     c = rabrl.risk_costmap(m, p, "cvar:0.9")
-    subprocess.run([RABRL, "costmap", "--map", SMALL_MAP, "--model", str(tmp_path / "m" / "model.json"),
-                    "--risk", "cvar:0.9", "--out", str(tmp_path / "c")], check=True,
-                   stdout=subprocess.DEVNULL)
-    cli = np.load(tmp_path / "c.npy")
-    free = np.isfinite(c)
-    np.testing.assert_array_equal(np.isfinite(cli), free)
-    np.testing.assert_allclose(cli[free], c[free], rtol=1e-6)  # the .npy is float32
+    assert_cli_costmap(tmp_path, c, "--model", str(tmp_path / "m" / "model.json"), "--risk", "cvar:0.9")
     with pytest.raises(ValueError, match="cvar:A"):
         rabrl.risk_costmap(m, p, "cvar:1")
 
@@ -288,13 +292,8 @@ def test_footprint_costmap_matches_the_command_line(tmp_path):
     m = rabrl.read_map(SMALL_MAP)
     w = {"grass": -1, "mud": -2, "asphalt": 1}
     c = rabrl.costmap(m, w, footprint_radius=0.75)
-    subprocess.run([RABRL, "costmap", "--map", SMALL_MAP, "--weights", "grass=-1,mud=-2,asphalt=1",
-                    "--footprint-radius", "0.75", "--out", str(tmp_path / "c")], check=True,
-                   stdout=subprocess.DEVNULL)
-    cli = np.load(tmp_path / "c.npy")
+    assert_cli_costmap(tmp_path, c, "--weights", "grass=-1,mud=-2,asphalt=1", "--footprint-radius", "0.75")
     free = np.isfinite(c)
-    np.testing.assert_array_equal(np.isfinite(cli), free)
-    np.testing.assert_allclose(cli[free], c[free], rtol=1e-6)  # the .npy is float32
     point = rabrl.costmap(m, w)
     assert (c[free] >= point[free]).all() and (c[free] > point[free]).any()
     with pytest.raises(ValueError, match="footprint radius"):
