@@ -26,6 +26,13 @@ class ForkJoin {
   // Runs task(me) for every me in [0, size()) at once (the caller is 0) and returns when all
   // have returned. task must not throw.
   void Run(const std::function<void(int)>& task);
+  // body(k) for every k in [0, count), dealt round-robin to the team (k to thread k % size()).
+  template <class Body>
+  void Deal(int count, const Body& body) {
+    Run([&](int me) {
+      for (int k = me; k < count; k += size()) body(k);
+    });
+  }
   // body(p) for every p in [begin, end), in size() contiguous chunks.
   template <class Body>
   void ParallelFor(int begin, int end, const Body& body) {

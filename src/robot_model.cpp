@@ -156,9 +156,8 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   // The update gathers: D(p) = [p = s] + sum_t D(t) pi(t -> p). Ranges and threads as the
   // value solver's (SolverOptions::ranges, threads): the bits depend on the ranges only.
   const SolverOptions& so = solver_.options();
-  const int ranges = std::max(1, std::min(so.ranges > 0 ? so.ranges : so.threads, (n - 1) / 16384));
-  const int team = std::max(1, std::min(so.threads, ranges));
-  ForkJoin pool(team);
+  const int ranges = so.RangesFor(n);
+  ForkJoin pool(so.TeamFor(n));
   const InflowTable in = MakeInflowTable(sv, pool);
   Visitation vis;
   auto& d = vis.visits;
@@ -196,18 +195,11 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
       SweepFlow(in, n, parts[0], sp, backward, scale, d.data(), &range_res[0], &range_max[0]);
     } else {
       // Each range reads the others from a copy taken at the start of the sweep.
-      auto ranges_of = [&](int me, auto&& body) {
-        for (int k = me; k < ranges; k += pool.size()) body(k);
-      };
-      pool.Run([&](int me) {
-        ranges_of(me, [&](int k) {
-          std::copy(d.begin() + parts[k].lo, d.begin() + parts[k].hi, d.begin() + n + parts[k].lo);
-        });
+      pool.Deal(ranges, [&](int k) {
+        std::copy(d.begin() + parts[k].lo, d.begin() + parts[k].hi, d.begin() + n + parts[k].lo);
       });
-      pool.Run([&](int me) {
-        ranges_of(me, [&](int k) {
-          SweepFlow(in, n, parts[k], sp, backward, scale, d.data(), &range_res[k], &range_max[k]);
-        });
+      pool.Deal(ranges, [&](int k) {
+        SweepFlow(in, n, parts[k], sp, backward, scale, d.data(), &range_res[k], &range_max[k]);
       });
     }
     const double res = *std::max_element(range_res.begin(), range_res.end());
@@ -239,18 +231,16 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   // ranges, not on the threads.
   std::vector<double> sums(static_cast<std::size_t>(ranges) * (D + 1), 0.0);
   const std::vector<FlowRange> parts = split(n);
-  pool.Run([&](int me) {
-    for (int r = me; r < ranges; r += pool.size()) {
-      double* sum = &sums[static_cast<std::size_t>(r) * (D + 1)];
-      for (int p = parts[r].lo; p < parts[r].hi; ++p) {
-        if (d[p] == 0.0) continue;
-        for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-          const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
-          sum[D] += flow;
-          const double* phi =
-              &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
-          for (int k = 0; k < D; ++k) sum[k] += flow * phi[k];
-        }
+  pool.Deal(ranges, [&](int r) {
+    double* sum = &sums[static_cast<std::size_t>(r) * (D + 1)];
+    for (int p = parts[r].lo; p < parts[r].hi; ++p) {
+      if (d[p] == 0.0) continue;
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+        const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
+        sum[D] += flow;
+        const double* phi =
+            &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
+        for (int k = 0; k < D; ++k) sum[k] += flow * phi[k];
       }
     }
   });

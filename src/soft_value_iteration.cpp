@@ -530,8 +530,7 @@ class LaneSolver {
   std::vector<std::vector<double>> uc_rows_;
   std::vector<double> move_cost_;  // Prepare's table of the vectors it prepares
   int ranges_ = 1;  // contiguous position ranges (SolverOptions::ranges): they fix the bits
-  int team_ = 1;    // threads that sweep them (SolverOptions::threads)
-  std::unique_ptr<ForkJoin> pool_;  // team_ threads, where team_ > 1
+  std::unique_ptr<ForkJoin> pool_;  // the threads that sweep them (SolverOptions::threads)
   std::vector<int> bounds_;
   std::vector<double> thread_stats_;
   int nt_ = 0;
@@ -594,10 +593,8 @@ LaneSolver<L>::LaneSolver(const MotionGraph& graph, const SolverOptions& options
   // The positions split into contiguous ranges of equal size (options.ranges, else one per
   // thread), each of at least 16384 (below that the per-sweep synchronisation costs more than
   // it saves: 128^2 took 0.011 s on 2 threads against 0.006 s on 1); threads deal them.
-  ranges_ = std::max(
-      1, std::min(options.ranges > 0 ? options.ranges : options.threads, (n_ - 1) / 16384));
-  team_ = std::max(1, std::min(options.threads, ranges_));
-  if (team_ > 1) pool_ = std::make_unique<ForkJoin>(team_);
+  ranges_ = options.RangesFor(n_);
+  pool_ = std::make_unique<ForkJoin>(options.TeamFor(n_));  // no thread of its own for 1
   bounds_.resize(ranges_ + 1);
   for (int k = 0; k <= ranges_; ++k)
     bounds_[k] = 1 + static_cast<int>((static_cast<long>(n_ - 1) * k) / ranges_);
@@ -704,10 +701,7 @@ void LaneSolver<L>::MoveWeights(int l, double* g_out) const {
       g_out[e] = ScaleByPow2(factor_mant_[k], std::clamp(x, -kMoveExpLimit, kMoveExpLimit));
     }
   };
-  if (pool_)
-    pool_->ParallelFor(1, n_, position);
-  else
-    for (int p = 1; p < n_; ++p) position(p);
+  pool_->ParallelFor(1, n_, position);
 }
 
 // The results of the vector in lane l.
@@ -759,10 +753,7 @@ void LaneSolver<L>::FinishLane(int l) {
       z += out.edge_weight[e] * out.scale[o_.targets[e]];
     norm[p] = z;
   };
-  if (pool_)
-    pool_->ParallelFor(1, n_, position);
-  else
-    for (int p = 1; p < n_; ++p) position(p);
+  pool_->ParallelFor(1, n_, position);
 }
 
 // The first L vectors go straight into the lanes (the rest are staged L at a time by Refill).
@@ -824,33 +815,19 @@ void LaneSolver<L>::Sweep(double* res, double* umax) {
     // from a copy taken at the start of the sweep: race-free, and the same bits whatever
     // the timing (but not whatever the number of ranges). Ranges are dealt to the team's
     // threads (one inside an outer parallel region): the bits depend on the ranges only.
-    const int team_size = pool_ ? pool_->size() : 1;
-    auto ranges_of = [&](int me, auto&& body) {
-      for (int k = me; k < ranges_; k += team_size) body(k);
-    };
-    auto copy = [&](int me) {
-      ranges_of(me, [&](int k) {
+    if (!jacobi_)
+      pool_->Deal(ranges_, [&](int k) {
         std::copy(u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L,
                   u_.begin() + static_cast<std::ptrdiff_t>(bounds_[k + 1]) * L,
                   snapshot_.begin() + static_cast<std::ptrdiff_t>(bounds_[k]) * L);
       });
-    };
-    auto sweep = [&](int me) {
-      ranges_of(me, [&](int k) {
-        double* r = &thread_stats_[static_cast<std::size_t>(k) * 4 * L];
-        for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
-        SweepRange<L, true>(o_, factor_mant_.data(), factor_exp_.data(), ref_exp_.data(),
-                            L == 1 ? g1_.data() : nullptr, active_, bounds_[k], bounds_[k + 1],
-                            backward, relax, src, jacobi_ ? src : snapshot_.data(), dst, r);
-      });
-    };
-    if (pool_) {
-      if (!jacobi_) pool_->Run(copy);
-      pool_->Run(sweep);
-    } else {
-      if (!jacobi_) copy(0);
-      sweep(0);
-    }
+    pool_->Deal(ranges_, [&](int k) {
+      double* r = &thread_stats_[static_cast<std::size_t>(k) * 4 * L];
+      for (int l = 0; l < 4 * L; ++l) r[l] = 0.0;
+      SweepRange<L, true>(o_, factor_mant_.data(), factor_exp_.data(), ref_exp_.data(),
+                          L == 1 ? g1_.data() : nullptr, active_, bounds_[k], bounds_[k + 1],
+                          backward, relax, src, jacobi_ ? src : snapshot_.data(), dst, r);
+    });
     for (int k = 0; k < ranges_; ++k)
       for (int i = 0; i < 4 * L; ++i)
         stats[i] = i / L == 1 ? std::min(stats[i], thread_stats_[k * 4 * L + i])

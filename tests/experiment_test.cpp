@@ -138,6 +138,19 @@ TEST(Experiment, OptionsValidate) {
   o = ExperimentOptions{};
   o.world = "moon";
   EXPECT_FALSE(o.Validate(&e));
+  // The footprint: a radius in metres, or -1 for the world's (1 m on the village, 0 on the
+  // gridworld).
+  o = ExperimentOptions{};
+  EXPECT_EQ(o.FootprintRadius(), 1.0);
+  o.world = "gridworld";
+  EXPECT_EQ(o.FootprintRadius(), 0.0);
+  o.footprint_radius = 0.5;
+  EXPECT_EQ(o.FootprintRadius(), 0.5);
+  for (double bad : {-2.0, -0.5, double(NAN), double(INFINITY)}) {
+    o.footprint_radius = bad;
+    EXPECT_FALSE(o.Validate(&e)) << bad;
+    EXPECT_NE(e.find("footprint radius"), std::string::npos) << bad;
+  }
   o = ExperimentOptions{};
   o.alpha = {2.0, 3.0};  // the village has three features
   EXPECT_NE(test::ErrorOf([&] { RunExperiment(o); }).find("one value per feature"),

@@ -43,6 +43,7 @@
 // tol = max(tolerance, relative_tolerance |V|) (the accuracy docs/model.md promises),
 // q being the map-wide estimate above (which carries the slowest mode), trusted once the
 // map-wide residual is below 1 nat: the same geometric-tail argument applied per cell.
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -94,6 +95,13 @@ struct SolverOptions {
   // threads deal them); 0: one per thread. The result depends on the ranges only, so a fixed
   // count gives the same bits on every thread count (`rabrl likelihood` gives one drive 2).
   int ranges = 0;
+  // The ranges one solve of `positions` positions is split into, and the threads that sweep
+  // them: ranges (else threads), at most one per 16384 positions; threads at most the ranges.
+  // The expected visits split their flow the same way.
+  int RangesFor(int positions) const {
+    return std::max(1, std::min(ranges > 0 ? ranges : threads, (positions - 1) / 16384));
+  }
+  int TeamFor(int positions) const { return std::max(1, std::min(threads, RangesFor(positions))); }
   // EvaluateBatch's orders (SweepOrder), and with kCost the most groups per goal: each is one
   // order to build (~0.35 s at 1024^2, a solve's worth of sweeps of 8 lanes). Single solves
   // (RobotModel::Solve) use the goal's geometric order.

@@ -22,11 +22,6 @@ namespace {
 
 using ReadFunction = decltype(&rabrl_ros_bag_read);
 
-std::string Directory(const std::string& file) {
-  const std::size_t slash = file.rfind('/');
-  return slash == std::string::npos ? "." : file.substr(0, slash);
-}
-
 // The reader module, loaded once: $RABRL_ROSBAG_MODULE if set; else librabrl_rosbag_reader.so
 // beside the shared library that holds this code, or beside the program; else where the build
 // put it. Absolute paths only: a relative one would load from the working directory.
@@ -43,10 +38,10 @@ ReadFunction LoadReader() {
       Dl_info self{};
       if (dladdr(reinterpret_cast<void*>(&LoadReader), &self) != 0 && self.dli_fname != nullptr &&
           self.dli_fname[0] == '/')
-        candidates.push_back(Directory(self.dli_fname) + name);
+        candidates.push_back(DirName(self.dli_fname) + name);
       char exe[4096];
       const ssize_t len = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
-      if (len > 0) candidates.push_back(Directory(std::string(exe, len)) + name);
+      if (len > 0) candidates.push_back(DirName(std::string(exe, len)) + name);
       candidates.push_back(RABRL_ROSBAG_MODULE_BUILT);
     }
     for (const std::string& c : candidates) {
