@@ -49,6 +49,7 @@ add_library(rabrl
   src/soft_value_iteration.cpp
   src/fork_join.cpp
   src/robot_model.cpp
+  src/batch_evaluator.cpp
   src/maxent_irl.cpp
   src/reward_space.cpp
   src/unseen_sum.cpp
@@ -173,6 +174,7 @@ add_executable(rabrl_cli
   apps/cmd_likelihood.cpp
   apps/cmd_learn.cpp
   apps/cmd_reproduce.cpp
+  apps/mpi_shards.cpp
 )
 set_target_properties(rabrl_cli PROPERTIES OUTPUT_NAME rabrl)
 target_compile_definitions(rabrl_cli PRIVATE
@@ -184,6 +186,34 @@ target_link_libraries(rabrl_cli PRIVATE rabrl_io CLI11::CLI11)
 # reader module, which passes plain strings and vectors allocated with malloc.
 target_link_options(rabrl_cli PRIVATE -static-libstdc++ -static-libgcc)
 set_target_properties(rabrl_cli PROPERTIES RABRL_STATIC_YAML ON)
+
+# MPI, optional (docs/scale.md, "Sharding"): Debian's Open MPI (libopenmpi-dev, openmpi-bin).
+# `mpirun -n N rabrl learn` deals the posterior's solves over the ranks. The program links no
+# MPI library: librabrl_mpi.so, beside it, is loaded only when mpirun started the process
+# (apps/mpi_shards.cpp), so that commands run without mpirun start as fast as before.
+option(RABRL_WITH_MPI "Shard learn over MPI ranks when Open MPI is there" ON)
+set(RABRL_HAVE_MPI OFF)
+if(RABRL_WITH_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    set(RABRL_HAVE_MPI ON)
+  endif()
+endif()
+if(RABRL_HAVE_MPI)
+  add_library(rabrl_mpi MODULE apps/mpi/mpi_module.cpp)
+  set_target_properties(rabrl_mpi PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  target_link_libraries(rabrl_mpi PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(rabrl_mpi PRIVATE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
+  target_compile_definitions(rabrl_cli PRIVATE RABRL_HAVE_MPI
+    RABRL_MPI_MODULE_BUILT="$<TARGET_FILE:rabrl_mpi>")
+  target_link_libraries(rabrl_cli PRIVATE ${CMAKE_DL_LIBS})
+  add_dependencies(rabrl_cli rabrl_mpi)
+  find_program(RABRL_MPIRUN NAMES mpirun mpiexec)
+  message(STATUS "rabrl: MPI sharding on (${MPI_CXX_LIBRARIES})")
+else()
+  message(WARNING "rabrl: Open MPI not found: `mpirun -n N rabrl learn` is off "
+                  "(scripts/install-deps.sh installs libopenmpi-dev and openmpi-bin)")
+endif()
 
 # rabrl_node (ROS 1, optional; docs/ros.md): Debian's libroscpp-dev. The node is C++17 (ROS 1's
 # message headers); it reaches rabrl through apps/ros/costmap_bridge.h, compiled as C++20.
@@ -202,7 +232,8 @@ foreach(v IN LISTS rabrl_roscpp_parts)
   endif()
 endforeach()
 if(RABRL_HAVE_ROSCPP)
-  add_library(rabrl_ros_bridge STATIC apps/ros/costmap_bridge.cpp apps/cli_common.cpp)
+  add_library(rabrl_ros_bridge STATIC apps/ros/costmap_bridge.cpp apps/cli_common.cpp
+              apps/mpi_shards.cpp)
   target_link_libraries(rabrl_ros_bridge PRIVATE rabrl_io CLI11::CLI11)
   target_compile_definitions(rabrl_ros_bridge PRIVATE
     RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"

@@ -11,6 +11,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "mpi_shards.h"
 #include "rabrl/cost_distribution.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
@@ -281,5 +282,8 @@ int DistinctGoals(const std::vector<Demonstration>& demos) {
 }  // namespace rabrl::cli
 
 namespace rabrl::cli {
-int ThreadCount() { return globals().threads > 0 ? globals().threads : omp_get_max_threads(); }
+int ThreadCount() {
+  if (globals().threads > 0) return globals().threads;
+  return std::max(1, omp_get_max_threads() / LocalRanks());
+}
 }  // namespace rabrl::cli

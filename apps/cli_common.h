@@ -8,6 +8,7 @@
 #include "rabrl/costmap.h"
 #include "rabrl/feature_map.h"
 #include "rabrl/robot_model.h"
+#include "rabrl/shards.h"
 
 namespace rabrl::cli {
 
@@ -16,6 +17,9 @@ struct Globals {
   int threads = 0;  // 0 = all cores
   unsigned long long seed = 1;
   double memory_limit_gib = 0.0;  // 0: the machine's MemAvailable
+  // Under mpirun (mpi_shards.h): the job's ranks and this one's; null and 0 without it.
+  const Shards* shards = nullptr;
+  int rank = 0;
 };
 Globals& globals();
 
@@ -27,7 +31,7 @@ void CheckMemory(const MemoryEstimate& need, const std::string& what);
 bool FitsInMemory(const MemoryEstimate& need);
 // The number of distinct goals of the demonstrations (one goal order each).
 int DistinctGoals(const std::vector<Demonstration>& demos);
-// --threads as a count (0 there: all cores).
+// --threads as a count (0 there: all cores, shared by the job's ranks on this machine).
 int ThreadCount();
 
 struct Command {

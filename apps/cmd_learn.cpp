@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "mpi_shards.h"
 #include "rabrl/error.h"
 #include "rabrl/io.h"
 #include "rabrl/maxent_irl.h"
@@ -108,6 +109,9 @@ void AddLearn(CLI::App& root) {
   commands().push_back(
       {app, [] {
          const auto t0 = std::chrono::steady_clock::now();
+         // Under mpirun the ranks meet in the posterior's gathers: an error before then is
+         // announced to the others (mpi_shards.h).
+         ExpectCollectives(method == "rabrl");
          // model.json and posterior.csv replace the previous ones together, or not at all; --out
          // is created only then.
          io::OutputBatch batch;
@@ -173,6 +177,7 @@ void AddLearn(CLI::App& root) {
          const std::vector<bool> seen = FeaturesWithCells(map);
          j["seen"] = seen;
          if (method == "maxent") {
+           if (globals().rank > 0) return 0;  // not sharded: rank 0 runs it alone
            MaxEntIrlOptions mo;
            mo.max_iterations = iterations;
            mo.l2 = l2;
@@ -216,7 +221,8 @@ void AddLearn(CLI::App& root) {
            po.beta = beta;
            po.epsilon = epsilon;
            po.max_vectors = max_vectors;
-           po.threads = globals().threads;
+           po.threads = ThreadCount();
+           po.shards = globals().shards;
            po.rationality = ro;
            if (gauge != "auto") {
              Gauge g;
@@ -225,6 +231,8 @@ void AddLearn(CLI::App& root) {
            }
            Progress bar("posterior");
            const Posterior p = ComputePosterior(model, demos, po, std::ref(bar));
+           ExpectCollectives(false);
+           if (globals().rank > 0) return 0;  // rank 0 writes the outputs
            j["settings"].update({{"prior", prior},
                                  {"alpha", po.alpha},
                                  {"likelihood", likelihood},
@@ -265,6 +273,8 @@ void AddLearn(CLI::App& root) {
            j["solves"] = p.solves;
            j["distinct_vectors"] = p.distinct_vectors;
            j["sweeps"] = p.sweeps;
+           // How this run went: the only part of model.json that differs between runs of one job.
+           j["timings"]["ranks"] = globals().shards ? globals().shards->size() : 1;
            j["timings"]["likelihood_s"] = p.seconds_likelihood;
            j["timings"]["posterior_s"] = p.seconds_total;
            io::WriteTextAtomic(out + "/posterior.csv", PosteriorCsv(p));  // staged (batch)

@@ -205,8 +205,9 @@ void AddPlan(CLI::App& root) {
            if (model.empty()) throw Error("--risk path-cvar:A needs --model");
            if (planner == "lattice") throw Error("--risk path-cvar:A plans on the grid only");
            if (footprint > 0)
-             throw Error("--footprint-radius does not apply to --risk path-cvar:A (it costs paths, "
-                         "not cells)");
+             throw Error(
+                 "--footprint-radius does not apply to --risk path-cvar:A (it costs paths, "
+                 "not cells)");
            CvarPlanOptions po;
            po.alpha = io::ParseNumber(risk.substr(10), "--risk path-cvar:A");
            po.iterations = cvar_iterations;

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "cli_common.h"
+#include "mpi_shards.h"
 #include "process_memory.h"
 #include "rabrl/error.h"
 
@@ -29,9 +30,34 @@ std::string OneLine(const std::string& m) {
   return out;
 }
 
-int Fail(const std::string& message, int status = 1) {
-  std::cerr << "rabrl: error: " << OneLine(message) << "\n";
+// Under mpirun the other ranks learn of the failure (mpi_shards.h), and a rank other than 0
+// prints only an error of its own (a file missing on its machine), naming itself.
+int Fail(const std::string& message, int status = 1, const char* kind = "error") {
+  if (!rabrl::cli::ReportError(message)) return status;
+  const int rank = rabrl::cli::globals().rank;
+  std::cerr << "rabrl: " << kind << (rank > 0 ? " (rank " + std::to_string(rank) + ")" : "") << ": "
+            << OneLine(message) << "\n";
   return status;
+}
+
+// The parsed command, its errors as one line and a status.
+int RunCommand() {
+  using namespace rabrl::cli;
+  try {
+    for (auto& c : commands())
+      if (c.app->parsed()) {
+        // Under mpirun only learn deals its work over the ranks; the others run on rank 0.
+        if (globals().rank > 0 && c.app->get_name() != "learn") return 0;
+        return c.run();
+      }
+  } catch (const rabrl::Error& e) {
+    return Fail(e.what());
+  } catch (const std::bad_alloc&) {
+    return Fail("out of memory (docs/security.md lists the size limits)");
+  } catch (const std::exception& e) {
+    return Fail(e.what(), 2, "internal error");
+  }
+  return 0;
 }
 }  // namespace
 
@@ -87,16 +113,26 @@ int main(int argc, char** argv) {
       return Fail("--seed: '" + seed_text + "' is not a whole number from 0 to 2^64 - 1");
     g.seed = v;
   }
+  // Under mpirun: this process's rank. Ranks other than 0 write no file and print nothing but
+  // their errors.
   try {
-    for (auto& c : commands())
-      if (c.app->parsed()) return c.run();
+    g.shards = ProcessShards();
   } catch (const rabrl::Error& e) {
     return Fail(e.what());
-  } catch (const std::bad_alloc&) {
-    return Fail("out of memory (docs/security.md lists the size limits)");
-  } catch (const std::exception& e) {
-    std::cerr << "rabrl: internal error: " << OneLine(e.what()) << "\n";
-    return 2;
   }
-  return 0;
+  if (g.shards != nullptr) {
+    g.rank = g.shards->rank();
+    if (g.rank > 0) g.quiet = true;
+    if (!SameCommandOnEveryRank(argc, argv)) {
+      if (g.rank == 0)
+        Fail(
+            "mpirun: the ranks run different command lines (every rank must run the same rabrl "
+            "command: they share one job)");
+      FinishShards();
+      return 1;
+    }
+  }
+  const int status = RunCommand();
+  FinishShards();
+  return status;
 }

@@ -21,6 +21,7 @@ PACKAGES=(
   python3-scipy          # bench/broil_compare.py (BROIL's LP with HiGHS)
   librosbag-storage-dev libnav-msgs-dev libgeometry-msgs-dev pluginlib-dev  # ROS 1 bags (rabrl demos --bag)
   libroscpp-dev python3-rosmaster  # rabrl_node (ROS 1) and its test's master
+  libopenmpi-dev openmpi-bin  # mpirun -n N rabrl learn (docs/scale.md, "Sharding")
 )
 
 missing=()

@@ -310,8 +310,8 @@ class TauQuadrature {
       ws.push_back(std::move(w));
       bases.push_back(tau * b);
     }
-    const BatchEvaluation batch =
-        EvaluateBatch(model_, ws, demos_, paper_, options_.threads, progress, bases);
+    const BatchEvaluation batch = EvaluateBatch(model_, ws, demos_, paper_, options_.threads,
+                                                progress, bases, options_.shards);
     t_.solves += batch.solves;
     t_.sweeps += batch.sweeps;
     t_.evaluations += static_cast<long>(nodes.size());

@@ -27,6 +27,7 @@ set(RABRL_TESTS
   cvar_planner_test
   experiment_test
   simd_targets_test
+  shards_test
 )
 foreach(t ${RABRL_TESTS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${t}.cpp)
@@ -69,4 +70,9 @@ if(TARGET rabrl_node AND RABRL_ROSMASTER)
     RABRL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/.."
     RABRL_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
   gtest_discover_tests(ros_node_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+endif()
+
+# shards_test runs `mpirun -n 2|3 rabrl learn` where the build has MPI and mpirun is there.
+if(TARGET shards_test AND RABRL_HAVE_MPI AND RABRL_MPIRUN)
+  target_compile_definitions(shards_test PRIVATE RABRL_MPIRUN="${RABRL_MPIRUN}")
 endif()

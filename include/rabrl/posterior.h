@@ -46,7 +46,10 @@ struct PosteriorOptions {
   // marginalised by default. The paper likelihood has no tau (it is fixed at 1 there).
   RationalityOptions rationality;
   double max_vectors = 1e6;
-  int threads = 0;  // 0 = all cores
+  int threads = 0;  // 0 = all cores (per rank when sharded)
+  // The likelihood's solves split over processes (shards.h; not owned): every rank calls
+  // ComputePosterior with the same arguments and gets the same bits. Null: this process alone.
+  const Shards* shards = nullptr;
   bool Validate(std::string* error) const;
 };
 

@@ -19,6 +19,7 @@
 #include "rabrl/feature_map.h"
 #include "rabrl/motion_graph.h"
 #include "rabrl/random.h"
+#include "rabrl/shards.h"
 #include "rabrl/soft_value_iteration.h"
 
 namespace rabrl {
@@ -83,11 +84,14 @@ class RobotModel {
 };
 
 // The posterior's workload: every demonstration under every reward vector, solving once per
-// (vector, distinct goal), vectors spread over threads. base_costs, when given, are one b per
-// vector (the cost field tau (kappa_w - r_w) is ws[i] = tau w with base tau b; rationality.h).
-//
 // (vector, distinct goal), vectors spread over threads. log_likelihood[i][j] = log P(xi_j | w_i);
-// with `expected_counts`, mu_w(start_j, goal_j) too (for the paper's Eq. 10).
+// with `expected_counts`, mu_w(start_j, goal_j) too (for the paper's Eq. 10). base_costs, when
+// given, are one b per vector (the cost field tau (kappa_w - r_w) is ws[i] = tau w with base
+// tau b; rationality.h).
+//
+// With `shards` (shards.h; every rank calls it with the same arguments), the (distinct vector,
+// goal) solves are dealt over the ranks, balanced by the sweeps each vector took at the first
+// goal, and every rank returns the whole result, bit for bit the single process's.
 //
 // Vectors whose move costs agree bit for bit on every cell (on a label map: vectors equal up to
 // a common shift, or differing only in a feature without cells) have identical soft values,
@@ -130,6 +134,7 @@ BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::ve
                               const std::vector<Demonstration>& demos, bool expected_counts,
                               int threads,
                               const std::function<void(std::size_t, std::size_t)>& progress = {},
-                              const std::vector<double>& base_costs = {});
+                              const std::vector<double>& base_costs = {},
+                              const Shards* shards = nullptr);
 
 }  // namespace rabrl

@@ -1,0 +1,530 @@
+// EvaluateBatch (robot_model.h): the posterior's workload of (vector, goal) solves, batched in
+// lanes, spread over threads and, with Shards, over processes.
+#include <omp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <mutex>
+
+#include "rabrl/error.h"
+#include "rabrl/robot_model.h"
+#include "rabrl/shards.h"
+
+namespace rabrl {
+namespace {
+// EvaluateBatch in stages (Run): demonstrations grouped by goal, one representative per distinct
+// cost field, the representatives grouped into order clusters (SweepOrder), then per unit (goal,
+// cluster) its order and tasks (unit, group of vectors) run in parallel: the first goal's units,
+// then the other goals' units with vectors ordered by the sweeps each took at the first; last, the
+// results copied to the vectors that share a cost field. A unit's order is built by the first
+// task that needs it (the build of the next unit's order is a task of its own ahead of this
+// unit's groups, so a thread builds it while the others solve) and dropped when the unit's last
+// group is done: at most a few orders are alive at once, whatever the number of goals.
+// With Shards, each phase's (unit, representative) solves are dealt over the ranks (Deal) and
+// their results exchanged after it (Exchange): every rank ends with every result, bit for bit
+// those of one process, since a lane's result does not depend on its group.
+class BatchEvaluator {
+ public:
+  BatchEvaluator(const RobotModel& model, const std::vector<std::vector<double>>& ws,
+                 const std::vector<Demonstration>& demos, bool expected_counts, int threads,
+                 const std::function<void(std::size_t, std::size_t)>& progress,
+                 const std::vector<double>& base_costs, const Shards* shards)
+      : model_(model),
+        ws_(ws),
+        demos_(demos),
+        expected_counts_(expected_counts),
+        threads_(threads <= 0 ? omp_get_max_threads() : threads),
+        progress_(progress),
+        base_costs_(base_costs),
+        shards_(shards != nullptr && shards->size() > 1 ? shards : nullptr) {
+    if (!base_costs.empty() && base_costs.size() != ws.size())
+      throw Error("EvaluateBatch: one base cost per vector expected");
+  }
+  BatchEvaluation Run();
+
+ private:
+  // A cluster of representatives swept in one order: its mean normalised row costs (empty: the
+  // geometric order) and its members.
+  struct Cluster {
+    std::vector<double> row_cost;
+    std::vector<std::size_t> members;
+  };
+  // One goal and one cluster: the order (built once, dropped when `pending` groups are done),
+  // and the positions of the goal's demonstration starts in it (start_index: per demonstration
+  // of the goal, its index in starts, -1 where the goal is unreachable from the start).
+  struct Unit {
+    std::size_t goal = 0, cluster = 0;
+    std::once_flag built;
+    std::shared_ptr<const GoalOrder> order;
+    std::vector<int> starts, start_index;
+    std::atomic<int> pending{0};
+  };
+  struct Task {
+    std::size_t unit;
+    std::vector<std::size_t> vectors;  // indices into reps_; none: build the unit's order
+  };
+  // One (unit, representative) solve, as dealt to a rank.
+  struct Item {
+    std::size_t unit, rep;
+  };
+  // Per thread, reused across its tasks.
+  struct Buffers {
+    std::vector<SoftValues> svs;
+    std::vector<TargetValues> tvs;
+    std::vector<std::vector<double>> ws;
+    std::vector<double> bases;
+  };
+
+  double BaseOf(std::size_t i) const {
+    return base_costs_.empty() ? model_.options().base_cost : base_costs_[i];
+  }
+  void GroupByGoal();
+  void FindDistinctCostFields();
+  void ClusterByCostRanking();
+  void MakeUnits();
+  Unit& EnsureOrder(std::size_t u);
+  void SolveGroup(const Task& task, Buffers* b);
+  void RunTasks(const std::vector<Task>& tasks);
+  std::vector<Task> GroupsOf(std::size_t u, const std::vector<std::size_t>& order) const;
+  std::vector<Task> TasksOfGoal(std::size_t gi);
+  int rank() const { return shards_ ? shards_->rank() : 0; }
+  int ranks() const { return shards_ ? shards_->size() : 1; }
+  void Deal(std::size_t first_goal, std::size_t end_goal, const std::vector<std::size_t>& order,
+            bool by_sweeps);
+  void Exchange(bool first_goal);
+  // A failure, with the goal it came from; ThrowFirstError reports the first failing goal's.
+  void Record(const std::exception& e, std::size_t goal) {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    if (error_.empty() || goal < error_goal_) {
+      error_ = e.what();
+      error_goal_ = goal;
+    }
+  }
+  [[noreturn]] void ThrowFirstError();
+
+  const RobotModel& model_;
+  const std::vector<std::vector<double>>& ws_;
+  const std::vector<Demonstration>& demos_;
+  const bool expected_counts_;
+  const int threads_;
+  const std::function<void(std::size_t, std::size_t)>& progress_;
+  const std::vector<double>& base_costs_;
+  const Shards* shards_;  // null: this process alone
+  std::vector<int> goals_;
+  std::vector<std::vector<int>> by_goal_;  // demonstrations per goal
+  std::vector<std::size_t> reps_, rep_of_;
+  std::vector<std::vector<double>> rep_costs_;  // per representative: its row costs
+  std::vector<Cluster> clusters_;
+  std::vector<std::size_t> cluster_of_;         // per representative
+  std::vector<std::unique_ptr<Unit>> units_;    // goal-major: unit goal * clusters + cluster
+  std::vector<int> vector_sweeps_;              // per representative, at the first goal
+  std::vector<std::vector<Item>> dealt_;        // this phase's solves, per rank, in dealing order
+  std::vector<std::vector<std::size_t>> mine_;  // per unit: its representatives on this rank
+  long work_ = 0;
+  std::atomic<long> done_{0}, sweeps_{0};
+  long all_sweeps_ = 0;  // every rank's, after an Exchange
+  BatchEvaluation out_;
+  std::string error_;
+  std::size_t error_goal_ = 0;
+  std::mutex error_mutex_;
+};
+
+// One solve per (vector, goal).
+void BatchEvaluator::GroupByGoal() {
+  for (std::size_t j = 0; j < demos_.size(); ++j) {
+    auto it = std::find(goals_.begin(), goals_.end(), demos_[j].goal());
+    if (it == goals_.end()) {
+      goals_.push_back(demos_[j].goal());
+      by_goal_.emplace_back();
+      it = goals_.end() - 1;
+    }
+    by_goal_[it - goals_.begin()].push_back(static_cast<int>(j));
+  }
+  for (int g : goals_) model_.node(g);  // an obstacle goal fails here, before any solve
+}
+
+// The cost field of w is fixed by the costs of the distinct feature rows (the solver's own
+// RowCosts), so equal keys mean bit-identical solves.
+void BatchEvaluator::FindDistinctCostFields() {
+  std::map<std::vector<double>, std::size_t> first_with_key;
+  rep_of_.resize(ws_.size());
+  for (std::size_t i = 0; i < ws_.size(); ++i) {
+    double kappa;
+    std::vector<double> key = model_.solver().RowCosts(ws_[i], &kappa, BaseOf(i));
+    const auto [it, inserted] = first_with_key.emplace(key, i);
+    if (inserted) {
+      reps_.push_back(i);
+      rep_costs_.push_back(std::move(key));
+    }
+    rep_of_[i] = it->second;
+  }
+  vector_sweeps_.assign(reps_.size(), 0);
+  work_ = static_cast<long>(reps_.size() * goals_.size());
+}
+
+// Clusters for SweepOrder::kCost: the key of a vector is the ranking of the feature rows by its
+// costs (cheapest first, ties by row), cut to the longest prefix that leaves at most max_orders
+// keys; past that, the largest max_orders - 1 clusters by the cheapest row and one for the rest.
+// A cluster's order uses the mean over its members of each row's cost divided by the member's
+// mean row cost (the order is the same for costs scaled alike). kGeometric: one cluster, the
+// geometric order.
+void BatchEvaluator::ClusterByCostRanking() {
+  const std::size_t n = reps_.size();
+  cluster_of_.assign(n, 0);
+  const std::size_t max_orders = static_cast<std::size_t>(model_.options().max_orders);
+  if (model_.options().sweep_order == SweepOrder::kGeometric || n == 0 || max_orders == 1) {
+    clusters_.assign(1, Cluster{});
+    for (std::size_t k = 0; k < n; ++k) clusters_[0].members.push_back(k);
+    return;
+  }
+  const std::size_t rows = rep_costs_[0].size();
+  std::vector<std::vector<int>> ranking(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    ranking[k].resize(rows);
+    for (std::size_t r = 0; r < rows; ++r) ranking[k][r] = static_cast<int>(r);
+    const auto& c = rep_costs_[k];
+    std::stable_sort(ranking[k].begin(), ranking[k].end(),
+                     [&](int a, int b) { return c[a] < c[b]; });
+  }
+  std::map<std::vector<int>, std::vector<std::size_t>> by_key;
+  for (std::size_t prefix = rows; prefix >= 1; --prefix) {
+    by_key.clear();
+    for (std::size_t k = 0; k < n; ++k)
+      by_key[std::vector<int>(ranking[k].begin(), ranking[k].begin() + prefix)].push_back(k);
+    if (by_key.size() <= max_orders || prefix == 1) break;
+  }
+  std::vector<std::vector<std::size_t>> groups;
+  for (auto& [key, members] : by_key) groups.push_back(std::move(members));
+  if (groups.size() > max_orders) {
+    // Largest first (ties: the first member), the tail merged into one.
+    std::stable_sort(groups.begin(), groups.end(),
+                     [](const auto& a, const auto& b) { return a.size() > b.size(); });
+    for (std::size_t g = max_orders; g < groups.size(); ++g)
+      groups[max_orders - 1].insert(groups[max_orders - 1].end(), groups[g].begin(),
+                                    groups[g].end());
+    groups.resize(max_orders);
+  }
+  // Clusters in order of their first member, members ascending: independent of std::map's
+  // key order and of the thread count.
+  for (auto& g : groups) std::sort(g.begin(), g.end());
+  std::sort(groups.begin(), groups.end(),
+            [](const auto& a, const auto& b) { return a.front() < b.front(); });
+  for (auto& g : groups) {
+    Cluster c;
+    c.row_cost.assign(rows, 0.0);
+    for (std::size_t k : g) {
+      double mean = 0.0;
+      for (double x : rep_costs_[k]) mean += x;
+      mean /= static_cast<double>(rows);
+      for (std::size_t r = 0; r < rows; ++r) c.row_cost[r] += rep_costs_[k][r] / mean;
+      cluster_of_[k] = clusters_.size();
+    }
+    for (double& x : c.row_cost) x /= static_cast<double>(g.size());
+    c.members = std::move(g);
+    clusters_.push_back(std::move(c));
+  }
+}
+
+void BatchEvaluator::MakeUnits() {
+  for (std::size_t gi = 0; gi < goals_.size(); ++gi)
+    for (std::size_t c = 0; c < clusters_.size(); ++c) {
+      auto u = std::make_unique<Unit>();
+      u->goal = gi;
+      u->cluster = c;
+      units_.push_back(std::move(u));
+    }
+}
+
+// The unit's order and its demonstration starts, built by the first caller (the others wait).
+// The maxent likelihood needs V at the starts only; expected counts need full solves.
+BatchEvaluator::Unit& BatchEvaluator::EnsureOrder(std::size_t ui) {
+  Unit& u = *units_[ui];
+  std::call_once(u.built, [&] {
+    const std::vector<double>& cost = clusters_[u.cluster].row_cost;
+    u.order = cost.empty() && model_.options().keep_goal_orders
+                  ? model_.Order(goals_[u.goal])
+                  : MakeGoalOrder(model_.graph(), model_.node(goals_[u.goal]), cost);
+    if (!expected_counts_)
+      for (int j : by_goal_[u.goal]) {
+        const int p = u.order->pos_of_node[model_.node(demos_[j].start())];
+        u.start_index.push_back(p >= 0 ? static_cast<int>(u.starts.size()) : -1);
+        if (p >= 0) u.starts.push_back(p);
+      }
+  });
+  return u;
+}
+
+// One group of vectors toward one goal: a lane-batched solve, then each demonstration's
+// log-likelihood (and expected counts) toward that goal.
+void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
+  Unit& unit = EnsureOrder(task.unit);
+  const std::size_t gi = unit.goal;
+  const std::vector<std::size_t>& group = task.vectors;
+  b->ws.clear();
+  b->bases.clear();
+  for (std::size_t k : group) {
+    b->ws.push_back(ws_[reps_[k]]);
+    b->bases.push_back(BaseOf(reps_[k]));
+  }
+  const std::vector<int>& targets = unit.starts;
+  // The likelihood needs V at the starts only; expected counts need full solves.
+  const bool at_targets = !expected_counts_ && !targets.empty();
+  if (at_targets)
+    model_.solver().SolveBatchAtTargets(unit.order, b->ws, targets, &b->tvs, &b->bases);
+  else
+    model_.solver().SolveBatch(unit.order, b->ws, &b->svs, targets.empty() ? nullptr : &targets,
+                               &b->bases);
+  for (std::size_t c = 0; c < group.size(); ++c) {
+    const std::size_t i = reps_[group[c]];
+    const SolveSummary& summary = at_targets ? b->tvs[c].summary : b->svs[c].summary;
+    sweeps_ += summary.sweeps;
+    if (gi == 0) vector_sweeps_[group[c]] = summary.sweeps;
+    for (std::size_t k = 0; k < by_goal_[gi].size(); ++k) {
+      const int j = by_goal_[gi][k];
+      if (!at_targets) {
+        out_.log_likelihood[i][j] = model_.LogLikelihood(b->svs[c], demos_[j]);
+      } else {
+        const int s = unit.start_index[k];
+        out_.log_likelihood[i][j] = model_.LogLikelihood(
+            b->tvs[c].weights, b->tvs[c].kappa,
+            s >= 0 ? b->tvs[c].values[s] : std::numeric_limits<double>::infinity(), demos_[j]);
+      }
+      if (expected_counts_)
+        out_.expected_features[i][j] =
+            model_.ExpectedVisits(b->svs[c], demos_[j].start()).expected_features;
+    }
+  }
+  // The buffers keep their arrays for the next group, not the order.
+  for (auto& sv : b->svs) sv.order.reset();
+}
+
+void BatchEvaluator::RunTasks(const std::vector<Task>& tasks) {
+#pragma omp parallel num_threads(threads_)
+  {
+    Buffers buffers;
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t t = 0; t < tasks.size(); ++t) {
+      Unit& unit = *units_[tasks[t].unit];
+      if (tasks[t].vectors.empty()) {
+        try {
+          EnsureOrder(tasks[t].unit);
+        } catch (const std::exception& e) {
+          Record(e, unit.goal);
+        }
+        continue;
+      }
+      try {
+        SolveGroup(tasks[t], &buffers);
+      } catch (const std::exception& e) {
+        Record(e, unit.goal);
+      }
+      if (--unit.pending == 0) unit.order.reset();  // its last group: the order goes
+      const long d = (done_ += static_cast<long>(tasks[t].vectors.size()));
+      // Sharded, this rank's share stands for the whole (the deal balances them).
+      if (progress_ && omp_get_thread_num() == 0)
+        progress_(std::min<long>(work_, d * ranks()), work_);
+    }
+  }
+}
+
+// Tasks: (unit, group of distinct vectors), each one lane-batched solve (SolveBatch), in which a
+// lane takes the group's next vector as soon as its own has converged: `threads` groups per
+// unit (more for more than 64 vectors each), so that every thread has one. The longest solves
+// should start first, so that the group's end is not one slow vector alone in its lanes. The
+// first goal's groups deal the vectors in enumeration order; the sweeps each vector took there
+// (they correlate 0.7-0.8 across goals on the 512^2 workload) order and deal them for the
+// other goals. Every lane's result is its own single solve's, bit for bit, so the grouping
+// changes no output. At most 64 vectors per group, so that the progress callback (called per
+// group) still moves on large spaces.
+std::vector<BatchEvaluator::Task> BatchEvaluator::GroupsOf(
+    std::size_t u, const std::vector<std::size_t>& order) const {
+  constexpr std::size_t kMaxGroup = 64;
+  const std::size_t lanes = SoftValueSolver::kBatchLanes;
+  // A unit's vectors are split over threads only where each group keeps its lanes full for a
+  // while (4 x lanes vectors); smaller units run side by side with other units instead.
+  const std::size_t groups =
+      std::max<std::size_t>({1, std::min<std::size_t>(threads_, order.size() / (4 * lanes)),
+                             (order.size() + kMaxGroup - 1) / kMaxGroup});
+  std::vector<Task> tasks(groups, Task{u, {}});
+  for (std::size_t k = 0; k < order.size(); ++k) tasks[k % groups].vectors.push_back(order[k]);
+  return tasks;
+}
+
+// A goal's tasks, cluster by cluster: the build of the next unit's order (the next cluster's,
+// or the next goal's first), then this unit's groups, its vectors in the order dealt. Sharded,
+// a rank builds the orders of its own units only (the next goal's are dealt later: one built
+// ahead in vain is dropped by Deal).
+std::vector<BatchEvaluator::Task> BatchEvaluator::TasksOfGoal(std::size_t gi) {
+  std::vector<Task> tasks;
+  const std::size_t nc = clusters_.size();
+  for (std::size_t c = 0; c < nc; ++c) {
+    const std::size_t u = gi * nc + c;
+    if (gi == 0 && c == 0 && !mine_[u].empty()) tasks.push_back({u, {}});
+    const std::size_t next = u + 1;
+    if (next < units_.size() && (units_[next]->goal != gi || !mine_[next].empty()))
+      tasks.push_back({next, {}});
+    if (mine_[u].empty()) continue;
+    std::vector<Task> groups = GroupsOf(u, mine_[u]);
+    units_[u]->pending = static_cast<int>(groups.size());
+    for (auto& t : groups) tasks.push_back(std::move(t));
+  }
+  return tasks;
+}
+
+// The solves of goals [first_goal, end_goal) dealt over the ranks, the same deal on every rank:
+// each unit's representatives, in the given order, go one by one to the rank with the least
+// estimated work so far (the sweeps each took at the first goal with `by_sweeps`, else 1 each;
+// ties to the lowest rank). Alone, every solve is this process's.
+void BatchEvaluator::Deal(std::size_t first_goal, std::size_t end_goal,
+                          const std::vector<std::size_t>& order, bool by_sweeps) {
+  const int R = ranks();
+  const std::size_t nc = clusters_.size();
+  dealt_.assign(R, {});
+  mine_.assign(units_.size(), {});
+  std::vector<double> load(R, 0.0);
+  for (std::size_t gi = first_goal; gi < end_goal; ++gi)
+    for (std::size_t c = 0; c < nc; ++c) {
+      const std::size_t u = gi * nc + c;
+      for (std::size_t k : order) {
+        if (cluster_of_[k] != c) continue;
+        const int r = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
+        load[r] += by_sweeps ? std::max(1, vector_sweeps_[k]) : 1.0;
+        dealt_[r].push_back({u, k});
+        if (r == rank()) mine_[u].push_back(k);
+      }
+    }
+  // An order built ahead for a unit that is not this rank's goes now.
+  for (std::size_t u = first_goal * nc; u < end_goal * nc; ++u)
+    if (mine_[u].empty()) units_[u]->order.reset();
+}
+
+// After a phase, every rank's results to every rank: ahead of them the rank's first failing goal
+// (+1; 0: none) and its sweeps so far, then per solve dealt to it its demonstrations' log
+// likelihoods (and expected counts), at the first goal its sweeps too. Errors then agree: the
+// first failing goal of any rank is every rank's, and ThrowFirstError names the same vector.
+void BatchEvaluator::Exchange(bool first_goal) {
+  const std::size_t D = static_cast<std::size_t>(model_.map().num_features());
+  auto pack = [&](const Item& item, std::vector<double>* v) {
+    const std::size_t i = reps_[item.rep];
+    if (first_goal) v->push_back(vector_sweeps_[item.rep]);
+    for (int j : by_goal_[units_[item.unit]->goal]) {
+      v->push_back(out_.log_likelihood[i][j]);
+      if (!expected_counts_) continue;
+      std::vector<double> mu = out_.expected_features[i][j];
+      mu.resize(D, NAN);  // a failed solve's: the error below makes them unused
+      v->insert(v->end(), mu.begin(), mu.end());
+    }
+  };
+  std::vector<double> mine = {error_.empty() ? 0.0 : static_cast<double>(error_goal_) + 1.0,
+                              static_cast<double>(sweeps_)};
+  for (const Item& item : dealt_[rank()]) pack(item, &mine);
+  const std::vector<std::vector<double>> all = shards_->AllGather(mine);
+  all_sweeps_ = 0;
+  for (int r = 0; r < ranks(); ++r) {
+    const std::vector<double>& v = all[r];
+    if (v.size() < 2) throw Error("EvaluateBatch: rank " + std::to_string(r) + " sent no results");
+    if (v[0] > 0) {
+      const auto goal = static_cast<std::size_t>(v[0]) - 1;
+      if (error_.empty() || goal < error_goal_) {
+        error_goal_ = goal;
+        error_ = "a solve on rank " + std::to_string(r) + " failed";  // ThrowFirstError's fallback
+      }
+    }
+    all_sweeps_ += static_cast<long>(v[1]);
+    if (r == rank()) continue;
+    std::size_t p = 2;
+    for (const Item& item : dealt_[r]) {
+      const std::size_t i = reps_[item.rep];
+      if (first_goal) vector_sweeps_[item.rep] = static_cast<int>(v.at(p++));
+      for (int j : by_goal_[units_[item.unit]->goal]) {
+        out_.log_likelihood[i][j] = v.at(p++);
+        if (!expected_counts_) continue;
+        out_.expected_features[i][j].assign(v.begin() + p, v.begin() + p + D);
+        p += D;
+      }
+    }
+    if (p != v.size())
+      throw Error("EvaluateBatch: rank " + std::to_string(r) + " sent " + std::to_string(v.size()) +
+                  " values, not " + std::to_string(p));
+  }
+}
+
+// Which vector a failing group names depends on how the vectors were dealt into groups, and so
+// on the thread count. The first failing goal (the same whatever the threads) is solved again
+// as one group in enumeration order, in the geometric order, on this thread: its first failure
+// is the message, the same for every thread count.
+void BatchEvaluator::ThrowFirstError() {
+  const std::size_t gi = error_goal_;
+  if (reps_.empty() || out_.log_likelihood.empty()) throw Error(error_);  // an order failed
+  std::vector<std::size_t> all(reps_.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+  try {
+    clusters_.assign(1, Cluster{});
+    units_.clear();
+    auto u = std::make_unique<Unit>();
+    u->goal = gi;
+    units_.push_back(std::move(u));
+    Buffers b;
+    SolveGroup(Task{0, all}, &b);
+  } catch (const std::exception& e) {
+    throw Error(e.what());
+  }
+  throw Error(error_);
+}
+
+BatchEvaluation BatchEvaluator::Run() {
+  GroupByGoal();
+  FindDistinctCostFields();
+  ClusterByCostRanking();
+  MakeUnits();
+  out_.distinct_vectors = static_cast<long>(reps_.size());
+  out_.log_likelihood.assign(ws_.size(), std::vector<double>(demos_.size(), 0.0));
+  if (expected_counts_)
+    out_.expected_features.assign(ws_.size(), std::vector<std::vector<double>>(demos_.size()));
+  std::vector<std::size_t> order(reps_.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  all_sweeps_ = 0;
+  if (!goals_.empty()) {
+    Deal(0, 1, order, false);
+    RunTasks(TasksOfGoal(0));
+    if (shards_) Exchange(true);
+  }
+  if (error_.empty() && goals_.size() > 1) {
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return vector_sweeps_[a] > vector_sweeps_[b];
+    });
+    Deal(1, goals_.size(), order, true);
+    std::vector<Task> rest;
+    for (std::size_t gi = 1; gi < goals_.size(); ++gi)
+      for (auto& t : TasksOfGoal(gi)) rest.push_back(std::move(t));
+    RunTasks(rest);
+    if (shards_) Exchange(false);
+  }
+  if (!error_.empty()) ThrowFirstError();
+  // Vectors that share a cost field share its results.
+  for (std::size_t i = 0; i < ws_.size(); ++i)
+    if (rep_of_[i] != i) {
+      out_.log_likelihood[i] = out_.log_likelihood[rep_of_[i]];
+      if (expected_counts_) out_.expected_features[i] = out_.expected_features[rep_of_[i]];
+    }
+  if (progress_) progress_(work_, work_);
+  out_.solves = work_;
+  out_.sweeps = shards_ ? all_sweeps_ : sweeps_.load();
+  out_.orders = static_cast<long>(units_.size());
+  return std::move(out_);
+}
+}  // namespace
+
+BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
+                              const std::vector<Demonstration>& demos, bool expected_counts,
+                              int threads,
+                              const std::function<void(std::size_t, std::size_t)>& progress,
+                              const std::vector<double>& base_costs, const Shards* shards) {
+  return BatchEvaluator(model, ws, demos, expected_counts, threads, progress, base_costs, shards)
+      .Run();
+}
+
+}  // namespace rabrl
