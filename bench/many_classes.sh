@@ -3,7 +3,9 @@
 # (docs/benchmarks.md, "Many classes").
 #   bench/many_classes.sh [BUILD] [OUT]
 # Environment: PRESENT (terrain classes in the image, 4 or up to 8; default 4), TOTALS (declared
-# legend sizes, default "5 13 24"), PRIORS (default "uniform dirichlet"), RUNS (default 3).
+# legend sizes, default "5 13 24"), PRIORS (default "uniform dirichlet"), RUNS (default 3),
+# RANKS (default "1": one process, 2 threads; "1 2": then `mpirun -n 2`, 1 thread per rank;
+# docs/scale.md, "Sharding").
 # One 256 x 256 label map (8 x 8-cell blocks of grass, asphalt, gravel and dirt, 20% single-cell
 # buildings, seeded) and 5 demonstrations (`rabrl plan` paths between seeded random free cells
 # under grass -1, asphalt 0.5, gravel -0.5, dirt -1.5, ...), with the same image declared through a
@@ -79,26 +81,40 @@ while read -r start goal; do
   tail -n +2 "$OUT/plan$k.csv" | awk -F, -v d="d$k" '{print d "," $5 "," $6}' >> "$OUT/demos.csv"
   k=$((k + 1))
 done < "$OUT/pairs.txt"
+RANKS=${RANKS:-1}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 best_of_runs() {
-  local best=999999 start end ms
+  local best=999999 start end ms ranks=$1
+  shift
+  local launch=("$BUILD/rabrl" --threads 2)
+  [ "$ranks" -gt 1 ] && launch=(mpirun --oversubscribe -n "$ranks" "$BUILD/rabrl" --threads $(((2 + ranks - 1) / ranks)))
   for _ in $(seq "$RUNS"); do
     start=$(date +%s%N)
-    "$BUILD/rabrl" --quiet --threads 2 learn --demos "$OUT/demos.csv" --method rabrl "$@" > /dev/null
+    "${launch[@]}" --quiet learn --demos "$OUT/demos.csv" --method rabrl "$@" > /dev/null
     end=$(date +%s%N)
     ms=$(((end - start) / 1000000))
     [ "$ms" -lt "$best" ] && best=$ms
   done
   echo "$best"
 }
-echo "| declared classes | features (seen) | prior | rabrl learn (best of $RUNS) | posterior table |"
-echo "|---|---|---|---|---|"
+echo "| declared classes | features (seen) | prior | ranks x threads | rabrl learn (best of $RUNS) | solves | posterior table |"
+echo "|---|---|---|---|---|---|---|"
 for total in $TOTALS; do
   for prior in $PRIORS; do
-    extra=()
-    [ "$prior" = dirichlet ] && extra=(--alpha "$(cat "$OUT/alpha$total.txt")")
-    ms=$(best_of_runs --map "$OUT/map$total.yaml" --prior "$prior" "${extra[@]}" \
-      --out "$OUT/model-$total-$prior")
-    table=$(grep -o '"posterior_table": *"[^"]*"' "$OUT/model-$total-$prior/model.json" | cut -d'"' -f4)
-    echo "| $total | $((total - 1)) ($PRESENT) | $prior | $ms ms | $table |"
+    for ranks in $RANKS; do
+      extra=()
+      [ "$prior" = dirichlet ] && extra=(--alpha "$(cat "$OUT/alpha$total.txt")")
+      model="$OUT/model-$total-$prior-$ranks"
+      ms=$(best_of_runs "$ranks" --map "$OUT/map$total.yaml" --prior "$prior" "${extra[@]}" \
+        --out "$model")
+      table=$(grep -o '"posterior_table": *"[^"]*"' "$model/model.json" | cut -d'"' -f4)
+      solves=$(grep -o '"solves": *[0-9]*' "$model/model.json" | grep -o '[0-9]*$')
+      threads=$(((2 + ranks - 1) / ranks))
+      [ "$ranks" -eq 1 ] && threads=2
+      echo "| $total | $((total - 1)) ($PRESENT) | $prior | $ranks x $threads | $ms ms | $solves | $table |"
+      [ "$ranks" = "$(echo $RANKS | cut -d' ' -f1)" ] || cmp -s "$model/posterior.csv" \
+        "$OUT/model-$total-$prior-$(echo $RANKS | cut -d' ' -f1)/posterior.csv" ||
+        echo "posterior.csv differs between ranks" >&2
+    done
   done
 done

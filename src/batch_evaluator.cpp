@@ -374,27 +374,54 @@ std::vector<BatchEvaluator::Task> BatchEvaluator::TasksOfGoal(std::size_t gi) {
   return tasks;
 }
 
-// The solves of goals [first_goal, end_goal) dealt over the ranks, the same deal on every rank:
-// each unit's representatives, in the given order, go one by one to the rank with the least
-// estimated work so far (the sweeps each took at the first goal with `by_sweeps`, else 1 each;
-// ties to the lowest rank). Alone, every solve is this process's.
+// The solves of goals [first_goal, end_goal) dealt over the ranks, the same deal on every rank.
+// Each unit's representatives, in the given order, are cut into chunks of 4 x lanes (so that a
+// rank's lanes stay full, as GroupsOf's groups keep them); the chunks, dearest first, go each to
+// the rank with the least work so far (ties to the lowest rank). A chunk's work: the sweeps its
+// vectors took at the first goal with `by_sweeps`, else its size. Alone, every solve is this
+// process's.
 void BatchEvaluator::Deal(std::size_t first_goal, std::size_t end_goal,
                           const std::vector<std::size_t>& order, bool by_sweeps) {
-  const int R = ranks();
-  const std::size_t nc = clusters_.size();
-  dealt_.assign(R, {});
-  mine_.assign(units_.size(), {});
-  std::vector<double> load(R, 0.0);
+  struct Chunk {
+    std::size_t unit;
+    std::vector<std::size_t> reps;
+    double work = 0;
+    int rank = 0;
+  };
+  const std::size_t nc = clusters_.size(), size = 4 * SoftValueSolver::kBatchLanes;
+  std::vector<Chunk> chunks;
   for (std::size_t gi = first_goal; gi < end_goal; ++gi)
     for (std::size_t c = 0; c < nc; ++c) {
       const std::size_t u = gi * nc + c;
+      std::size_t in_chunk = size;
       for (std::size_t k : order) {
         if (cluster_of_[k] != c) continue;
-        const int r = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
-        load[r] += by_sweeps ? std::max(1, vector_sweeps_[k]) : 1.0;
-        dealt_[r].push_back({u, k});
-        if (r == rank()) mine_[u].push_back(k);
+        if (in_chunk == size) {
+          chunks.push_back({u, {}, 0.0, 0});
+          in_chunk = 0;
+        }
+        chunks.back().reps.push_back(k);
+        chunks.back().work += by_sweeps ? std::max(1, vector_sweeps_[k]) : 1.0;
+        ++in_chunk;
       }
+    }
+  std::vector<std::size_t> dearest(chunks.size());
+  for (std::size_t q = 0; q < dearest.size(); ++q) dearest[q] = q;
+  std::stable_sort(dearest.begin(), dearest.end(),
+                   [&](std::size_t a, std::size_t b) { return chunks[a].work > chunks[b].work; });
+  std::vector<double> load(ranks(), 0.0);
+  for (std::size_t q : dearest) {
+    const auto r = std::min_element(load.begin(), load.end()) - load.begin();
+    load[r] += chunks[q].work;
+    chunks[q].rank = static_cast<int>(r);
+  }
+  // Each rank's solves in unit order, as the chunks were cut.
+  dealt_.assign(ranks(), {});
+  mine_.assign(units_.size(), {});
+  for (const Chunk& ch : chunks)
+    for (std::size_t k : ch.reps) {
+      dealt_[ch.rank].push_back({ch.unit, k});
+      if (ch.rank == rank()) mine_[ch.unit].push_back(k);
     }
   // An order built ahead for a unit that is not this rank's goes now.
   for (std::size_t u = first_goal * nc; u < end_goal * nc; ++u)

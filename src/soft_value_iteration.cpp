@@ -972,13 +972,28 @@ void LaneSolver<L>::Advance(int l, double res, double umax) {
 // Re-base: u = m 2^e with m in [1, 2) becomes J <- J - e, u <- m, V unchanged. Exact: u and g
 // change by powers of two only, so the next sweep's products are the same bits scaled
 // (SweepLanes).
+// The exponent is read from the bits (frexp was a tenth of a solve's time): for a normal u,
+// m = u with the exponent field of 1 and e - 1 = the field - 1023, as frexp gives; zero,
+// subnormals and non-finite values go through frexp.
 template <int L>
 void LaneSolver<L>::Rebase(int l) {
+  constexpr std::uint64_t kExpMask = 0x7ffULL << 52;
   for (int p = 1; p < n_; ++p) {
-    int e = 0;
-    const double f = std::frexp(u_[p * L + l], &e);
-    u_[p * L + l] = 2.0 * f;
-    ref_exp_[p * L + l] -= e - 1;
+    double& u = u_[p * L + l];
+    std::uint64_t bits;
+    std::memcpy(&bits, &u, sizeof bits);
+    const int field = static_cast<int>((bits & kExpMask) >> 52);
+    int shift;  // e - 1
+    if (field != 0 && field != 0x7ff) {
+      shift = field - 1023;
+      bits = (bits & ~kExpMask) | (1023ULL << 52);
+      std::memcpy(&u, &bits, sizeof bits);
+    } else {
+      int e = 0;
+      u = 2.0 * std::frexp(u, &e);
+      shift = e - 1;
+    }
+    ref_exp_[p * L + l] -= shift;
     if (!(std::abs(ref_exp_[p * L + l]) < kMaxRef))
       ThrowDiverged(graph_, *ws_[vec_[l]], BaseOf(vec_[l]), "");
   }
