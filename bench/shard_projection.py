@@ -9,13 +9,13 @@ OUT is a folder of bench/many_classes.sh run with RANKS="1 2" (its model-TOTAL-P
 times (timings.total_s, likelihood_s), the solves and the quadrature's refinements. Projected,
 for N machines of this VM's 2 cores, one rank of 2 threads each:
 
-    T(N) = S + c * solves / (2 N) + O + G * (alpha * log2(N) + bytes / beta)
+    T(N) = S + (1 + f) * c * solves / (2 N) + G * (alpha * log2(N) + bytes / beta)
 
 S: the part outside the likelihood (reading, the model, outputs), measured; c: core-seconds
-per solve, measured (2 x likelihood_s / solves of the 1-process run); O: the 2-rank run's time
-beyond S + c * solves / 2 (imbalance, every rank's own goal orders, the gathers on one
-machine), measured and kept as it is (it does not shrink with N: an optimistic assumption for
-the imbalance, a pessimistic one for the orders); G: gathers (two per batch of the tau
+per solve, measured (2 x likelihood_s / solves of the 1-process run); f: the 2-rank run's
+time beyond S + c * solves / 2, as a fraction of that compute (the static deal's imbalance,
+every rank's own goal orders, the gathers on one machine), measured, and assumed to stay that
+fraction of each rank's share; G: gathers (two per batch of the tau
 quadrature: its initial nodes, its lower ends and each refinement); bytes: per gather, every
 solve's values (its sweeps and a log-likelihood per drive toward its goal, 8 bytes each);
 alpha = 50 us per step of the allgather's log2(N) steps and beta = 1 GB/s per machine (10 GbE):
@@ -44,7 +44,7 @@ def main():
     t2 = two["timings"]["total_s"]
     serial = t1 - l1
     c = 2 * l1 / solves  # core-seconds per solve
-    overhead = max(0.0, t2 - (serial + c * solves / 2))
+    f = max(0.0, t2 - (serial + c * solves / 2)) / (c * solves / 2)
     batches = 2 + one["tau"]["quadrature"]["refinements"]
     gathers = 2 * batches
     per_batch = solves / batches
@@ -55,7 +55,7 @@ def main():
     print(f"measured ({out}, {total} classes, {prior}): 1 process x 2 threads {t1:.2f} s "
           f"(likelihood {l1:.2f} s, the rest {serial:.2f} s), 2 ranks x 1 thread {t2:.2f} s; "
           f"{solves} solves in {batches} batches, c = {1e3 * c:.2f} core-ms per solve, "
-          f"O = {overhead:.2f} s")
+          f"f = {f:.2f}")
     print()
     print("| machines (2 cores each) | compute | gathers | projected total | speed-up over 1 machine |")
     print("|---|---|---|---|---|")
@@ -65,7 +65,7 @@ def main():
         share = max(per_batch / n, CHUNK * (1 if chunks <= n else chunks / n))
         compute = batches * share * c / 2
         comm = 0.0 if n == 1 else gathers * (ALPHA * math.log2(n) + bytes_per_gather / BETA)
-        total_s = serial + compute + (overhead if n > 1 else 0.0) + comm
+        total_s = serial + compute * (1 + (f if n > 1 else 0.0)) + comm
         kind = "measured" if n == 1 else "projected"
         shown = t1 if n == 1 else total_s
         print(f"| {n} ({kind}) | {compute:.2f} s | {comm * 1e3:.1f} ms | {shown:.2f} s | "
