@@ -87,6 +87,7 @@ add_library(rabrl_io
   src/io/batch_io.cpp
   src/io/bag_io.cpp
   src/io/text.cpp
+  src/io/module_loader.cpp
   src/io/output_files.cpp
   src/io/stb_impl.cpp
 )
@@ -134,7 +135,6 @@ if(RABRL_HAVE_ROSBAG)
   target_link_libraries(rabrl_rosbag_reader PRIVATE rabrl_rosbag)
   target_compile_definitions(rabrl_io PRIVATE RABRL_HAVE_ROSBAG
     RABRL_ROSBAG_MODULE_BUILT="$<TARGET_FILE:rabrl_rosbag_reader>")
-  target_link_libraries(rabrl_io PRIVATE ${CMAKE_DL_LIBS})
   add_dependencies(rabrl_io rabrl_rosbag_reader)
   message(STATUS "rabrl: ROS 1 bag support on")
 else()
@@ -145,7 +145,8 @@ endif()
 # where there is one (one shared object fewer to load); shared objects (the Python module) and
 # the rest link libyaml-cpp.so (the archive is not position-independent throughout).
 find_library(RABRL_YAML_CPP_STATIC libyaml-cpp.a)
-target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json)
+# dlopen (OpenModule: the bag reader and MPI modules).
+target_link_libraries(rabrl_io PUBLIC rabrl nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 if(RABRL_YAML_CPP_STATIC)
   target_include_directories(rabrl_io SYSTEM PRIVATE
                              $<TARGET_PROPERTY:yaml-cpp,INTERFACE_INCLUDE_DIRECTORIES>)
@@ -206,7 +207,6 @@ if(RABRL_HAVE_MPI)
   target_compile_definitions(rabrl_mpi PRIVATE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
   target_compile_definitions(rabrl_cli PRIVATE RABRL_HAVE_MPI
     RABRL_MPI_MODULE_BUILT="$<TARGET_FILE:rabrl_mpi>")
-  target_link_libraries(rabrl_cli PRIVATE ${CMAKE_DL_LIBS})
   add_dependencies(rabrl_cli rabrl_mpi)
   find_program(RABRL_MPIRUN NAMES mpirun mpiexec)
   message(STATUS "rabrl: MPI sharding on (${MPI_CXX_LIBRARIES})")

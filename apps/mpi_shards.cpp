@@ -10,7 +10,6 @@
 
 #ifdef RABRL_HAVE_MPI
 #include <dlfcn.h>
-#include <unistd.h>
 
 #include "mpi/mpi_module.h"
 #include "rabrl/io.h"
@@ -38,35 +37,21 @@ struct Module {
   decltype(&rabrl_mpi_finalize) finalize = nullptr;
 };
 
-// $RABRL_MPI_MODULE if set; else librabrl_mpi.so beside the program; else where the build put
-// it. RTLD_GLOBAL: Open MPI's own components (dlopen'd by libmpi) need its symbols.
+// OpenModule: $RABRL_MPI_MODULE, else beside the program, else where the build put it.
+// RTLD_GLOBAL: Open MPI's own components (dlopen'd by libmpi) need its symbols.
 Module LoadModule() {
-  std::vector<std::string> candidates;
-  if (const char* env = std::getenv("RABRL_MPI_MODULE")) {
-    candidates.push_back(env);
-  } else {
-    char exe[4096];
-    const ssize_t len = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
-    if (len > 0) candidates.push_back(io::DirName(std::string(exe, len)) + "/librabrl_mpi.so");
-    candidates.push_back(RABRL_MPI_MODULE_BUILT);
-  }
   std::string error;
-  for (const std::string& c : candidates) {
-    void* h = dlopen(c.c_str(), RTLD_NOW | RTLD_GLOBAL);
-    if (h == nullptr) {
-      const char* e = dlerror();
-      error = e != nullptr ? e : c + ": cannot be loaded";
-      continue;
-    }
-    Module m;
-    m.init = reinterpret_cast<decltype(m.init)>(dlsym(h, "rabrl_mpi_init"));
-    m.allgather = reinterpret_cast<decltype(m.allgather)>(dlsym(h, "rabrl_mpi_allgather"));
-    m.free = reinterpret_cast<decltype(m.free)>(dlsym(h, "rabrl_mpi_free"));
-    m.finalize = reinterpret_cast<decltype(m.finalize)>(dlsym(h, "rabrl_mpi_finalize"));
-    if (m.init && m.allgather && m.free && m.finalize) return m;
-    error = c + ": not rabrl's MPI module";
-  }
-  throw Error("mpirun: the MPI module did not load (" + error + ")");
+  void* h =
+      io::OpenModule("librabrl_mpi.so", "RABRL_MPI_MODULE", RABRL_MPI_MODULE_BUILT, true, &error);
+  if (h == nullptr) throw Error("mpirun: the MPI module did not load (" + error + ")");
+  Module m;
+  m.init = reinterpret_cast<decltype(m.init)>(dlsym(h, "rabrl_mpi_init"));
+  m.allgather = reinterpret_cast<decltype(m.allgather)>(dlsym(h, "rabrl_mpi_allgather"));
+  m.free = reinterpret_cast<decltype(m.free)>(dlsym(h, "rabrl_mpi_free"));
+  m.finalize = reinterpret_cast<decltype(m.finalize)>(dlsym(h, "rabrl_mpi_finalize"));
+  if (!m.init || !m.allgather || !m.free || !m.finalize)
+    throw Error("mpirun: librabrl_mpi.so is not rabrl's MPI module");
+  return m;
 }
 
 // Every part of a gather carries a leading flag: 0 and the caller's values, or 1 and the hash of
@@ -143,17 +128,12 @@ std::unique_ptr<MpiShards>& World() {
 }  // namespace
 
 const Shards* ProcessShards() {
-  static bool started = false;
   const int n = LaunchedWorldSize();
   if (n <= 1) return nullptr;
 #ifdef RABRL_HAVE_MPI
-  if (!started) {
-    started = true;
-    World() = std::make_unique<MpiShards>();
-  }
+  if (!World()) World() = std::make_unique<MpiShards>();
   return World().get();
 #else
-  (void)started;
   throw Error("mpirun started " + std::to_string(n) +
               " processes, but this rabrl was built without MPI (install libopenmpi-dev and "
               "openmpi-bin, then rebuild): each would run the whole job");

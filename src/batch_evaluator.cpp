@@ -415,12 +415,13 @@ void BatchEvaluator::Deal(std::size_t first_goal, std::size_t end_goal,
     load[r] += chunks[q].work;
     chunks[q].rank = static_cast<int>(r);
   }
-  // Each rank's solves in unit order, as the chunks were cut.
-  dealt_.assign(ranks(), {});
+  // This rank's representatives per unit; sharded, every rank's solves in unit order, as the
+  // chunks were cut (what Exchange sends and reads).
+  dealt_.assign(shards_ ? ranks() : 0, {});
   mine_.assign(units_.size(), {});
   for (const Chunk& ch : chunks)
     for (std::size_t k : ch.reps) {
-      dealt_[ch.rank].push_back({ch.unit, k});
+      if (shards_) dealt_[ch.rank].push_back({ch.unit, k});
       if (ch.rank == rank()) mine_[ch.unit].push_back(k);
     }
   // An order built ahead for a unit that is not this rank's goes now.

@@ -233,10 +233,11 @@ namespace {
 
 const std::string kSmall = std::string(RABRL_SOURCE_DIR) + "/examples/small";
 
-// mpirun as root (CI), more ranks than cores, no binding; the command's stdout and stderr.
+// mpirun as root (CI), more ranks than cores, no binding, at most 120 s (a rank left waiting
+// fails the test instead of hanging it); the command's stdout and stderr.
 int Mpirun(const std::string& apps, std::string* out) {
   return test::Run(std::string("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ") +
-                       "OMPI_MCA_btl_vader_single_copy_mechanism=none " + RABRL_MPIRUN +
+                       "OMPI_MCA_btl_vader_single_copy_mechanism=none timeout 120 " + RABRL_MPIRUN +
                        " --oversubscribe --bind-to none " + apps,
                    out);
 }
@@ -297,6 +298,28 @@ TEST(Shards, MpirunErrorsAreOneLineAndWriteNothing) {
   const std::string a = std::string(RABRL_BINARY) + " learn --map " + kSmall + "/map.yaml" + tail;
   EXPECT_NE(Mpirun("-n 1 " + a + " : -n 1 " + a + " --beta 0.5", &out), 0);
   EXPECT_NE(out.find("different command lines"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/m"));
+}
+
+TEST(Shards, MpirunAnErrorOfOneRankStopsEveryRank) {
+  // The same command line in two working directories: rank 1's has no map (a file missing on
+  // one machine). Rank 1 names its error; rank 0, waiting in the posterior's first gather, stops
+  // and says which rank failed; nothing is written and nobody hangs (timeout in Mpirun).
+  const std::string dir = test::TempDir("shards_mpirun_one_rank");
+  std::filesystem::create_directories(dir + "/a");
+  std::filesystem::create_directories(dir + "/b");
+  for (const char* f : {"map.yaml", "map.png", "demos.csv"})
+    std::filesystem::copy_file(kSmall + "/" + f, dir + "/a/" + f);
+  std::filesystem::copy_file(kSmall + "/demos.csv", dir + "/b/demos.csv");
+  const std::string learn = std::string(RABRL_BINARY) +
+                            " --threads 1 learn --map map.yaml --demos demos.csv --out " + dir +
+                            "/m";
+  std::string out;
+  EXPECT_NE(
+      Mpirun("-n 1 --wdir " + dir + "/a " + learn + " : -n 1 --wdir " + dir + "/b " + learn, &out),
+      0);
+  EXPECT_NE(out.find("rabrl: error (rank 1): map.yaml"), std::string::npos) << out;
+  EXPECT_NE(out.find("rabrl: error: rank 1 stopped with an error"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(dir + "/m"));
 }
 #else

@@ -131,6 +131,15 @@ std::array<double, 2> ParsePoint(const std::string& spec, const std::string& wha
 std::string DirName(const std::string& path);
 void MakeDirs(const std::string& dir);
 
+// ---- run-time modules ----
+// A module the build puts beside the programs (librabrl_*.so), opened with dlopen: $env_var if
+// set; else `file` beside the shared object that holds this code, then beside the program, then
+// `built` (its path in the build tree). Absolute paths only: a relative one would load from the
+// working directory. The handle, or null and *error saying why the last candidate failed.
+// global_symbols: RTLD_GLOBAL (for a module whose own plug-ins need its symbols).
+void* OpenModule(const std::string& file, const char* env_var, const std::string& built,
+                 bool global_symbols, std::string* error);
+
 // ---- learned models ----
 // Reads the feature names and the selected weights of a model.json.
 struct ModelWeights {

@@ -5,9 +5,7 @@
 
 #ifdef RABRL_HAVE_ROSBAG
 #include <dlfcn.h>
-#include <unistd.h>
 
-#include <cstdlib>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -22,39 +20,18 @@ namespace {
 
 using ReadFunction = decltype(&rabrl_ros_bag_read);
 
-// The reader module, loaded once: $RABRL_ROSBAG_MODULE if set; else librabrl_rosbag_reader.so
-// beside the shared library that holds this code, or beside the program; else where the build
-// put it. Absolute paths only: a relative one would load from the working directory.
+// The reader module, loaded once (OpenModule: $RABRL_ROSBAG_MODULE, else beside the library or
+// the program, else where the build put it).
 ReadFunction LoadReader() {
   static std::once_flag once;
   static ReadFunction read = nullptr;
   static std::string error;
   std::call_once(once, [] {
-    std::vector<std::string> candidates;
-    if (const char* env = std::getenv("RABRL_ROSBAG_MODULE")) {
-      candidates.push_back(env);
-    } else {
-      const std::string name = "/librabrl_rosbag_reader.so";
-      Dl_info self{};
-      if (dladdr(reinterpret_cast<void*>(&LoadReader), &self) != 0 && self.dli_fname != nullptr &&
-          self.dli_fname[0] == '/')
-        candidates.push_back(DirName(self.dli_fname) + name);
-      char exe[4096];
-      const ssize_t len = readlink("/proc/self/exe", exe, sizeof(exe) - 1);
-      if (len > 0) candidates.push_back(DirName(std::string(exe, len)) + name);
-      candidates.push_back(RABRL_ROSBAG_MODULE_BUILT);
-    }
-    for (const std::string& c : candidates) {
-      void* handle = dlopen(c.c_str(), RTLD_NOW | RTLD_LOCAL);
-      if (handle == nullptr) {
-        const char* e = dlerror();
-        error = e != nullptr ? e : c + ": cannot be loaded";
-        continue;
-      }
-      read = reinterpret_cast<ReadFunction>(dlsym(handle, "rabrl_ros_bag_read"));
-      if (read != nullptr) return;
-      error = c + ": no rabrl_ros_bag_read";
-    }
+    void* handle = OpenModule("librabrl_rosbag_reader.so", "RABRL_ROSBAG_MODULE",
+                              RABRL_ROSBAG_MODULE_BUILT, false, &error);
+    if (handle == nullptr) return;
+    read = reinterpret_cast<ReadFunction>(dlsym(handle, "rabrl_ros_bag_read"));
+    if (read == nullptr) error = "no rabrl_ros_bag_read in librabrl_rosbag_reader.so";
   });
   if (read == nullptr)
     throw Error("ROS bag support: the reader module did not load (" + error + ")");
