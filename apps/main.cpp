@@ -1,6 +1,5 @@
 // rabrl: learn risk-averse terrain costmaps from demonstrations (docs/cli.md).
 #include <cstdio>
-#include <iostream>
 #include <string>
 
 #include "cli_common.h"
@@ -35,8 +34,11 @@ std::string OneLine(const std::string& m) {
 int Fail(const std::string& message, int status = 1, const char* kind = "error") {
   if (!rabrl::cli::ReportError(message)) return status;
   const int rank = rabrl::cli::globals().rank;
-  std::cerr << "rabrl: " << kind << (rank > 0 ? " (rank " + std::to_string(rank) + ")" : "") << ": "
-            << OneLine(message) << "\n";
+  // One write: under mpirun the ranks share the terminal, and std::cerr writes each << apart.
+  std::string line = std::string("rabrl: ") + kind;
+  if (rank > 0) line += " (rank " + std::to_string(rank) + ")";
+  line += ": " + OneLine(message) + "\n";
+  std::fwrite(line.data(), 1, line.size(), stderr);
   return status;
 }
 
