@@ -28,7 +28,8 @@ std::string PosteriorCsv(const Posterior& p) {
     for (std::size_t k = 0; k < p.vectors[i].size(); ++k)
       if (!p.summed[k]) o << p.vectors[i][k] << ",";
     o << p.log_prior[i] << ",";
-    if (!std::isnan(p.log_likelihood[i])) o << p.log_likelihood[i];  // empty: not computed
+    // Empty: not computed (no prior admits the vector, or its class was bounded away).
+    if (std::isfinite(p.log_likelihood[i])) o << p.log_likelihood[i];
     o << "," << p.log_posterior[i] << "," << p.posterior[i] << "\n";
   }
   return o.str();
@@ -257,7 +258,8 @@ void AddLearn(CLI::App& root) {
                         {{"evaluations", p.tau_evaluations},
                          {"refinements", p.quadrature_levels},
                          {"last_change", p.quadrature_change},
-                         {"classes_bounded_negligible", p.pruned_classes}}}};
+                         {"classes_bounded_negligible", p.pruned_classes},
+                         {"classes_never_solved", p.never_solved_classes}}}};
            for (const auto& u : p.uncertainty)
              j["per_feature"][u.name] = {
                  {"seen", static_cast<bool>(seen[&u - p.uncertainty.data()])},

@@ -16,7 +16,9 @@ per solve, measured (2 x likelihood_s / solves of the 1-process run); f: the 2-r
 time beyond S + c * solves / 2, as a fraction of that compute (the static deal's imbalance,
 every rank's own goal orders, the gathers on one machine), measured, and assumed to stay that
 fraction of each rank's share; G: gathers (two per batch of the tau
-quadrature: its initial nodes, its lower ends and each refinement); bytes: per gather, every
+quadrature: the classes' bounds, the leading classes' initial nodes, the other classes' not
+bounded away, the lower ends and each refinement; the batches are taken as equal, which
+overstates the gathers' count of solves); bytes: per gather, every
 solve's values (its sweeps and a log-likelihood per drive toward its goal, 8 bytes each);
 alpha = 50 us per step of the allgather's log2(N) steps and beta = 1 GB/s per machine (10 GbE):
 assumptions, not measurements. Also the granularity: a batch is dealt in chunks of 32 solves,
@@ -45,7 +47,8 @@ def main():
     serial = t1 - l1
     c = 2 * l1 / solves  # core-seconds per solve
     f = max(0.0, t2 - (serial + c * solves / 2)) / (c * solves / 2)
-    batches = 2 + one["tau"]["quadrature"]["refinements"]
+    quadrature = one["tau"]["quadrature"]
+    batches = (4 if "classes_never_solved" in quadrature else 2) + quadrature["refinements"]
     gathers = 2 * batches
     per_batch = solves / batches
     # Per solve: its sweeps (first goal only, counted here for every solve) and one

@@ -35,7 +35,8 @@ int main(int argc, char** argv) {
       o.sweep_order = order;
       const rabrl::RobotModel model(map, o);
       const auto t0 = std::chrono::steady_clock::now();
-      const auto ev = rabrl::EvaluateBatch(model, ws, demos, false, threads);
+      const auto ev =
+          rabrl::EvaluateBatch(model, ws, demos, rabrl::BatchQuantity::kLogLikelihood, threads);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       double diff = 0.0;
       if (first.empty())

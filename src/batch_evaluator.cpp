@@ -29,13 +29,14 @@ namespace {
 class BatchEvaluator {
  public:
   BatchEvaluator(const RobotModel& model, const std::vector<std::vector<double>>& ws,
-                 const std::vector<Demonstration>& demos, bool expected_counts, int threads,
+                 const std::vector<Demonstration>& demos, BatchQuantity quantity, int threads,
                  const std::function<void(std::size_t, std::size_t)>& progress,
                  const std::vector<double>& base_costs, const Shards* shards)
       : model_(model),
         ws_(ws),
         demos_(demos),
-        expected_counts_(expected_counts),
+        expected_counts_(quantity == BatchQuantity::kExpectedCounts),
+        bound_(quantity == BatchQuantity::kLogLikelihoodBound),
         threads_(threads <= 0 ? omp_get_max_threads() : threads),
         progress_(progress),
         base_costs_(base_costs),
@@ -109,6 +110,7 @@ class BatchEvaluator {
   const std::vector<std::vector<double>>& ws_;
   const std::vector<Demonstration>& demos_;
   const bool expected_counts_;
+  const bool bound_;  // V0 at the starts instead of V (kLogLikelihoodBound)
   const int threads_;
   const std::function<void(std::size_t, std::size_t)>& progress_;
   const std::vector<double>& base_costs_;
@@ -272,7 +274,9 @@ void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
   const std::vector<int>& targets = unit.starts;
   // The likelihood needs V at the starts only; expected counts need full solves.
   const bool at_targets = !expected_counts_ && !targets.empty();
-  if (at_targets)
+  if (at_targets && bound_)
+    model_.solver().MonotoneValuesAtTargets(unit.order, b->ws, targets, &b->tvs, &b->bases);
+  else if (at_targets)
     model_.solver().SolveBatchAtTargets(unit.order, b->ws, targets, &b->tvs, &b->bases);
   else
     model_.solver().SolveBatch(unit.order, b->ws, &b->svs, targets.empty() ? nullptr : &targets,
@@ -547,12 +551,11 @@ BatchEvaluation BatchEvaluator::Run() {
 }  // namespace
 
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
-                              const std::vector<Demonstration>& demos, bool expected_counts,
+                              const std::vector<Demonstration>& demos, BatchQuantity quantity,
                               int threads,
                               const std::function<void(std::size_t, std::size_t)>& progress,
                               const std::vector<double>& base_costs, const Shards* shards) {
-  return BatchEvaluator(model, ws, demos, expected_counts, threads, progress, base_costs, shards)
-      .Run();
+  return BatchEvaluator(model, ws, demos, quantity, threads, progress, base_costs, shards).Run();
 }
 
 }  // namespace rabrl

@@ -240,17 +240,87 @@ class TauQuadrature {
     h0_ = fixed_ ? 0.0 : (c_ - a_) / (ro_.initial_nodes - 1);
   }
   bool fixed() const { return fixed_; }
+  // Whether classes can be bounded before any solve (BoundClasses): the maxent likelihood only
+  // (the paper's Eq. 10 is not bounded by V).
+  bool boundable() const { return !paper_; }
 
-  // Level 0: every class at `initial_nodes` values of ln tau, both ends included (one node, the
-  // fixed tau, when tau is fixed).
+  // An upper bound of every class's ell over the whole range [tau_min, tau_max], from one
+  // monotone pass per (class, goal) at tau_max and no sweep. Per demonstration j,
+  //   ell_j(tau) = V_tau(s_j) - tau C(xi_j) <= (tau / tau_max) (V0_tau_max(s_j) - tau_max C(xi_j)),
+  // since V_tau / tau is non-decreasing in tau (Z(tau)^(1/tau) is a p-norm of exp(-C(xi))) and
+  // V <= V0 (the soft value over fewer paths); and ell_j <= 0. The sum over j of
+  // min(0, .) times beta, largest at tau_min.
+  void BoundClasses() {
+    const std::size_t C = rep_.size();
+    const double b = model_.options().base_cost, tau = t_.tau_max;
+    std::vector<std::vector<double>> ws(C);
+    std::vector<double> bases(C, tau * b);
+    for (std::size_t k = 0; k < C; ++k) {
+      ws[k] = space_.vector(rep_[k]);
+      if (tau != 1.0)
+        for (double& x : ws[k]) x *= tau;
+    }
+    const BatchEvaluation batch =
+        EvaluateBatch(model_, ws, demos_, BatchQuantity::kLogLikelihoodBound, options_.threads, {},
+                      bases, options_.shards);
+    t_.bound_passes += batch.solves;
+    for (std::size_t k = 0; k < C; ++k) {
+      double sum = 0.0;
+      for (double ell : batch.log_likelihood[k]) sum += std::min(0.0, ell);
+      bound_[k] = options_.beta * sum * t_.tau_min / tau;
+    }
+  }
+
+  // The classes that may carry the posterior by their bounds: within prune_margin of the best
+  // bound (with its log prior) under some prior. Solved first, they give the lower bound of the
+  // total that bounds the others away.
+  std::vector<char> Leaders() const {
+    std::vector<char> lead(rep_.size(), 0);
+    for (std::size_t p = 0; p < log_priors_.size(); ++p) {
+      double best = -INFINITY;
+      for (std::size_t k = 0; k < rep_.size(); ++k) best = std::max(best, lpc_[p][k] + bound_[k]);
+      for (std::size_t k = 0; k < rep_.size(); ++k)
+        if (lpc_[p][k] + bound_[k] >= best - ro_.prune_margin) lead[k] = 1;
+    }
+    return lead;
+  }
+
+  // The other classes that are not negligible: those whose bound with its log prior is
+  // prune_margin below the solved classes' lower bound of the total under every prior are
+  // bounded away, never solved (their share is below e^-30).
+  std::vector<char> NotBoundedAway(const std::vector<char>& solved) {
+    std::vector<double> z_low(log_priors_.size(), -INFINITY);
+    for (std::size_t p = 0; p < log_priors_.size(); ++p)
+      for (std::size_t k = 0; k < rep_.size(); ++k)
+        if (solved[k]) z_low[p] = LogSumExpOf(z_low[p], lpc_[p][k] + PartialLowerBound(k));
+    std::vector<char> rest(rep_.size(), 0);
+    for (std::size_t k = 0; k < rep_.size(); ++k) {
+      if (solved[k]) continue;
+      bool negligible = true;
+      for (std::size_t p = 0; p < log_priors_.size(); ++p)
+        negligible = negligible && lpc_[p][k] + bound_[k] < z_low[p] - ro_.prune_margin;
+      if (negligible) {
+        pruned_[k] = true;
+        ++t_.never_solved;
+      } else {
+        rest[k] = 1;
+      }
+    }
+    return rest;
+  }
+
+  // Level 0: the classes `which` (all when empty) at `initial_nodes` values of ln tau, both ends
+  // included (one node, the fixed tau, when tau is fixed).
   // Without the lower end tau_min at first (the dearest solves there, ~45 sweeps against ~31,
   // and rarely where the mass is); LowerEndNodes adds it where it can matter.
-  TauNodes InitialNodes() const {
+  TauNodes InitialNodes(const std::vector<char>& which = {}) const {
     const int K0 = fixed_ ? 1 : ro_.initial_nodes;
     TauNodes nodes;
-    for (std::size_t k = 0; k < rep_.size(); ++k)
+    for (std::size_t k = 0; k < rep_.size(); ++k) {
+      if (!which.empty() && !which[k]) continue;
       for (int j = fixed_ ? 0 : 1; j < K0; ++j)
         nodes.emplace_back(static_cast<long>(k), j == K0 - 1 ? c_ : a_ + j * h0_);
+    }
     return nodes;
   }
 
@@ -268,6 +338,7 @@ class TauQuadrature {
     for (std::size_t k = 0; k < C; ++k) {
       const auto& u = t_.curves[k].u();
       const auto& l = t_.curves[k].ell();
+      if (u.empty()) continue;  // bounded away (NotBoundedAway)
       const double t1 = std::exp(u[0]), t2 = std::exp(u[1]), t0 = std::exp(a_);
       // [tau_min, tau_1]: the Hoelder bound and the chord of nodes 1, 2 extended.
       const double left = std::min(l[0] * t0 / t1, l[0] + (l[1] - l[0]) / (t2 - t1) * (t0 - t1));
@@ -276,7 +347,7 @@ class TauQuadrature {
       double right = -INFINITY;
       for (std::size_t q = 0; q + 1 < u.size(); ++q)
         right = std::max(right, l[q + 1] * std::exp(u[q]) / std::exp(u[q + 1]));
-      ub[k] = std::min(0.0, std::max(left, right));
+      ub[k] = std::min({0.0, std::max(left, right), bound_[k]});
     }
     std::vector<double> z_low(log_priors_.size(), -INFINITY);
     for (std::size_t p = 0; p < log_priors_.size(); ++p)
@@ -284,6 +355,7 @@ class TauQuadrature {
         z_low[p] = LogSumExpOf(z_low[p], lpc_[p][k] + PartialLowerBound(k));
     TauNodes nodes;
     for (std::size_t k = 0; k < C; ++k) {
+      if (t_.curves[k].u().empty()) continue;
       bool negligible = true;
       for (std::size_t p = 0; p < log_priors_.size(); ++p)
         negligible = negligible && lpc_[p][k] + ub[k] < z_low[p] - ro_.prune_margin;
@@ -310,8 +382,9 @@ class TauQuadrature {
       ws.push_back(std::move(w));
       bases.push_back(tau * b);
     }
-    const BatchEvaluation batch = EvaluateBatch(model_, ws, demos_, paper_, options_.threads,
-                                                progress, bases, options_.shards);
+    const BatchEvaluation batch = EvaluateBatch(
+        model_, ws, demos_, paper_ ? BatchQuantity::kExpectedCounts : BatchQuantity::kLogLikelihood,
+        options_.threads, progress, bases, options_.shards);
     t_.solves += batch.solves;
     t_.sweeps += batch.sweeps;
     t_.evaluations += static_cast<long>(nodes.size());
@@ -377,8 +450,8 @@ class TauQuadrature {
         z_low_[p] = LogSumExpOf(z_low_[p], lpc_[p][k] + PartialLowerBound(k));
       for (std::size_t k = 0; k < rep_.size(); ++k) {
         if (!HasLowerEnd(t_.curves[k])) continue;  // bounded negligible without it
-        const bool negligible =
-            lpc_[p][k] + t_.curves[k].UpperBound() < z_low_[p] - ro_.prune_margin;
+        const bool negligible = lpc_[p][k] + std::min(t_.curves[k].UpperBound(), bound_[k]) <
+                                z_low_[p] - ro_.prune_margin;
         pruned_[k] = (p == 0 || pruned_[k]) && negligible;
       }
     }
@@ -427,17 +500,21 @@ class TauQuadrature {
   // The tau-averaged likelihood over the prior's whole range: a class without its lower end
   // (LowerEndNodes) counts its nodes' range only, a lower estimate of a negligible share.
   double ClassAverage(const TauCurve& curve) const {
+    if (curve.u().empty()) return -INFINITY;  // bounded away: no mass
     const double v = curve.LogAverage();
     return HasLowerEnd(curve) ? v : v + std::log((c_ - curve.u().front()) / (c_ - a_));
   }
   // A lower bound of the same (the chords; over the nodes' range only where that is partial).
   double PartialLowerBound(std::size_t k) const {
     const TauCurve& curve = t_.curves[k];
+    if (curve.u().empty()) return -INFINITY;
     const double v = curve.LogAverageLowerBound();
     return HasLowerEnd(curve) ? v : v + std::log((c_ - curve.u().front()) / (c_ - a_));
   }
   // Whether a class has its node at tau_min (LowerEndNodes gives none to those it bounds away).
-  bool HasLowerEnd(const TauCurve& curve) const { return curve.u().front() <= a_; }
+  bool HasLowerEnd(const TauCurve& curve) const {
+    return !curve.u().empty() && curve.u().front() <= a_;
+  }
 
   void Finish(const std::vector<double>& class_ll) {
     t_.pruned = static_cast<long>(std::count(pruned_.begin(), pruned_.end(), true));
@@ -476,6 +553,7 @@ class TauQuadrature {
     const std::size_t C = rep_.size();
     t_.curves.assign(C, TauCurve{});
     pruned_.assign(C, false);
+    bound_.assign(C, 0.0);
     last_odd_.assign(C, {});
     lpc_.assign(log_priors_.size(), std::vector<double>(C, -INFINITY));
     for (std::size_t p = 0; p < log_priors_.size(); ++p)
@@ -497,7 +575,8 @@ class TauQuadrature {
   std::vector<long> rep_;                 // a vector of each class
   std::vector<std::vector<double>> lpc_;  // log prior mass, per prior and class
   std::vector<bool> pruned_;
-  std::vector<double> z_low_;                  // per prior: a lower bound of the log total
+  std::vector<double> bound_;  // per class: an upper bound of ell over the range (BoundClasses)
+  std::vector<double> z_low_;  // per prior: a lower bound of the log total
   std::vector<std::vector<double>> last_odd_;  // per class, sorted
 };
 
@@ -520,7 +599,29 @@ LikelihoodTable ComputeLikelihoodTable(
   if (space.sums_unseen() && unseen.size() != log_priors.size())
     throw Error("posterior: a space that sums unseen features out needs each prior's sums");
   TauQuadrature q(model, space, demos, options, log_priors, unseen, &t);
-  q.Evaluate(q.InitialNodes(), progress);
+  if (q.boundable()) {
+    // Bounds first (a monotone pass per class and goal), the leading classes solved, then the
+    // rest that their lower bound does not prove negligible. Progress over both batches: the
+    // first one's total counts every class, the second's what is left.
+    q.BoundClasses();
+    const std::vector<char> lead = q.Leaders();
+    const auto leaders = static_cast<double>(std::count(lead.begin(), lead.end(), 1));
+    const double share = leaders / static_cast<double>(q.classes());
+    std::size_t first_done = 0;
+    std::function<void(std::size_t, std::size_t)> first, second;
+    if (progress) {
+      first = [&](std::size_t d, std::size_t w) {
+        first_done = d;
+        progress(d, static_cast<std::size_t>(static_cast<double>(w) / share));
+      };
+      second = [&](std::size_t d, std::size_t w) { progress(first_done + d, first_done + w); };
+    }
+    q.Evaluate(q.InitialNodes(lead), first);
+    const std::vector<char> rest = q.NotBoundedAway(lead);
+    if (std::count(rest.begin(), rest.end(), 1) > 0) q.Evaluate(q.InitialNodes(rest), second);
+  } else {
+    q.Evaluate(q.InitialNodes(), progress);
+  }
   const TauNodes lower = q.LowerEndNodes();
   if (!lower.empty()) q.Evaluate(lower, {});
   std::vector<double> class_ll(q.classes());
@@ -550,7 +651,8 @@ Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>
     if (table.class_of[i] >= 0 && log_prior[i] != -INFINITY)
       lw[table.class_of[i]] = LogSumExpOf(lw[table.class_of[i]], log_prior[i]);
   std::vector<double> ll(lw.size());
-  for (std::size_t k = 0; k < lw.size(); ++k) ll[k] = table.curves[k].LogAverage();
+  for (std::size_t k = 0; k < lw.size(); ++k)
+    ll[k] = table.curves[k].u().empty() ? -INFINITY : table.curves[k].LogAverage();
   post.tau =
       MakeTauPosterior(table.curves, RelevantClassWeights(lw, ll), table.tau_min, table.tau_max);
   post.distinct_vectors = static_cast<long>(table.curves.size());
@@ -558,6 +660,7 @@ Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>
   post.sweeps = table.sweeps;
   post.tau_evaluations = table.evaluations;
   post.pruned_classes = table.pruned;
+  post.never_solved_classes = table.never_solved;
   post.quadrature_levels = table.levels;
   post.quadrature_change = table.change;
   return post;
@@ -622,7 +725,8 @@ std::string Posterior::FullReport() const {
     << tau_evaluations << " (class, tau) evaluations";
   if (tau.marginalised)
     o << " over " << quadrature_levels << " refinements (last changed a marginal by "
-      << quadrature_change << "), " << pruned_classes << " classes bounded negligible";
+      << quadrature_change << "), " << pruned_classes << " classes bounded negligible ("
+      << never_solved_classes << " before any solve)";
   o << "; " << solves << " solves, " << sweeps << " sweeps (of every cell), likelihood "
     << seconds_likelihood << " s\n";
   return o.str();

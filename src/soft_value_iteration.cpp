@@ -468,6 +468,8 @@ class LaneSolver {
              const std::vector<int>* targets, TargetValues* target_outs,
              const std::vector<double>* base_costs);
   void Run();
+  // V0 at the targets of every vector (MonotoneValuesAtTargets), L vectors per pass.
+  void RunMonotone();
 
  private:
   // Per-thread buffers, reused across solves: fresh allocations cost more in page faults than
@@ -1050,6 +1052,29 @@ void LaneSolver<L>::Run() {
 }
 
 template <int L>
+void LaneSolver<L>::RunMonotone() {
+  for (int i = 0; i < count_; ++i) uc_rows_[i] = RowCostsOf(graph_, *ws_[i], BaseOf(i), &kappa_[i]);
+  staged_u_.resize(nl_);
+  staged_j_.resize(nl_);
+  for (int first = 0; first < count_; first += L) {
+    std::vector<int> batch;
+    for (int i = first; i < std::min(count_, first + L); ++i) batch.push_back(i);
+    Prepare(batch, staged_j_.data(), staged_u_.data());
+    for (std::size_t l = 0; l < batch.size(); ++l) {
+      TargetValues& out = target_outs_[batch[l]];
+      out.weights = *ws_[batch[l]];
+      out.kappa = kappa_[batch[l]];
+      out.summary = SolveSummary{};
+      out.values.resize(nt_);
+      for (int k = 0; k < nt_; ++k) {
+        const std::size_t x = static_cast<std::size_t>((*targets_)[k]) * L + l;
+        out.values[k] = staged_j_[x] * ln2_ - std::log(staged_u_[x]);
+      }
+    }
+  }
+}
+
+template <int L>
 void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
                 const std::shared_ptr<const GoalOrder>& order_ptr,
                 const std::vector<const std::vector<double>*>& ws, SoftValues* const* outs,
@@ -1098,6 +1123,23 @@ void SoftValueSolver::SolveBatchAtTargets(const std::shared_ptr<const GoalOrder>
   else if (!weights.empty())
     SolveLanes<kBatchLanes>(graph_, options_, order, ws, nullptr, &target_positions, out->data(),
                             base_costs);
+}
+
+void SoftValueSolver::MonotoneValuesAtTargets(const std::shared_ptr<const GoalOrder>& order,
+                                              const std::vector<std::vector<double>>& weights,
+                                              const std::vector<int>& target_positions,
+                                              std::vector<TargetValues>* out,
+                                              const std::vector<double>* base_costs) const {
+  out->resize(weights.size());
+  std::vector<const std::vector<double>*> ws;
+  for (const auto& w : weights) ws.push_back(&w);
+  if (weights.size() == 1)
+    LaneSolver<1>(graph_, options_, order, ws, nullptr, &target_positions, out->data(), base_costs)
+        .RunMonotone();
+  else if (!weights.empty())
+    LaneSolver<kBatchLanes>(graph_, options_, order, ws, nullptr, &target_positions, out->data(),
+                            base_costs)
+        .RunMonotone();
 }
 
 }  // namespace rabrl

@@ -393,7 +393,10 @@ TEST(Cli, LikelihoodJsonMatchesLearnPosterior) {
   for (std::size_t i = 0; i < ll.size(); ++i) {
     ASSERT_TRUE(std::getline(csv, line));
     const double post = std::stod(line.substr(line.rfind(',') + 1));
-    EXPECT_NEAR(post, std::exp(ll[i] - mx) / z, 1e-9) << line;
+    // Both sides' values at the starts are held to about 1e-10 relative (|V| ~ 40 nats here:
+    // ~1e-8 nats per drive), reached in different sweep orders (learn's cost orders of its
+    // batch, likelihood's geometric one): the posteriors agree to ~1e-8 (measured 4.5e-9).
+    EXPECT_NEAR(post, std::exp(ll[i] - mx) / z, 5e-8) << line;
   }
 }
 

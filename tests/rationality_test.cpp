@@ -64,11 +64,42 @@ TEST(Rationality, LikelihoodWithTauMatchesTheDenseSolve) {
   for (double tau : {1.0, 1.7, 6.0, 30.0}) {
     std::vector<double> tw = w;
     for (double& x : tw) x *= tau;
-    const BatchEvaluation b = EvaluateBatch(model, {tw}, {d}, false, 1, {}, {tau * 2.0});
+    const BatchEvaluation b =
+        EvaluateBatch(model, {tw}, {d}, BatchQuantity::kLogLikelihood, 1, {}, {tau * 2.0});
     const auto logz = test::DenseLogZ(m, w, 2.0, d.goal(), tau);
     const double expected = -tau * PathCost(m, w, 2.0, d.cells) - logz[d.start()];
     EXPECT_NEAR(b.log_likelihood[0][0], expected, 1e-6 * std::max(1.0, std::abs(expected))) << tau;
   }
+}
+
+// The bound that lets the posterior skip a class before any solve (ComputeLikelihoodTable):
+// the kLogLikelihoodBound at tau_max, B = V0 - tau_max C(xi), scaled by tau / tau_max and capped
+// at 0, is above the dense solve's exact log likelihood at every tau <= tau_max.
+TEST(Rationality, MonotoneBoundAtTauMaxBoundsTheLikelihoodAtEveryLowerTau) {
+  const FeatureMap m = test::CharMap(kRows);
+  const RobotModel model(m, SolverOptions{});
+  const std::vector<Demonstration> demos = {
+      Path(m, "d", {{0, 4}, {1, 4}, {2, 3}, {2, 2}, {3, 2}, {4, 1}, {5, 0}}),
+      Path(m, "e", {{0, 0}, {1, 0}, {2, 0}, {3, 0}, {4, 0}, {5, 0}})};
+  const double tau_max = 10.0, b = 2.0;
+  int compared = 0;
+  for (const std::vector<double>& w :
+       std::vector<std::vector<double>>{{-0.5, -1.5, 0.7}, {0.3, 0.2, -1}, {-2, 1, 0}, {0, 0, 0}}) {
+    std::vector<double> tw = w;
+    for (double& x : tw) x *= tau_max;
+    const BatchEvaluation bound =
+        EvaluateBatch(model, {tw}, demos, BatchQuantity::kLogLikelihoodBound, 1, {}, {tau_max * b});
+    EXPECT_EQ(bound.sweeps, 0);
+    for (std::size_t j = 0; j < demos.size(); ++j)
+      for (double tau : {1.0, 2.0, 3.5, 6.0, 10.0}) {
+        const auto logz = test::DenseLogZ(m, w, b, demos[j].goal(), tau);
+        const double ell = -tau * PathCost(m, w, b, demos[j].cells) - logz[demos[j].start()];
+        EXPECT_LE(ell, std::min(0.0, tau / tau_max * bound.log_likelihood[0][j]) + 1e-9)
+            << tau << " " << j;
+        ++compared;
+      }
+  }
+  EXPECT_EQ(compared, 40);
 }
 
 TEST(Rationality, MinimumFiniteTauIsWhereTheRowSumBoundIsOne) {
@@ -170,6 +201,45 @@ TEST(Rationality, PosteriorMatchesBruteForceOverWAndTau) {
       for (int j = 0; j < 4; ++j)
         EXPECT_NEAR(p.uncertainty[k].marginal[j], f.uncertainty[k].marginal[j], 1e-3);
   }
+}
+
+// Classes bounded away before any solve (their monotone bound, ComputeLikelihoodTable) are
+// never solved and carry no mass; in a run that prunes nothing (prune_margin 1e6: every class
+// at every node) their posterior mass is below e^-30 each, and the marginals agree to the
+// quadrature's tolerance.
+TEST(Rationality, ClassesBoundedAwayBeforeAnySolveAreNegligible) {
+  const FeatureMap m = test::CharMap(kTrain);
+  const RobotModel model(m, SolverOptions{});
+  const auto demos = RoadDemos(m);
+  PosteriorOptions o;
+  o.values = {-3, -2, -1, 0, 1, 2};
+  o.beta = 1.0;
+  o.rationality.tau_max = 8.0;
+  const Posterior p = ComputePosterior(model, demos, o);
+  PosteriorOptions all = o;
+  all.rationality.prune_margin = 1e6;
+  const Posterior full = ComputePosterior(model, demos, all);
+  EXPECT_EQ(full.never_solved_classes, 0);
+  EXPECT_EQ(full.pruned_classes, 0);
+  std::printf("%ld of %ld classes bounded away before any solve; %ld solves against %ld\n",
+              p.never_solved_classes, p.distinct_vectors, p.solves, full.solves);
+  ASSERT_GT(p.never_solved_classes, 0);
+  EXPECT_LT(p.solves, full.solves);
+  long never = 0;
+  double mass = 0;
+  for (std::size_t i = 0; i < p.vectors.size(); ++i) {
+    if (std::isfinite(p.log_likelihood[i]) || p.log_prior[i] == -INFINITY) continue;
+    ++never;
+    EXPECT_EQ(p.log_likelihood[i], -INFINITY);
+    EXPECT_EQ(p.posterior[i], 0.0);
+    EXPECT_LT(full.log_posterior[i], -30.0) << i;
+    mass += full.posterior[i];
+  }
+  EXPECT_GE(never, p.never_solved_classes);
+  EXPECT_LT(mass, 1e-11);
+  for (int k = 0; k < 3; ++k)
+    for (std::size_t j = 0; j < o.values.size(); ++j)
+      EXPECT_NEAR(p.uncertainty[k].marginal[j], full.uncertainty[k].marginal[j], 1e-3);
 }
 
 TEST(Rationality, RoadDrivesRankMudBelowTheRoad) {

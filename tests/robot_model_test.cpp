@@ -181,7 +181,7 @@ TEST(RobotModel, BatchedAndSingleSolvesAgree) {
   std::vector<std::vector<double>> ws;
   for (double g : {-1.0, 0.0})
     for (double a : {-0.5, 1.0}) ws.push_back({g, -1.0, a});
-  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, true, 2);
+  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, BatchQuantity::kExpectedCounts, 2);
   for (std::size_t i = 0; i < ws.size(); ++i)
     for (std::size_t j = 0; j < demos.size(); ++j) {
       const DemoEvaluation ev = model.Evaluate(ws[i], demos[j]);
@@ -207,7 +207,8 @@ TEST(RobotModel, BatchErrorsNameTheSameVectorWhateverTheThreads) {
     for (double a : {-1.0, -0.5, 0.5, 1.0}) ws.push_back({g, -1.0, a});
   std::string first;
   for (int threads : {1, 2, 3, 2, 1}) {
-    const std::string e = test::ErrorOf([&] { EvaluateBatch(model, ws, demos, false, threads); });
+    const std::string e = test::ErrorOf(
+        [&] { EvaluateBatch(model, ws, demos, BatchQuantity::kLogLikelihood, threads); });
     ASSERT_FALSE(e.empty()) << threads;
     if (first.empty()) first = e;
     EXPECT_EQ(e, first) << threads;
@@ -226,7 +227,7 @@ TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
   std::vector<std::vector<double>> ws;
   for (double g : {-2.0, -1.0, 0.0})
     for (double a : {-1.0, 1.0}) ws.push_back({g, -1.0, a});
-  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, false, 2);
+  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, BatchQuantity::kLogLikelihood, 2);
   long full_sweeps = 0;
   for (std::size_t i = 0; i < ws.size(); ++i)
     for (std::size_t j = 0; j < demos.size(); ++j) {
@@ -261,12 +262,15 @@ TEST(RobotModel, CostOrderedBatchesAgreeWithTheGeometricOrder) {
   SolverOptions streamed;
   streamed.keep_goal_orders = false;
   const RobotModel dropping(m, streamed);
-  const BatchEvaluation kept = EvaluateBatch(geometric, ws, demos, false, 2);
-  EXPECT_EQ(EvaluateBatch(dropping, ws, demos, false, 2).log_likelihood, kept.log_likelihood);
-  EXPECT_EQ(EvaluateBatch(dropping, ws, demos, true, 2).expected_features,
-            EvaluateBatch(geometric, ws, demos, true, 2).expected_features);
-  const BatchEvaluation one = EvaluateBatch(model, ws, demos, false, 1);
-  const BatchEvaluation two = EvaluateBatch(model, ws, demos, false, 2);
+  const BatchEvaluation kept =
+      EvaluateBatch(geometric, ws, demos, BatchQuantity::kLogLikelihood, 2);
+  EXPECT_EQ(EvaluateBatch(dropping, ws, demos, BatchQuantity::kLogLikelihood, 2).log_likelihood,
+            kept.log_likelihood);
+  EXPECT_EQ(
+      EvaluateBatch(dropping, ws, demos, BatchQuantity::kExpectedCounts, 2).expected_features,
+      EvaluateBatch(geometric, ws, demos, BatchQuantity::kExpectedCounts, 2).expected_features);
+  const BatchEvaluation one = EvaluateBatch(model, ws, demos, BatchQuantity::kLogLikelihood, 1);
+  const BatchEvaluation two = EvaluateBatch(model, ws, demos, BatchQuantity::kLogLikelihood, 2);
   EXPECT_EQ(one.log_likelihood, two.log_likelihood);
   EXPECT_EQ(one.orders, 3 * cost.max_orders);  // 3 goals, as many clusters as allowed
   EXPECT_EQ(kept.orders, 3);
@@ -279,7 +283,7 @@ TEST(RobotModel, CostOrderedBatchesAgreeWithTheGeometricOrder) {
           << i << " " << j;
     }
   // Expected counts (full solves) in the cost orders: the same counts to the tolerance.
-  const BatchEvaluation full = EvaluateBatch(model, ws, demos, true, 2);
+  const BatchEvaluation full = EvaluateBatch(model, ws, demos, BatchQuantity::kExpectedCounts, 2);
   for (std::size_t i = 0; i < ws.size(); i += 5)
     for (std::size_t j = 0; j < demos.size(); ++j) {
       const DemoEvaluation ev = geometric.Evaluate(ws[i], demos[j]);
@@ -299,7 +303,7 @@ TEST(RobotModel, LikelihoodOnlyBatchesNameAnInvalidDemonstration) {
   Demonstration bad = Demo(m, {{4, 1}, {2, 1}, {1, 2}, {0, 3}});
   bad.name = "jumper";
   const std::string batch = test::ErrorOf([&] {
-    EvaluateBatch(model, {{-1, -1, 0}, {0, -1, 0}}, {ok, bad}, false, 2);
+    EvaluateBatch(model, {{-1, -1, 0}, {0, -1, 0}}, {ok, bad}, BatchQuantity::kLogLikelihood, 2);
   });
   EXPECT_NE(batch.find("'jumper' is not a valid 8-connected path"), std::string::npos) << batch;
   EXPECT_NE(test::ErrorOf([&] {
@@ -317,7 +321,7 @@ TEST(RobotModel, EquivalentVectorsShareOneSolve) {
       Demo(m, {{5, 3}, {4, 3}, {4, 2}, {3, 2}})};
   const std::vector<std::vector<double>> ws = {{-2, -1, 0}, {-1, 0, 1}, {-2, 1, 0},
                                                {0, 0, 0},   {1, 1, 1},  {1, -2, -1}};
-  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, true, 2);
+  const BatchEvaluation batch = EvaluateBatch(model, ws, demos, BatchQuantity::kExpectedCounts, 2);
   EXPECT_EQ(batch.distinct_vectors, 3);
   EXPECT_EQ(batch.solves, 3 * 2);
   for (std::size_t i = 0; i < ws.size(); ++i)

@@ -605,6 +605,66 @@ TEST(SoftValueIteration, ValuesAtTargetsEqualTheBatchSolvesBitForBit) {
   EXPECT_EQ(one[0].values, at[5].values);
 }
 
+// MonotoneValuesAtTargets: V0, the soft value over the paths that approach the goal
+// monotonically in the order, against its recursion written here over test::Moves, position by
+// position (V0(p) = -log sum over moves to earlier positions t of exp(-c - V0(t))); and V0 >= V,
+// V from the dense solve (the bound the posterior's pruning rests on). 11 vectors: two lane
+// batches, the second part full.
+TEST(SoftValueIteration, MonotoneValuesMatchTheirRecursionAndBoundV) {
+  const FeatureMap m = RandomMap(12, 10, 0.15, 3);
+  const double b = 2.0;
+  SolverOptions o;
+  o.base_cost = b;
+  const RobotModel model(m, o);
+  const MotionGraph& g = model.graph();
+  const int goal = m.num_cells() - 1;
+  const auto order = model.Order(goal);
+  std::vector<std::vector<double>> ws;
+  Rng rng(6);
+  while (ws.size() < 11)
+    ws.push_back({-2 + 3 * rng.uniform(), -2 + 3 * rng.uniform(), -2 + 3 * rng.uniform()});
+  std::vector<int> targets;
+  for (int p = 1; p < order->size(); p += 3) targets.push_back(p);
+  std::vector<TargetValues> v0;
+  model.solver().MonotoneValuesAtTargets(order, ws, targets, &v0);
+  ASSERT_EQ(v0.size(), ws.size());
+  auto pos_of_cell = [&](int c) { return order->pos_of_node[g.node_of_cell[c]]; };
+  int compared = 0;
+  for (std::size_t i = 0; i < ws.size(); ++i) {
+    EXPECT_EQ(v0[i].summary.sweeps, 0);
+    const auto moves = test::Moves(m, ws[i], b);
+    std::vector<double> rec(order->size(), 0.0);
+    for (int p = 1; p < order->size(); ++p) {
+      const int cell = g.cell_of_node[order->node_of_pos[p]];
+      double top = -INFINITY;
+      std::vector<double> terms;
+      for (const test::Edge& e : moves[cell]) {
+        const int t = pos_of_cell(e.to);
+        if (t < 0 || t >= p) continue;
+        terms.push_back(-e.cost - rec[t]);
+        top = std::max(top, terms.back());
+      }
+      ASSERT_FALSE(terms.empty()) << "position " << p << " has no earlier neighbour";
+      double sum = 0.0;
+      for (double x : terms) sum += std::exp(x - top);
+      rec[p] = -(top + std::log(sum));
+    }
+    const auto log_z = test::DenseLogZ(m, ws[i], b, goal);
+    for (std::size_t k = 0; k < targets.size(); ++k) {
+      const int p = targets[k];
+      EXPECT_NEAR(v0[i].values[k], rec[p], 1e-12 * (1 + std::abs(rec[p]))) << i << " " << p;
+      const double v = -log_z[g.cell_of_node[order->node_of_pos[p]]];
+      EXPECT_GE(v0[i].values[k], v - 1e-9) << i << " " << p;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 250);
+  // One vector alone takes the 1-lane path: the same bits.
+  std::vector<TargetValues> one;
+  model.solver().MonotoneValuesAtTargets(order, {ws[9]}, targets, &one);
+  EXPECT_EQ(one[0].values, v0[9].values);
+}
+
 TEST(SoftValueIteration, VeryCostlyTerrainSolvesOrIsRefusedWithAClearError) {
   // Mud at 1e4 nats per cell is never entered on this map: V must match the dense solve (where
   // e^-1e4 is 0). At 1e6 the V0 pass leaves cells far above V (their monotone paths cross

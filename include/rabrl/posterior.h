@@ -83,7 +83,8 @@ struct Posterior {
   long distinct_vectors = 0;  // likelihood classes (distinct training cost fields)
   long solves = 0, sweeps = 0;
   long tau_evaluations = 0;        // (class, tau node) pairs solved
-  long pruned_classes = 0;         // classes whose likelihood concavity proved negligible
+  long pruned_classes = 0;         // classes whose likelihood bounds proved negligible
+  long never_solved_classes = 0;   // of those, bounded away before any solve (never solved)
   int quadrature_levels = 0;       // refinements of the tau nodes
   double quadrature_change = 0.0;  // the last refinement's largest marginal change
   std::string BriefReport() const;
@@ -117,6 +118,8 @@ struct LikelihoodTable {
   std::vector<TauCurve> curves;        // per class: beta sum_i log P(xi_i | w, tau) over ln tau
   double tau_min = 1, tau_max = 1;
   long solves = 0, sweeps = 0, evaluations = 0, pruned = 0;
+  long never_solved = 0;  // classes bounded away before any solve (counted in pruned too)
+  long bound_passes = 0;  // monotone passes of those bounds, one per (class, goal)
   int levels = 0;
   double change = 0.0;
 };

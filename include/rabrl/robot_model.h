@@ -83,9 +83,18 @@ class RobotModel {
   mutable std::map<int, std::shared_ptr<const GoalOrder>> orders_;
 };
 
+// What EvaluateBatch computes per (vector, demonstration).
+enum class BatchQuantity {
+  kLogLikelihood,   // log P(xi_j | w_i): V at the starts
+  kExpectedCounts,  // the same and mu_w(start_j, goal_j) (for the paper's Eq. 10): full solves
+  // An upper bound of log P(xi_j | w_i) without a sweep: V0 - C(xi_j), V0 >= V the soft value
+  // over paths monotone in the goal's order (SoftValueSolver::MonotoneValuesAtTargets).
+  kLogLikelihoodBound,
+};
+
 // The posterior's workload: every demonstration under every reward vector, solving once per
-// (vector, distinct goal), vectors spread over threads. log_likelihood[i][j] = log P(xi_j | w_i);
-// with `expected_counts`, mu_w(start_j, goal_j) too (for the paper's Eq. 10). base_costs, when
+// (vector, distinct goal), vectors spread over threads: log_likelihood[i][j] and, with
+// kExpectedCounts, expected_features[i][j] (BatchQuantity). base_costs, when
 // given, are one b per vector (the cost field tau (kappa_w - r_w) is ws[i] = tau w with base
 // tau b; rationality.h).
 //
@@ -131,7 +140,7 @@ MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size
                               int goals, bool full_solves, bool keep_all_orders, int threads);
 
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
-                              const std::vector<Demonstration>& demos, bool expected_counts,
+                              const std::vector<Demonstration>& demos, BatchQuantity quantity,
                               int threads,
                               const std::function<void(std::size_t, std::size_t)>& progress = {},
                               const std::vector<double>& base_costs = {},

@@ -227,6 +227,14 @@ class SoftValueSolver {
                            const std::vector<std::vector<double>>& weights,
                            const std::vector<int>& target_positions, std::vector<TargetValues>* out,
                            const std::vector<double>* base_costs = nullptr) const;
+  // V0 at target_positions, no sweeps: the soft value over the paths that approach the goal
+  // monotonically in the order (the solver's start, one forward pass), an upper bound of V
+  // (fewer paths) at about the cost of one sweep. summary.sweeps is 0 and converged false.
+  void MonotoneValuesAtTargets(const std::shared_ptr<const GoalOrder>& order,
+                               const std::vector<std::vector<double>>& weights,
+                               const std::vector<int>& target_positions,
+                               std::vector<TargetValues>* out,
+                               const std::vector<double>* base_costs = nullptr) const;
 
  private:
   const MotionGraph& graph_;

@@ -55,6 +55,8 @@ class Posterior:
     solves: int
     sweeps: int
     tau_evaluations: int
+    pruned_classes: int
+    never_solved_classes: int
     seconds: float
     @property
     def values(self) -> npt.NDArray[np.float64]: ...

@@ -425,7 +425,8 @@ PYBIND11_MODULE(_rabrl, m) {
       .def_property_readonly("log_prior", TableColumn(&Posterior::log_prior),
                              "per table row: a read-only view")
       .def_property_readonly("log_likelihood", TableColumn(&Posterior::log_likelihood),
-                             "per table row (NaN where the prior is zero): a read-only view")
+                             "per table row (NaN where the prior is zero, -inf where the class "
+                             "was bounded away before any solve): a read-only view")
       .def_property_readonly("log_posterior", TableColumn(&Posterior::log_posterior),
                              "per table row: a read-only view")
       .def_property_readonly("posterior", TableColumn(&Posterior::posterior),
@@ -434,6 +435,8 @@ PYBIND11_MODULE(_rabrl, m) {
       .def_readonly("solves", &Posterior::solves)
       .def_readonly("sweeps", &Posterior::sweeps)
       .def_readonly("tau_evaluations", &Posterior::tau_evaluations)
+      .def_readonly("pruned_classes", &Posterior::pruned_classes)
+      .def_readonly("never_solved_classes", &Posterior::never_solved_classes)
       .def_readonly("seconds", &Posterior::seconds_total)
       .def("report", &Posterior::FullReport, "what `rabrl learn` prints")
       .def("brief_report", &Posterior::BriefReport)
