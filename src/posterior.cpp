@@ -618,7 +618,10 @@ LikelihoodTable ComputeLikelihoodTable(
     }
     q.Evaluate(q.InitialNodes(lead), first);
     const std::vector<char> rest = q.NotBoundedAway(lead);
-    if (std::count(rest.begin(), rest.end(), 1) > 0) q.Evaluate(q.InitialNodes(rest), second);
+    if (std::count(rest.begin(), rest.end(), 1) > 0)
+      q.Evaluate(q.InitialNodes(rest), second);
+    else if (progress)
+      progress(first_done, first_done);  // every class bounded away: done
   } else {
     q.Evaluate(q.InitialNodes(), progress);
   }

@@ -126,6 +126,9 @@ def test_learn_gives_what_the_command_line_writes(tmp_path):
         assert list(p.marginals[k]) == model["per_feature"][name]["marginal"]
     assert p.tau["median"] == model["tau"]["median"]
     assert p.map_vector == model["map_vector"]
+    quadrature = model["tau"]["quadrature"]
+    assert p.never_solved_classes == quadrature["classes_never_solved"]
+    assert p.pruned_classes == quadrature["classes_bounded_negligible"]
     # The table: one row per vector; the posterior sums to one.
     assert p.vectors.shape == (len(p.posterior), 3)
     assert abs(p.posterior.sum() - 1.0) < 1e-12
