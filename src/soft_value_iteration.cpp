@@ -1083,6 +1083,24 @@ void SolveLanes(const MotionGraph& graph, const SolverOptions& options,
   LaneSolver<L>(graph, options, order_ptr, ws, outs, targets, target_outs, base_costs).Run();
 }
 
+// Values at targets only: converged (SolveBatchAtTargets) or the monotone start V0.
+void TargetSolves(const MotionGraph& graph, const SolverOptions& options,
+                  const std::shared_ptr<const GoalOrder>& order,
+                  const std::vector<std::vector<double>>& weights,
+                  const std::vector<int>& target_positions, std::vector<TargetValues>* out,
+                  const std::vector<double>* base_costs, bool monotone) {
+  out->resize(weights.size());
+  std::vector<const std::vector<double>*> ws;
+  for (const auto& w : weights) ws.push_back(&w);
+  auto run = [&](auto&& solver) { monotone ? solver.RunMonotone() : solver.Run(); };
+  if (weights.size() == 1)
+    run(LaneSolver<1>(graph, options, order, ws, nullptr, &target_positions, out->data(),
+                      base_costs));
+  else if (!weights.empty())
+    run(LaneSolver<SoftValueSolver::kBatchLanes>(graph, options, order, ws, nullptr,
+                                                 &target_positions, out->data(), base_costs));
+}
+
 }  // namespace
 
 void SoftValueSolver::Solve(const std::shared_ptr<const GoalOrder>& order,
@@ -1115,14 +1133,7 @@ void SoftValueSolver::SolveBatchAtTargets(const std::shared_ptr<const GoalOrder>
                                           const std::vector<int>& target_positions,
                                           std::vector<TargetValues>* out,
                                           const std::vector<double>* base_costs) const {
-  out->resize(weights.size());
-  std::vector<const std::vector<double>*> ws;
-  for (const auto& w : weights) ws.push_back(&w);
-  if (weights.size() == 1)
-    SolveLanes<1>(graph_, options_, order, ws, nullptr, &target_positions, out->data(), base_costs);
-  else if (!weights.empty())
-    SolveLanes<kBatchLanes>(graph_, options_, order, ws, nullptr, &target_positions, out->data(),
-                            base_costs);
+  TargetSolves(graph_, options_, order, weights, target_positions, out, base_costs, false);
 }
 
 void SoftValueSolver::MonotoneValuesAtTargets(const std::shared_ptr<const GoalOrder>& order,
@@ -1130,16 +1141,7 @@ void SoftValueSolver::MonotoneValuesAtTargets(const std::shared_ptr<const GoalOr
                                               const std::vector<int>& target_positions,
                                               std::vector<TargetValues>* out,
                                               const std::vector<double>* base_costs) const {
-  out->resize(weights.size());
-  std::vector<const std::vector<double>*> ws;
-  for (const auto& w : weights) ws.push_back(&w);
-  if (weights.size() == 1)
-    LaneSolver<1>(graph_, options_, order, ws, nullptr, &target_positions, out->data(), base_costs)
-        .RunMonotone();
-  else if (!weights.empty())
-    LaneSolver<kBatchLanes>(graph_, options_, order, ws, nullptr, &target_positions, out->data(),
-                            base_costs)
-        .RunMonotone();
+  TargetSolves(graph_, options_, order, weights, target_positions, out, base_costs, true);
 }
 
 }  // namespace rabrl
