@@ -151,6 +151,8 @@ std::string Report(const ExperimentResult& r, double figures_s, double total_s) 
   md << "| planning (" << r.runs.size() << " plans of the paper's models, " << r.variant_runs.size()
      << " of the variants, " << frontier_plans << " for the frontier) | "
      << Fmt(r.seconds_planning, "%.2f") << " |\n"
+     << "| of which the " << r.runs.size() << " plans of the paper's models | "
+     << Fmt(r.seconds_paper_plans, "%.2f") << " |\n"
      << "| figures | " << Fmt(figures_s, "%.2f") << " |\n"
      << "| total | " << Fmt(total_s, "%.2f") << " |\n";
   md << "\nFigures: fig_world.png, fig_trajectories_<scenario>.png, fig_scatter.png, "
@@ -267,7 +269,8 @@ nlohmann::json Results(const ExperimentResult& r) {
   j["timings"] = {{"world", r.seconds_world},
                   {"demonstrations", r.seconds_demos},
                   {"likelihood", r.seconds_likelihood},
-                  {"planning", r.seconds_planning}};
+                  {"planning", r.seconds_planning},
+                  {"paper_plans", r.seconds_paper_plans}};
   return j;
 }
 

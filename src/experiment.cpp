@@ -297,7 +297,9 @@ ExperimentResult RunExperiment(const ExperimentOptions& o,
     const FeatureMap& observed = observed_maps[run];
     for (const auto& m : res.models) {
       const Costmap cm = MakeCostmap(observed, m.weights, o.base_cost);
+      const auto tp = std::chrono::steady_clock::now();
       plan_scenarios(cm, m.key, run, false, &res.runs);
+      res.seconds_paper_plans += Since(tp);
       if (std::find(with_table.begin(), with_table.end(), &m) == with_table.end()) continue;
       const Posterior& post = m.posterior;
       RiskSpec cvar{RiskMeasure::kCVaR, o.cvar_level};

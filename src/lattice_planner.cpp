@@ -195,13 +195,78 @@ struct ZeroArray {
 
 struct Node {
   double f, g;
-  int state;
-  bool full;  // f includes the Dubins bound (lazy: computed when the node is first popped)
-  bool operator<(const Node& o) const {  // priority_queue pops the largest: larger = worse
+  unsigned rank;  // Edge::rank: ties last
+  // The state (bits 0-30) and, bit 31, whether f includes the Dubins bound (lazy: computed when
+  // the node is first popped).
+  unsigned state_full;
+  int state() const { return static_cast<int>(state_full & 0x7fffffffu); }
+  bool full() const { return state_full >> 31; }
+  double key() const { return f; }
+  bool operator<(const Node& o) const {  // the heap's top is the largest: larger = better
     if (f != o.f) return f > o.f;
     if (g != o.g) return g < o.g;
-    return state > o.state;
+    return rank > o.rank;
   }
+};
+Node MakeNode(double f, double g, unsigned rank, int state, bool full) {
+  return {f, g, rank, static_cast<unsigned>(state) | (full ? 0x80000000u : 0u)};
+}
+
+// A*'s open list: buckets of width `width` in f, the current one a binary heap, later ones
+// unsorted until they become current. Pops come in exactly the order of one binary heap of
+// every node (a bucket holds a range of f, and a node pushed below the current bucket, as an
+// inconsistent weighted heuristic can, joins the current heap), but each heap stays small: on a
+// 1024^2 search the global heap held millions of nodes, and its sift-downs missed the cache.
+// T: a key() and an operator< that orders the heap (the top is the largest).
+template <typename T>
+class BucketQueue {
+ public:
+  BucketQueue(double f0, double width) : f0_(f0), width_(width), buckets_(1) {}
+  void push(const T& n) {
+    const double x = (n.key() - f0_) / width_;
+    const std::size_t b =
+        x < static_cast<double>(cur_ + 1) ? cur_ : static_cast<std::size_t>(std::min(x, kLast));
+    if (b == cur_) {
+      buckets_[cur_].push_back(n);
+      std::push_heap(buckets_[cur_].begin(), buckets_[cur_].end());
+      return;
+    }
+    if (b >= buckets_.size()) buckets_.resize(b + 1);
+    buckets_[b].push_back(n);
+  }
+  // False when every bucket is empty; else the current bucket holds the next node.
+  bool NonEmpty() {
+    while (buckets_[cur_].empty()) {
+      std::vector<T>().swap(buckets_[cur_]);
+      if (++cur_ >= buckets_.size()) {
+        cur_ = buckets_.size() - 1;
+        return false;
+      }
+      std::make_heap(buckets_[cur_].begin(), buckets_[cur_].end());
+    }
+    return true;
+  }
+  T Pop() {  // after NonEmpty() returned true
+    std::vector<T>& h = buckets_[cur_];
+    std::pop_heap(h.begin(), h.end());
+    const T n = h.back();
+    h.pop_back();
+    return n;
+  }
+
+ private:
+  static constexpr double kLast = 1 << 20;  // f beyond the last bucket's start goes there
+  double f0_, width_;
+  std::vector<std::vector<T>> buckets_;
+  std::size_t cur_ = 0;
+};
+
+// The 2-D Dijkstra's items, popped nearest first (ties: the lower cell).
+struct GridItem {
+  double d;
+  int cell;
+  double key() const { return d; }
+  bool operator<(const GridItem& o) const { return d != o.d ? d > o.d : cell > o.cell; }
 };
 
 }  // namespace
@@ -268,7 +333,10 @@ LatticePlanner::LatticePlanner(const Costmap& costmap, const MotionPrimitiveSet&
   cm_ = InflateObstacles(costmap, options_.robot_radius);
   headings_ = set_.num_headings();
   turns_ = options_.change_penalty != 1.0 ? 3 : 1;
-  const double states = static_cast<double>(cm_.width) * cm_.height * headings_ * turns_;
+  tiles_x_ = (cm_.width + kTile - 1) / kTile;
+  const int tiles_y = (cm_.height + kTile - 1) / kTile;
+  const double states =
+      static_cast<double>(tiles_x_) * tiles_y * kTile * kTile * headings_ * turns_;
   if (states > 2147483647.0)
     throw Error("the lattice has " + std::to_string(static_cast<long long>(states)) +
                 " states, more than 2^31: use fewer headings or a smaller map");
@@ -344,8 +412,7 @@ int LatticePlanner::NearestHeading(double yaw) const {
   return best;
 }
 
-bool LatticePlanner::EdgeCost(int cell, const Motion& m, double* cost) const {
-  const int col = cell % cm_.width, row = cell / cm_.width;
+bool LatticePlanner::EdgeCost(int col, int row, const Motion& m, double* cost) const {
   if (col + m.min_dcol < 0 || col + m.max_dcol >= cm_.width || row + m.min_drow < 0 ||
       row + m.max_drow >= cm_.height)
     return false;
@@ -362,17 +429,21 @@ bool LatticePlanner::EdgeCost(int cell, const Motion& m, double* cost) const {
 void LatticePlanner::Successors(int state, std::vector<Edge>* out) const {
   out->clear();
   const int cell = cell_of(state), heading = heading_of(state), last = state % turns_;
+  const int col = cell % cm_.width, row = cell / cm_.width;
   for (int k : by_heading_[heading]) {
     const Motion& m = motions_[k];
     double c;
-    if (!EdgeCost(cell, m, &c)) continue;
+    if (!EdgeCost(col, row, m, &c)) continue;
     int next_turn = 0;
     if (turns_ > 1) {
       if (m.turn != 0 && last != 0 && m.turn != last) c *= options_.change_penalty;
       next_turn = m.turn != 0 ? m.turn : last;
     }
-    const int to_cell = cell + m.drow * cm_.width + m.dcol;
-    out->push_back({this->state(to_cell, m.end_heading, next_turn), c, k});
+    const int to_col = col + m.dcol, to_row = row + m.drow;
+    const int to_cell = to_row * cm_.width + to_col;
+    out->push_back(
+        {(SlotOf(to_col, to_row) * headings_ + m.end_heading) * turns_ + next_turn, to_cell, c, k,
+         static_cast<unsigned>((to_cell * headings_ + m.end_heading) * turns_ + next_turn)});
   }
 }
 
@@ -381,16 +452,14 @@ void LatticePlanner::Successors(int state, std::vector<Edge>* out) const {
 std::vector<double> LatticePlanner::GridHeuristic(const std::vector<int>& goal_cells) const {
   const int w = cm_.width, h = cm_.height;
   std::vector<double> d(cm_.cost.size(), Costmap::kLethal);
-  using Item = std::pair<double, int>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  BucketQueue<GridItem> open(0.0, 0.02 * std::max(min_cost_, 1e-300));
   for (int t : goal_cells) {
     d[t] = 0.0;
     open.push({0.0, t});
   }
   const auto& steps = GridSteps();
-  while (!open.empty()) {
-    const auto [dist, cell] = open.top();
-    open.pop();
+  while (open.NonEmpty()) {
+    const auto [dist, cell] = open.Pop();
     if (dist > d[cell]) continue;
     const int col = cell % w, row = cell / w;
     for (const GridStep& st : steps) {
@@ -463,12 +532,19 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   // The cheap part (2-D and straight-line bounds) when a state is pushed; the Dubins bound only
   // when it is popped (lazy A*: a node whose f rises is pushed again), so it is computed about
   // once per expansion instead of once per successor. Both parts are consistent, so is their max.
-  auto cheap_heuristic = [&](int st) {
-    const int cell = cell_of(st);
-    const auto xy = centre(cell);
-    const double e = std::hypot(xy[0] - gxy[0], xy[1] - gxy[1]) / res - tol;
-    return options_.heuristic_weight * std::max(alpha_ * grid[cell], min_cost_ * e);
-  };
+  // Per cell: the cheap part, and whether the Dubins bound can exceed it there at all (Dubins
+  // <= d + (2 + 4 pi) R, the LSL path's arcs and straight; where even that is below the cheap
+  // part, the lazy Dubins evaluation is skipped).
+  std::vector<double> cheap(cm_.cost.size());
+  std::vector<char> dubins_may_bind(cm_.cost.size(), 0);
+  const double lsl = (2.0 + 4.0 * kPi) * set_.turning_radius;
+  for (std::size_t cell = 0; cell < cheap.size(); ++cell) {
+    const auto xy = centre(static_cast<int>(cell));
+    const double d = std::hypot(xy[0] - gxy[0], xy[1] - gxy[1]);
+    cheap[cell] =
+        options_.heuristic_weight * std::max(alpha_ * grid[cell], min_cost_ * (d / res - tol));
+    dubins_may_bind[cell] = dubins && options_.heuristic_weight * kappa * (d + lsl) > cheap[cell];
+  }
   auto dubins_heuristic = [&](int st) {
     const auto xy = centre(cell_of(st));
     return options_.heuristic_weight * kappa *
@@ -477,12 +553,16 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   };
 
   // A*.
-  // parent1[s] = parent + 1 (s + 1 for a start), 0 = not reached; g[s] is valid once reached.
-  ZeroArray<double> g(num_states_);
-  ZeroArray<int> parent1(num_states_);
-  ZeroArray<unsigned char> closed(num_states_);
-  std::priority_queue<Node> open;
+  // Per state, in one record (a successor costs one cache miss, not three): g, valid once
+  // reached; parent + 1 (s + 1 for a start), 0 = not reached; closed.
+  struct Record {
+    double g;
+    int parent1;
+    int closed;
+  };
+  ZeroArray<Record> rec(num_states_);
   const int start_cell = cm_.index(s);
+  BucketQueue<Node> open(cheap[start_cell], 0.02 * std::max(min_cost_, 1e-300));
   if (grid[start_cell] == Costmap::kLethal)
     throw Error("goal (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) +
                 ") m is unreachable from start (" + std::to_string(start.x) + ", " +
@@ -490,38 +570,42 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   for (int k = 0; k < headings_; ++k) {
     if (!std::isnan(start.yaw) && k != NearestHeading(start.yaw)) continue;
     const int st = state(start_cell, k, 0);
-    g[st] = 0.0;
-    parent1[st] = st + 1;
-    open.push({cheap_heuristic(st), 0.0, st, !dubins});
+    rec[st].g = 0.0;
+    rec[st].parent1 = st + 1;
+    open.push(MakeNode(cheap[start_cell], 0.0,
+                       static_cast<unsigned>((start_cell * headings_ + k) * turns_), st,
+                       !dubins_may_bind[start_cell]));
   }
   LatticePlanResult out;
   int reached = -1;
   std::vector<Edge> edges;
-  while (!open.empty()) {
-    const Node n = open.top();
-    open.pop();
-    if (closed[n.state] || n.g > g[n.state]) continue;  // closed, or a stale entry
-    if (!n.full) {
-      const double f = n.g + dubins_heuristic(n.state);
+  while (open.NonEmpty()) {
+    const Node n = open.Pop();
+    const int st = n.state();
+    if (rec[st].closed || n.g > rec[st].g) continue;  // closed, or a stale entry
+    if (!n.full()) {
+      const double f = n.g + dubins_heuristic(st);
       if (f > n.f) {
-        open.push({f, n.g, n.state, true});
+        open.push(MakeNode(f, n.g, n.rank, st, true));
         continue;
       }
     }
-    closed[n.state] = 1;
+    rec[st].closed = 1;
     ++out.expansions;
-    if (is_goal_cell[cell_of(n.state)] && goal_heading[heading_of(n.state)]) {
-      reached = n.state;
+    const int cell = static_cast<int>(n.rank) / (headings_ * turns_);
+    if (is_goal_cell[cell] && goal_heading[heading_of(st)]) {
+      reached = st;
       break;
     }
-    Successors(n.state, &edges);
+    Successors(st, &edges);
     for (const Edge& e : edges) {
-      if (closed[e.to]) continue;
+      Record& r = rec[e.to];
+      if (r.closed) continue;
       const double cost = n.g + e.cost;
-      if (parent1[e.to] == 0 || cost < g[e.to]) {
-        g[e.to] = cost;
-        parent1[e.to] = n.state + 1;
-        open.push({cost + cheap_heuristic(e.to), cost, e.to, !dubins});
+      if (r.parent1 == 0 || cost < r.g) {
+        r.g = cost;
+        r.parent1 = st + 1;
+        open.push(MakeNode(cost + cheap[e.cell], cost, e.rank, e.to, !dubins_may_bind[e.cell]));
       }
     }
   }
@@ -529,15 +613,15 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
     throw Error("goal (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) +
                 ") m is unreachable from start (" + std::to_string(start.x) + ", " +
                 std::to_string(start.y) + ") m on the lattice (its headings and turning radius)");
-  out.cost = g[reached];
+  out.cost = rec[reached].g;
   if (!std::isfinite(out.cost))
     throw Error("the path's cost overflows a double: the costs are too large (lower the weights)");
 
   // The path: the motion between each state and its parent (the cheapest one that matches).
   std::vector<int> chain;
-  for (int st = reached;; st = parent1[st] - 1) {
+  for (int st = reached;; st = rec[st].parent1 - 1) {
     chain.push_back(st);
-    if (parent1[st] - 1 == st) break;
+    if (rec[st].parent1 - 1 == st) break;
   }
   std::reverse(chain.begin(), chain.end());
   const int first = chain.front();

@@ -372,16 +372,16 @@ TEST(LatticePlanner, PathsOnAnEmptyMapAreNearDubinsAndFollowTheirPrimitives) {
   EXPECT_LE(ratio.back(), 1.2);
 }
 
-// The 1%: with 64 headings and turns of up to 16 headings (R = 10 cells), 200 random pose
-// pairs at least 8 R apart on an empty map. Measured: median 0.23%, 4 of 200 above 1% (pairs whose
-// Dubins path turns a lot: 1.3 to 1.5 times their distance; the largest 1.5%). Two threads, about
-// 25 s.
+// Within 1% of Dubins: 64 headings and turns of up to 16 headings (90 degrees) at R = 20 cells
+// (1 m at 5 cm, nav2's default resolution), 200 random pose pairs 8 to 12 R apart on an empty
+// map. Measured: median 0.15%, worst 0.58% (at R = 10 cells the worst was 1.5%: the turns' ends
+// on cell centres cost more where the cells are coarser). Two threads, about 50 s.
 TEST(LatticePlanner, SixtyFourHeadingPathsAreWithinOnePercentOfDubins) {
-  const double res = 0.1, radius = 1.0;
+  const double res = 0.05, radius = 1.0;
   const MotionPrimitiveSet set = Primitives(radius, res, 64, 16);
-  const Costmap cm = EmptyCostmap(300, res);
+  const Costmap cm = EmptyCostmap(400, res);
   Rng rng(9);
-  const PosePairs pairs = RandomPairs(cm, set, 40, 8 * radius, kInf, rng);
+  const PosePairs pairs = RandomPairs(cm, set, 50, 8 * radius, 12 * radius, rng);
   const std::vector<double> ratio =
       LengthRatios(cm, set, {}, pairs, [&](const auto& s, const auto& g) {
         return DubinsLength(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
@@ -390,8 +390,7 @@ TEST(LatticePlanner, SixtyFourHeadingPathsAreWithinOnePercentOfDubins) {
               ratio[100], ratio.back());
   EXPECT_GE(ratio.front(), 1 - 1e-9);
   EXPECT_LE(ratio[100], 1.005);
-  EXPECT_LE(ratio[194], 1.01);  // 195 of 200 within 1%
-  EXPECT_LE(ratio.back(), 1.02);
+  EXPECT_LE(ratio.back(), 1.01);  // every pair within 1%
 }
 
 // The Reeds-Shepp oracle itself: never above Dubins (forward paths are Reeds-Shepp paths), never

@@ -123,6 +123,7 @@ struct ExperimentResult {
   std::vector<FrontierPoint> frontier;
   std::vector<Comparison> comparisons;
   double seconds_world = 0, seconds_demos = 0, seconds_likelihood = 0, seconds_planning = 0;
+  double seconds_paper_plans = 0;  // of seconds_planning: the runs of the paper's models
   // Mean of a metric over runs of (scenario, model or variant key), NaN runs left out.
   double Mean(const std::string& scenario, const std::string& model, bool risk) const;
   Findings FindPattern() const;

@@ -77,20 +77,27 @@ class LatticePlanner {
   LatticePlanResult Plan(const LatticePose& start, const LatticePose& goal);
 
   // ---- the lattice as a graph (for tests and tools) ----
-  // state = ((row * width + col) * headings + heading) * turns + last_turn, last_turn 0 (none),
-  // 1 (left) or 2 (right), turns = 3 when change_penalty != 1, else 1.
+  // state = (slot(cell) * headings + heading) * turns + last_turn, last_turn 0 (none), 1 (left)
+  // or 2 (right), turns = 3 when change_penalty != 1, else 1. Cells are stored in tiles of
+  // kTile x kTile (tiles row-major, cells row-major inside; slot = tile * kTile^2 + place), so
+  // that a motion's end state is usually a few kilobytes from its start: with row-major cells
+  // each successor of a 1024^2 search was a cache miss. num_states counts the tiles' padding.
   struct Edge {
     int to;
+    int cell;  // cell_of(to)
     double cost;
     int motion;  // index into the compiled motions (a primitive, forwards or backwards)
+    // (cell * headings + heading) * turns + last turn: the search's last tie-break, the state
+    // numbering of row-major cells (the order of the paths returned does not depend on tiles)
+    unsigned rank;
   };
   int num_states() const { return num_states_; }
   int turns() const { return turns_; }
   int num_headings() const { return headings_; }
   int state(int cell, int heading, int last_turn = 0) const {
-    return (cell * headings_ + heading) * turns_ + last_turn;
+    return (SlotOf(cell) * headings_ + heading) * turns_ + last_turn;
   }
-  int cell_of(int state) const { return state / (headings_ * turns_); }
+  int cell_of(int state) const { return CellOfSlot(state / (headings_ * turns_)); }
   int heading_of(int state) const { return state / turns_ % headings_; }
   // The heading index nearest a yaw.
   int NearestHeading(double yaw) const;
@@ -121,14 +128,25 @@ class LatticePlanner {
   const std::vector<Motion>& motions() const { return motions_; }
 
  private:
+  static constexpr int kTile = 8;
+  int SlotOf(int cell) const { return SlotOf(cell % cm_.width, cell / cm_.width); }
+  int SlotOf(int col, int row) const {
+    return ((row / kTile) * tiles_x_ + col / kTile) * (kTile * kTile) + (row % kTile) * kTile +
+           col % kTile;
+  }
+  int CellOfSlot(int slot) const {
+    const int tile = slot / (kTile * kTile), place = slot % (kTile * kTile);
+    return ((tile / tiles_x_) * kTile + place / kTile) * cm_.width + (tile % tiles_x_) * kTile +
+           place % kTile;
+  }
   void CompileMotions(const MotionPrimitiveSet& set);
-  bool EdgeCost(int cell, const Motion& m, double* cost) const;
+  bool EdgeCost(int col, int row, const Motion& m, double* cost) const;
   std::vector<double> GridHeuristic(const std::vector<int>& goal_cells) const;
 
   Costmap cm_;
   MotionPrimitiveSet set_;
   LatticePlannerOptions options_;
-  int headings_ = 0, turns_ = 1, num_states_ = 0;
+  int headings_ = 0, turns_ = 1, num_states_ = 0, tiles_x_ = 1;
   std::vector<Motion> motions_;
   std::vector<std::vector<int>> by_heading_;  // motions starting at each heading
   double alpha_ = 1.0, min_cost_ = 0.0, polyline_ratio_ = 1.0;
