@@ -77,9 +77,10 @@ void AddLearn(CLI::App& root) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   app->add_option("--sweep-order", sweep_order,
-                  "Position order of the posterior's solves: geometric (one per goal) or cost "
-                  "(vectors clustered by how their costs rank the classes, an order each; fewer "
-                  "sweeps, more orders to build: docs/scale.md)")
+                  "Position order of the solves: geometric (one per goal) or cost (the "
+                  "posterior's vectors clustered by how their costs rank the classes, an order "
+                  "each; MaxEnt IRL's iterates each in their own; fewer sweeps, more orders to "
+                  "build: docs/scale.md)")
       ->capture_default_str()
       ->check(CLI::IsMember({"geometric", "cost"}));
   app->add_option("--base-cost", base, "Base cost b")
@@ -132,12 +133,12 @@ void AddLearn(CLI::App& root) {
          // its batches where they fit, and otherwise builds each per batch and drops it.
          const int goals = DistinctGoals(demos);
          const MotionGraphSize size = MotionGraph::SizeOf(map);
+         StringToSweepOrder(sweep_order, &so.sweep_order);
          if (method == "maxent") {
            CheckMemory(EstimateMemory(map, size, 1, goals, true, true, ThreadCount()),
                        "learn --method maxent");
          } else {
            const bool full = likelihood == "paper";
-           StringToSweepOrder(sweep_order, &so.sweep_order);
            if (so.sweep_order == SweepOrder::kCost) {
              // An order per (goal, cluster), built per batch and dropped after its last group.
              CheckMemory(EstimateMemory(map, size, 1L << 40, goals * so.max_orders, full, false,

@@ -15,6 +15,9 @@ void AddLikelihood(CLI::App& root) {
       "likelihood", "Log-likelihood of demonstrations under weights (JSON on stdout)");
   static std::string map_path, demos_path, weights;
   static double beta = 1.0, base = 2.0, tau = 1.0;
+  // The vector's own cost order by default: at 1024^2 3.7 s against 9.4 s in the goal's
+  // geometric order (docs/benchmarks.md), the same numbers within the solver's tolerance.
+  static std::string sweep_order = "cost";
   app->add_option("--map", map_path, "Map file")->required();
   app->add_option("--demos", demos_path, "Demonstrations CSV")->required();
   app->add_option("--weights", weights, "Weights name=value,...")->required();
@@ -28,6 +31,11 @@ void AddLikelihood(CLI::App& root) {
                   "The demonstrator's rationality: P(xi) proportional to exp(-tau C_w(xi))")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  app->add_option("--sweep-order", sweep_order,
+                  "Position order of each solve: geometric (the goal's, by distance) or cost (by "
+                  "the cost-to-go under the weights: fewer sweeps; docs/scale.md)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"geometric", "cost"}));
   commands().push_back(
       {app, [] {
          const FeatureMap map = io::ReadMap(map_path);
@@ -37,6 +45,7 @@ void AddLikelihood(CLI::App& root) {
          const int threads = std::max(1, std::min<int>(ThreadCount(), demos.size()));
          SolverOptions so;
          so.base_cost = tau * base;
+         StringToSweepOrder(sweep_order, &so.sweep_order);
          // One demonstration: its solve sweeps two ranges of positions (on maps of 32768 free
          // cells or more) on two threads. Several: one range each, the demonstrations in
          // parallel (two ranges on one thread took 10% longer at 1024^2). A rule of the job,

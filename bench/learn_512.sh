@@ -2,6 +2,8 @@
 # `rabrl learn` end to end on a 512 x 512 map: W = {-2,-1,0,1} over 3 features (flat prior so
 # that every vector is evaluated) x 5 demonstrations, on 2 threads (docs/benchmarks.md).
 #   bench/learn_512.sh [BUILD] [OUT]
+# Environment: N (the map's side, default 512), DATA_ONLY=1 (write the map and demonstrations,
+# time nothing: bench/single_solve_orders.sh uses it).
 # The map is random terrain like bench_solver's (8 x 8-cell blocks of grass, mud and asphalt,
 # 20% single-cell obstacles, seeded); the 5 demonstrations are `rabrl plan` paths between seeded
 # random free cells under w = (grass -1, mud -2, asphalt 0.5). Timed: the whole `rabrl learn`
@@ -10,10 +12,10 @@ set -euo pipefail
 BUILD=${1:-build}
 OUT=${2:-out/bench-learn-512}
 mkdir -p "$OUT"
-/usr/bin/python3 - "$OUT" <<'EOF'
+/usr/bin/python3 - "$OUT" "${N:-512}" <<'EOF'
 import os, random, struct, sys, zlib
 out = sys.argv[1]
-n, bs = 512, 8
+n, bs = int(sys.argv[2]), 8
 rng = random.Random(42)
 colors = [(0, 128, 0), (139, 69, 19), (128, 128, 128), (0, 0, 0)]
 block = [[rng.randrange(3) for _ in range(n // bs + 1)] for _ in range(n // bs + 1)]
@@ -51,6 +53,7 @@ while read -r start goal; do
   tail -n +2 "$OUT/plan$k.csv" | awk -F, -v d="d$k" '{print d "," $5 "," $6}' >> "$OUT/demos.csv"
   k=$((k + 1))
 done < "$OUT/pairs.txt"
+[ "${DATA_ONLY:-0}" = 1 ] && exit 0
 # The model without tau (the paper's W^D, tau fixed at 1) and the default model (gauge seen-max,
 # tau marginalised over [1, 64]), in the same script so that the ratio is on one machine state.
 time_learn() {

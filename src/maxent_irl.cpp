@@ -69,7 +69,7 @@ double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>
   for (std::size_t gi = 0; gi < goals.size(); ++gi) {
     try {
       std::vector<SoftValues> sv;
-      model.solver().SolveBatch(model.Order(goals[gi]), {ws}, &sv, nullptr, &base);
+      model.solver().SolveBatch(model.OrderFor(ws, goals[gi], base[0]), {ws}, &sv, nullptr, &base);
       for (std::size_t j = 0; j < demos.size(); ++j)
         if (demos[j].goal() == goals[gi]) {
           evals[j] = model.Evaluate(sv[0], demos[j]);

@@ -44,9 +44,16 @@ std::shared_ptr<const GoalOrder> RobotModel::Order(int goal_cell) const {
   return orders_.emplace(g, std::move(order)).first->second;
 }
 
+std::shared_ptr<const GoalOrder> RobotModel::OrderFor(const std::vector<double>& w, int goal_cell,
+                                                      double base_cost) const {
+  if (options().sweep_order != SweepOrder::kCost) return Order(goal_cell);
+  double kappa;
+  return MakeGoalOrder(graph_, node(goal_cell), solver_.RowCosts(w, &kappa, base_cost));
+}
+
 SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const {
   SoftValues v;
-  solver_.Solve(Order(goal_cell), w, &v);
+  solver_.Solve(OrderFor(w, goal_cell), w, &v);
   return v;
 }
 

@@ -75,6 +75,38 @@ TEST(RobotModel, ExpectedCountsAreTheDerivativeOfLogZ) {
   }
 }
 
+// Single solves in the vector's own cost order (SolverOptions::sweep_order = kCost, the order
+// of `likelihood` and MaxEnt IRL): V against the dense linear solve at every cell, and the
+// expected counts against the finite differences of log Z (each w +- h with its own order).
+TEST(RobotModel, OwnCostOrderSolvesMatchTheDenseSolveAndTheDerivative) {
+  const FeatureMap m = test::CharMap(kRows);
+  SolverOptions o = Tight();
+  o.sweep_order = SweepOrder::kCost;
+  const RobotModel model(m, o);
+  const int start = m.index(0, 4), goal = m.index(5, 0);
+  for (const std::vector<double>& w :
+       {std::vector<double>{-0.6, -1.1, 0.4}, std::vector<double>{0.8, -0.2, -1.5}}) {
+    const SoftValues sv = model.Solve(w, goal);
+    EXPECT_NE(sv.order, model.Order(goal));  // its own order, not the geometric one
+    const auto oracle = test::DenseLogZ(m, w, o.base_cost, goal);
+    for (int c = 0; c < m.num_cells(); ++c) {
+      if (m.is_obstacle(c) || !std::isfinite(oracle[c])) continue;
+      EXPECT_NEAR(-sv.ValueAtNode(model.graph().node_of_cell[c]), oracle[c],
+                  1e-9 * std::max(1.0, std::abs(oracle[c])))
+          << c;
+    }
+    const Visitation vis = model.ExpectedVisits(sv, start);
+    int argmax = 0;
+    for (int k = 0; k < 3; ++k) argmax = w[k] > w[argmax] ? k : argmax;
+    for (int k = 0; k < 3; ++k) {
+      const double fd = CentralDifference(
+          [&](const std::vector<double>& v) { return LogZ(model, v, start, goal); }, w, k);
+      const double analytic = vis.expected_features[k] - (k == argmax ? vis.expected_length : 0.0);
+      EXPECT_NEAR(fd, analytic, 1e-6 * std::max(1.0, std::abs(analytic))) << k;
+    }
+  }
+}
+
 TEST(RobotModel, LogLikelihoodGradientMatchesFiniteDifferences) {
   const FeatureMap m = test::CharMap(kRows);
   const RobotModel model(m, Tight());

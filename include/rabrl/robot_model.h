@@ -55,6 +55,11 @@ class RobotModel {
   int node(int cell) const;
   // The goal ordering of a goal cell, cached (thread-safe).
   std::shared_ptr<const GoalOrder> Order(int goal_cell) const;
+  // The order a single solve of w sweeps (SolverOptions::sweep_order): with kCost the goal's
+  // cost-to-go order under w's own costs (base_cost > 0 replaces the options' b, as for a
+  // rationality tau), built per call; with kGeometric Order(goal_cell).
+  std::shared_ptr<const GoalOrder> OrderFor(const std::vector<double>& w, int goal_cell,
+                                            double base_cost = 0.0) const;
   SoftValues Solve(const std::vector<double>& w, int goal_cell) const;
   Visitation ExpectedVisits(const SoftValues& values, int start_cell,
                             double relative_tolerance = 1e-11) const;

@@ -104,7 +104,9 @@ struct SolverOptions {
   int TeamFor(int positions) const { return std::max(1, std::min(threads, RangesFor(positions))); }
   // EvaluateBatch's orders (SweepOrder), and with kCost the most groups per goal: each is one
   // order to build (~0.35 s at 1024^2, a solve's worth of sweeps of 8 lanes). Single solves
-  // (RobotModel::Solve) use the goal's geometric order.
+  // (RobotModel::Solve, OrderFor, MaxEnt IRL) with kCost sweep in the vector's own cost order,
+  // built per solve (at 1024^2 `rabrl likelihood` took 3.7 s against 9.4 s in the goal's
+  // geometric order: the flow converges faster too), with kGeometric in the cached geometric one.
   SweepOrder sweep_order = SweepOrder::kGeometric;
   int max_orders = 3;
   // EvaluateBatch's geometric orders: true, from RobotModel::Order's cache (kept for the model's

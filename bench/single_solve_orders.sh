@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Single solves in the goal's geometric order against the weights' own cost order
+# (`--sweep-order`; docs/scale.md, docs/benchmarks.md "Scale"): `rabrl likelihood` at 1024^2 and
+# `rabrl learn --method maxent` at 512^2 on bench/learn_512.sh's workloads, 2 threads, the two
+# orders alternated in each of ROUNDS rounds (default 2), so that both see the same machine state.
+#   bench/single_solve_orders.sh [BUILD] [OUT]
+set -euo pipefail
+BUILD=${1:-build}
+OUT=${2:-out/bench-single-solve-orders}
+ROUNDS=${ROUNDS:-2}
+HERE=$(dirname "$0")
+N=1024 DATA_ONLY=1 "$HERE/learn_512.sh" "$BUILD" "$OUT/1024"
+N=512 DATA_ONLY=1 "$HERE/learn_512.sh" "$BUILD" "$OUT/512"
+ms() {
+  local start end
+  start=$(date +%s%N)
+  "$@" > /dev/null
+  end=$(date +%s%N)
+  echo $(((end - start) / 1000000))
+}
+echo "| round | workload | geometric | cost |"
+echo "|---|---|---|---|"
+for r in $(seq "$ROUNDS"); do
+  row=()
+  for o in geometric cost; do
+    row+=("$(ms "$BUILD/rabrl" --threads 2 likelihood --sweep-order "$o" --map "$OUT/1024/map.yaml" \
+      --demos "$OUT/1024/demos.csv" --weights grass=-1,mud=-2,asphalt=0.5) ms")
+  done
+  echo "| $r | likelihood 1024^2 | ${row[0]} | ${row[1]} |"
+  row=()
+  for o in geometric cost; do
+    row+=("$(ms "$BUILD/rabrl" --quiet --threads 2 learn --method maxent --sweep-order "$o" \
+      --map "$OUT/512/map.yaml" --demos "$OUT/512/demos.csv" --out "$OUT/maxent-$o") ms")
+  done
+  echo "| $r | learn --method maxent 512^2 | ${row[0]} | ${row[1]} |"
+done
