@@ -73,7 +73,11 @@ void AddLikelihood(CLI::App& root) {
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
          for (std::size_t j = 0; j < demos.size(); ++j) {
            try {
-             evals[j] = model.Evaluate(tw, demos[j]);
+             // Reused per thread: the solver trades its buffers with the result's, so a
+             // thread's later solves need no fresh pages.
+             thread_local SoftValues sv;
+             model.solver().Solve(model.OrderFor(tw, demos[j].goal()), tw, &sv);
+             evals[j] = model.Evaluate(sv, demos[j]);
            } catch (const std::exception& e) {
              errors[j] = e.what();
            }

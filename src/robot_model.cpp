@@ -75,10 +75,11 @@ struct InflowTable {
   std::vector<int> reach;
 };
 
-InflowTable MakeInflowTable(const SoftValues& sv, ForkJoin& pool) {
+// Into a table reused per thread: a fresh one (12 bytes x 8 slots per position, 77 MB at
+// 1024^2) cost its page faults on every call.
+void MakeInflowTable(const SoftValues& sv, ForkJoin& pool, InflowTable& in) {
   const GoalOrder& o = *sv.order;
   const int n = o.size();
-  InflowTable in;
   in.neighbour.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0);
   in.probability.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0.0);
   in.earlier.assign(n, 0);
@@ -96,7 +97,6 @@ InflowTable MakeInflowTable(const SoftValues& sv, ForkJoin& pool) {
     in.earlier[p] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
   });
   for (int p = 1; p < n; ++p) in.reach[p] = std::max(in.reach[p], in.reach[p - 1]);
-  return in;
 }
 
 double SlotSum(const double* v) {
@@ -165,7 +165,11 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   const SolverOptions& so = solver_.options();
   const int ranges = so.RangesFor(n);
   ForkJoin pool(so.TeamFor(n));
-  const InflowTable in = MakeInflowTable(sv, pool);
+  // This thread's table, by a reference that the pool's threads share (the name of a
+  // thread_local would be their own).
+  thread_local InflowTable table;
+  InflowTable& in = table;
+  MakeInflowTable(sv, pool, in);
   Visitation vis;
   auto& d = vis.visits;
   d.assign(ranges > 1 ? 2 * static_cast<std::size_t>(n) : n, 0.0);
