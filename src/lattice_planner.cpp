@@ -4,7 +4,6 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
-#include <queue>
 #include <string>
 
 #include "rabrl/dubins.h"

@@ -263,7 +263,6 @@ class TauQuadrature {
     const BatchEvaluation batch =
         EvaluateBatch(model_, ws, demos_, BatchQuantity::kLogLikelihoodBound, options_.threads, {},
                       bases, options_.shards);
-    t_.bound_passes += batch.solves;
     for (std::size_t k = 0; k < C; ++k) {
       double sum = 0.0;
       for (double ell : batch.log_likelihood[k]) sum += std::min(0.0, ell);
@@ -289,17 +288,11 @@ class TauQuadrature {
   // prune_margin below the solved classes' lower bound of the total under every prior are
   // bounded away, never solved (their share is below e^-30).
   std::vector<char> NotBoundedAway(const std::vector<char>& solved) {
-    std::vector<double> z_low(log_priors_.size(), -INFINITY);
-    for (std::size_t p = 0; p < log_priors_.size(); ++p)
-      for (std::size_t k = 0; k < rep_.size(); ++k)
-        if (solved[k]) z_low[p] = LogSumExpOf(z_low[p], lpc_[p][k] + PartialLowerBound(k));
+    const std::vector<double> z_low = TotalLowerBounds();  // the unsolved add nothing to it
     std::vector<char> rest(rep_.size(), 0);
     for (std::size_t k = 0; k < rep_.size(); ++k) {
       if (solved[k]) continue;
-      bool negligible = true;
-      for (std::size_t p = 0; p < log_priors_.size(); ++p)
-        negligible = negligible && lpc_[p][k] + bound_[k] < z_low[p] - ro_.prune_margin;
-      if (negligible) {
+      if (NegligibleUnderEveryPrior(k, bound_[k], z_low)) {
         pruned_[k] = true;
         ++t_.never_solved;
       } else {
@@ -349,17 +342,11 @@ class TauQuadrature {
         right = std::max(right, l[q + 1] * std::exp(u[q]) / std::exp(u[q + 1]));
       ub[k] = std::min({0.0, std::max(left, right), bound_[k]});
     }
-    std::vector<double> z_low(log_priors_.size(), -INFINITY);
-    for (std::size_t p = 0; p < log_priors_.size(); ++p)
-      for (std::size_t k = 0; k < C; ++k)
-        z_low[p] = LogSumExpOf(z_low[p], lpc_[p][k] + PartialLowerBound(k));
+    const std::vector<double> z_low = TotalLowerBounds();
     TauNodes nodes;
     for (std::size_t k = 0; k < C; ++k) {
       if (t_.curves[k].u().empty()) continue;
-      bool negligible = true;
-      for (std::size_t p = 0; p < log_priors_.size(); ++p)
-        negligible = negligible && lpc_[p][k] + ub[k] < z_low[p] - ro_.prune_margin;
-      if (negligible) {
+      if (NegligibleUnderEveryPrior(k, ub[k], z_low)) {
         pruned_[k] = true;
       } else {
         nodes.emplace_back(static_cast<long>(k), a_);
@@ -444,10 +431,8 @@ class TauQuadrature {
   // Concavity's pruning: a class whose upper bound (plus its log prior) is prune_margin below a
   // lower bound of the total under every prior is refined no further.
   void Prune() {
-    z_low_.assign(log_priors_.size(), -INFINITY);
+    z_low_ = TotalLowerBounds();
     for (std::size_t p = 0; p < log_priors_.size(); ++p) {
-      for (std::size_t k = 0; k < rep_.size(); ++k)
-        z_low_[p] = LogSumExpOf(z_low_[p], lpc_[p][k] + PartialLowerBound(k));
       for (std::size_t k = 0; k < rep_.size(); ++k) {
         if (!HasLowerEnd(t_.curves[k])) continue;  // bounded negligible without it
         const bool negligible = lpc_[p][k] + std::min(t_.curves[k].UpperBound(), bound_[k]) <
@@ -510,6 +495,22 @@ class TauQuadrature {
     if (curve.u().empty()) return -INFINITY;
     const double v = curve.LogAverageLowerBound();
     return HasLowerEnd(curve) ? v : v + std::log((c_ - curve.u().front()) / (c_ - a_));
+  }
+  // Per prior, a lower bound of the log total: the classes' lower bounds with their log priors
+  // (a class without nodes adds nothing).
+  std::vector<double> TotalLowerBounds() const {
+    std::vector<double> z_low(log_priors_.size(), -INFINITY);
+    for (std::size_t p = 0; p < log_priors_.size(); ++p)
+      for (std::size_t k = 0; k < rep_.size(); ++k)
+        z_low[p] = LogSumExpOf(z_low[p], lpc_[p][k] + PartialLowerBound(k));
+    return z_low;
+  }
+  // Whether class k with an upper bound ub of its ell is prune_margin below z_low under every
+  // prior: its share is below e^-30.
+  bool NegligibleUnderEveryPrior(std::size_t k, double ub, const std::vector<double>& z_low) const {
+    for (std::size_t p = 0; p < log_priors_.size(); ++p)
+      if (!(lpc_[p][k] + ub < z_low[p] - ro_.prune_margin)) return false;
+    return true;
   }
   // Whether a class has its node at tau_min (LowerEndNodes gives none to those it bounds away).
   bool HasLowerEnd(const TauCurve& curve) const {
@@ -654,8 +655,7 @@ Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>
     if (table.class_of[i] >= 0 && log_prior[i] != -INFINITY)
       lw[table.class_of[i]] = LogSumExpOf(lw[table.class_of[i]], log_prior[i]);
   std::vector<double> ll(lw.size());
-  for (std::size_t k = 0; k < lw.size(); ++k)
-    ll[k] = table.curves[k].u().empty() ? -INFINITY : table.curves[k].LogAverage();
+  for (std::size_t k = 0; k < lw.size(); ++k) ll[k] = table.curves[k].LogAverage();
   post.tau =
       MakeTauPosterior(table.curves, RelevantClassWeights(lw, ll), table.tau_min, table.tau_max);
   post.distinct_vectors = static_cast<long>(table.curves.size());

@@ -178,6 +178,7 @@ double LogAverageOf(const std::vector<double>& u, const F& f) {
 }  // namespace
 
 double TauCurve::LogAverage() const {
+  if (u_.empty()) return -kInf;
   if (u_.size() == 1) return ell_[0];
   return LogAverageOf(u_, [&](double x, std::size_t) { return (*this)(x); });
 }

@@ -119,6 +119,7 @@ TEST(Rationality, MinimumFiniteTauIsWhereTheRowSumBoundIsOne) {
 }
 
 TEST(Rationality, CurveBoundsAndInterpolantOnAConcaveFunction) {
+  EXPECT_EQ(TauCurve{}.LogAverage(), -INFINITY);  // no node (a class bounded away): no mass
   // ell(tau) = -a tau + c ln tau - d is concave in tau, peaked at tau = c / a.
   const double a = 3.0, c = 12.0, d = 5.0;
   auto f = [&](double u) { return -a * std::exp(u) + c * u - d; };

@@ -119,7 +119,6 @@ struct LikelihoodTable {
   double tau_min = 1, tau_max = 1;
   long solves = 0, sweeps = 0, evaluations = 0, pruned = 0;
   long never_solved = 0;  // classes bounded away before any solve (counted in pruned too)
-  long bound_passes = 0;  // monotone passes of those bounds, one per (class, goal)
   int levels = 0;
   double change = 0.0;
 };

@@ -47,7 +47,7 @@ class TauCurve {
   // The interpolant at u (u_min <= u <= u_max of the nodes; a single node is a constant).
   double operator()(double u) const;
   // log of (1 / (b - a)) * integral over [a, b] of exp(interpolant): the tau-averaged likelihood.
-  // [a, b] must be the nodes' range (a single node: its value).
+  // [a, b] must be the nodes' range (a single node: its value; no node: -inf, no mass).
   double LogAverage() const;
   // The same with the chords in tau (a lower bound of a concave ell).
   double LogAverageLowerBound() const;
