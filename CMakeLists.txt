@@ -42,6 +42,7 @@ add_library(rabrl
   src/planner.cpp
   src/motion_primitives.cpp
   src/dubins.cpp
+  src/reeds_shepp.cpp
   src/lattice_planner.cpp
   src/motion_graph.cpp
   src/vector_math.cpp

@@ -8,6 +8,7 @@
 
 #include "rabrl/dubins.h"
 #include "rabrl/error.h"
+#include "rabrl/reeds_shepp.h"
 
 namespace rabrl {
 namespace {
@@ -195,7 +196,7 @@ struct ZeroArray {
 struct Node {
   double f, g;
   unsigned rank;  // Edge::rank: ties last
-  // The state (bits 0-30) and, bit 31, whether f includes the Dubins bound (lazy: computed when
+  // The state (bits 0-30) and, bit 31, whether f includes the curve bound (lazy: computed when
   // the node is first popped).
   unsigned state_full;
   int state() const { return static_cast<int>(state_full & 0x7fffffffu); }
@@ -396,10 +397,13 @@ void LatticePlanner::CompileMotions(const MotionPrimitiveSet& set) {
       motions_.push_back(std::move(m));
     }
   // Dubins' bound holds for forward curves of curvature <= 1 / R that leave and reach each
-  // lattice state along its heading: the arcs and straights of an ackermann set.
-  dubins_ok_ = !reverse && set.motion_model == "ackermann" && set.turning_radius > 0.0;
+  // lattice state along its heading: the arcs and straights of an ackermann set; Reeds-Shepp's
+  // for the same curves driven either way.
+  bool curves = set.motion_model == "ackermann" && set.turning_radius > 0.0;
   for (const MotionPrimitive& p : set.primitives)
-    if (p.radius < set.turning_radius * (1.0 - 1e-6) && p.arc_length > 0.0) dubins_ok_ = false;
+    if (p.radius < set.turning_radius * (1.0 - 1e-6) && p.arc_length > 0.0) curves = false;
+  curve_bound_ =
+      !curves ? CurveBound::kNone : (reverse ? CurveBound::kReedsShepp : CurveBound::kDubins);
 }
 
 int LatticePlanner::NearestHeading(double yaw) const {
@@ -522,33 +526,37 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   std::vector<char> is_goal_cell(cm_.cost.size(), 0);
   for (int c : goal_cells) is_goal_cell[c] = 1;
 
-  // Heuristic: max(alpha * grid, Dubins or Euclid bound), both consistent.
+  // Heuristic: max(alpha * grid, curve or straight-line bound), both consistent.
   const std::vector<double> grid = GridHeuristic(goal_cells);
-  const bool dubins = dubins_ok_ && !any_goal_heading && tol == 0 && options_.yaw_tolerance == 0;
+  const bool curve = curve_bound_ != CurveBound::kNone && !any_goal_heading && tol == 0 &&
+                     options_.yaw_tolerance == 0;
   const int goal_k = any_goal_heading ? 0 : NearestHeading(goal.yaw);
   const auto gxy = centre(goal_cell);
-  const double kappa = min_cost_ * polyline_ratio_ / res;  // cost per metre of Dubins length
-  // The cheap part (2-D and straight-line bounds) when a state is pushed; the Dubins bound only
-  // when it is popped (lazy A*: a node whose f rises is pushed again), so it is computed about
-  // once per expansion instead of once per successor. Both parts are consistent, so is their max.
-  // Per cell: the cheap part, and whether the Dubins bound can exceed it there at all (Dubins
-  // <= d + (2 + 4 pi) R, the LSL path's arcs and straight; where even that is below the cheap
-  // part, the lazy Dubins evaluation is skipped).
+  const double kappa = min_cost_ * polyline_ratio_ / res;  // cost per metre of curve length
+  // The cheap part (2-D and straight-line bounds) when a state is pushed; the curve bound
+  // (Dubins, or Reeds-Shepp with reverse) only when it is popped (lazy A*: a node whose f rises
+  // is pushed again), so it is computed about once per expansion instead of once per successor.
+  // Both parts are consistent, so is their max. Per cell: the cheap part, and whether the curve
+  // bound can exceed it there at all (Reeds-Shepp <= Dubins <= d + (2 + 4 pi) R, the LSL path's
+  // arcs and straight; where even that is below the cheap part, the lazy evaluation is skipped).
   std::vector<double> cheap(cm_.cost.size());
-  std::vector<char> dubins_may_bind(cm_.cost.size(), 0);
+  std::vector<char> curve_may_bind(cm_.cost.size(), 0);
   const double lsl = (2.0 + 4.0 * kPi) * set_.turning_radius;
   for (std::size_t cell = 0; cell < cheap.size(); ++cell) {
     const auto xy = centre(static_cast<int>(cell));
     const double d = std::hypot(xy[0] - gxy[0], xy[1] - gxy[1]);
     cheap[cell] =
         options_.heuristic_weight * std::max(alpha_ * grid[cell], min_cost_ * (d / res - tol));
-    dubins_may_bind[cell] = dubins && options_.heuristic_weight * kappa * (d + lsl) > cheap[cell];
+    curve_may_bind[cell] = curve && options_.heuristic_weight * kappa * (d + lsl) > cheap[cell];
   }
-  auto dubins_heuristic = [&](int st) {
+  const bool reeds_shepp = curve_bound_ == CurveBound::kReedsShepp;
+  auto curve_heuristic = [&](int st) {
     const auto xy = centre(cell_of(st));
+    const double yaw = set_.heading_angles[heading_of(st)], goal_yaw = set_.heading_angles[goal_k];
     return options_.heuristic_weight * kappa *
-           DubinsLength(xy[0], xy[1], set_.heading_angles[heading_of(st)], gxy[0], gxy[1],
-                        set_.heading_angles[goal_k], set_.turning_radius);
+           (reeds_shepp
+                ? ReedsSheppLength(xy[0], xy[1], yaw, gxy[0], gxy[1], goal_yaw, set_.turning_radius)
+                : DubinsLength(xy[0], xy[1], yaw, gxy[0], gxy[1], goal_yaw, set_.turning_radius));
   };
 
   // A*.
@@ -573,7 +581,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
     rec[st].parent1 = st + 1;
     open.push(MakeNode(cheap[start_cell], 0.0,
                        static_cast<unsigned>((start_cell * headings_ + k) * turns_), st,
-                       !dubins_may_bind[start_cell]));
+                       !curve_may_bind[start_cell]));
   }
   LatticePlanResult out;
   int reached = -1;
@@ -583,7 +591,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
     const int st = n.state();
     if (rec[st].closed || n.g > rec[st].g) continue;  // closed, or a stale entry
     if (!n.full()) {
-      const double f = n.g + dubins_heuristic(st);
+      const double f = n.g + curve_heuristic(st);
       if (f > n.f) {
         open.push(MakeNode(f, n.g, n.rank, st, true));
         continue;
@@ -604,7 +612,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
       if (r.parent1 == 0 || cost < r.g) {
         r.g = cost;
         r.parent1 = st + 1;
-        open.push(MakeNode(cost + cheap[e.cell], cost, e.rank, e.to, !dubins_may_bind[e.cell]));
+        open.push(MakeNode(cost + cheap[e.cell], cost, e.rank, e.to, !curve_may_bind[e.cell]));
       }
     }
   }

@@ -14,6 +14,7 @@
 #include "rabrl/dubins.h"
 #include "rabrl/error.h"
 #include "rabrl/random.h"
+#include "rabrl/reeds_shepp.h"
 #include "reeds_shepp_oracle.h"
 #include "test_util.h"
 
@@ -128,6 +129,7 @@ struct Case {
   const char* name;
   LatticePlannerOptions options;
   bool any_goal_heading;
+  bool uniform = false;  // every free cell costs 1: the curve bounds bind more often
 };
 
 TEST(LatticePlanner, CheapestPathMatchesExhaustiveDijkstra) {
@@ -141,6 +143,8 @@ TEST(LatticePlanner, CheapestPathMatchesExhaustiveDijkstra) {
   const Case cases[] = {{"plain", plain, false},
                         {"penalties", penalties, false},
                         {"reverse", reverse, false},
+                        {"reverse, uniform", reverse, false, true},
+                        {"forward, uniform", plain, false, true},
                         {"tolerant", tolerant, false},
                         {"any heading", plain, true}};
   Rng rng(7);
@@ -149,8 +153,13 @@ TEST(LatticePlanner, CheapestPathMatchesExhaustiveDijkstra) {
   int compared = 0;
   for (const Case& c : cases)
     for (int trial = 0; trial < 10; ++trial) {
-      const Costmap cm = RandomCostmap(kW, kH, 0.25, 0.08, rng);
+      Costmap cm = RandomCostmap(kW, kH, 0.25, 0.08, rng);
+      if (c.uniform)
+        for (double& v : cm.cost)
+          if (v != Costmap::kLethal) v = 1.0;
       LatticePlanner lp(cm, set, c.options);
+      ASSERT_EQ(lp.uses_reeds_shepp_heuristic(), c.options.allow_reverse);
+      ASSERT_EQ(lp.uses_dubins_heuristic(), !c.options.allow_reverse);
       const int sc = static_cast<int>(rng.below(kW)), sr = static_cast<int>(rng.below(kH)),
                 gc = static_cast<int>(rng.below(kW)), gr = static_cast<int>(rng.below(kH));
       const int sh = static_cast<int>(rng.below(16)), gh = static_cast<int>(rng.below(16));
@@ -409,10 +418,38 @@ TEST(LatticePlanner, ReedsSheppOracleIsConsistent) {
   }
 }
 
+// The library's Reeds-Shepp length (src/reeds_shepp.cpp, built from the turning circles'
+// geometry) against the oracle's closed forms: equal to 1e-9 on random poses; where two turning
+// circles coincide (poses on cell centres at multiples of pi / 8, an integer radius: the
+// lattice's own case) never above the oracle and within 2e-5 R below it.
+TEST(LatticePlanner, ReedsSheppLengthMatchesTheClosedForms) {
+  Rng rng(17);
+  for (int k = 0; k < 30000; ++k) {
+    const double span = k % 3 == 0 ? 2.0 : (k % 3 == 1 ? 6.0 : 20.0);
+    auto coord = [&] { return span * (2 * rng.uniform() - 1); };
+    const double x0 = coord(), y0 = coord(), a0 = 4 * kPi * (rng.uniform() - 0.5);
+    const double x1 = coord(), y1 = coord(), a1 = 4 * kPi * (rng.uniform() - 0.5);
+    const double r = 0.5 + rng.uniform();
+    const double oracle = test::rs::Length(x0, y0, a0, x1, y1, a1, r);
+    ASSERT_NEAR(ReedsSheppLength(x0, y0, a0, x1, y1, a1, r), oracle, 1e-9 * (1 + oracle))
+        << x0 << " " << y0 << " " << a0 << " -> " << x1 << " " << y1 << " " << a1 << " r " << r;
+  }
+  int coincident = 0;
+  for (int k = 0; k < 20000; ++k) {
+    auto cell = [&] { return static_cast<double>(rng.below(9)) - 4.0; };
+    auto heading = [&] { return kPi / 8 * static_cast<double>(rng.below(16)); };
+    const double x0 = cell(), y0 = cell(), a0 = heading(), x1 = cell(), y1 = cell(), a1 = heading();
+    const double oracle = test::rs::Length(x0, y0, a0, x1, y1, a1, 1.0);
+    const double got = ReedsSheppLength(x0, y0, a0, x1, y1, a1, 1.0);
+    ASSERT_LE(got, oracle + 1e-9 * (1 + oracle));
+    ASSERT_GE(got, oracle - 2e-5);
+    coincident += got < oracle - 1e-9;
+  }
+  EXPECT_GT(coincident, 20);  // the coincident case did occur (44 times)
+}
+
 // With reverse: 200 random pose pairs 8 to 12 R apart on an empty map, 16 headings, R = 5 cells;
 // every lattice path is at least the Reeds-Shepp length (its curves are Reeds-Shepp-feasible).
-// (With reverse the search has no Reeds-Shepp heuristic, only the 2-D and straight-line bounds,
-// so this is kept small; docs/planning.md has the 64-heading figures.)
 TEST(LatticePlanner, ReversePathsAreNearReedsShepp) {
   const double res = 0.2, radius = 1.0;
   const MotionPrimitiveSet set = Primitives(radius, res, 16, 4);
@@ -432,6 +469,31 @@ TEST(LatticePlanner, ReversePathsAreNearReedsShepp) {
   EXPECT_GE(ratio.front(), 1 - 1e-9);
   EXPECT_LE(ratio[100], 1.02);    // measured 1.013
   EXPECT_LE(ratio.back(), 1.08);  // measured 1.046
+}
+
+// Within 1% of Reeds-Shepp: 64 headings and turns of up to 16 headings, 200 random pose pairs 8
+// to 12 R apart on an empty map, driven either way, at R = 30 cells (1.5 m at 5 cm). At R = 20
+// cells the worst of 200 was 1.15% (paths that turn by 100 to 180 degrees: the lattice's turns
+// end on cell centres and take radii above R to get there, which costs more where the cells are
+// coarser). Two threads, about 60 s.
+TEST(LatticePlanner, SixtyFourHeadingReversePathsAreWithinOnePercentOfReedsShepp) {
+  const double res = 0.05, radius = 1.5;
+  const MotionPrimitiveSet set = Primitives(radius, res, 64, 16);
+  const Costmap cm = EmptyCostmap(600, res);
+  LatticePlannerOptions o;
+  o.allow_reverse = true;
+  Rng rng(23);
+  const PosePairs pairs = RandomPairs(cm, set, 75, 8 * radius, 12 * radius, rng);
+  const std::vector<double> ratio =
+      LengthRatios(cm, set, o, pairs, [&](const auto& s, const auto& g) {
+        return test::rs::Length(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
+      });
+  std::printf(
+      "64 headings with reverse: lattice / Reeds-Shepp length: min %.4f, median %.4f, max %.4f\n",
+      ratio[0], ratio[100], ratio.back());
+  EXPECT_GE(ratio.front(), 1 - 1e-9);
+  EXPECT_LE(ratio[100], 1.005);
+  EXPECT_LE(ratio.back(), 1.01);  // every pair within 1%
 }
 
 TEST(LatticePlanner, InflationMatchesBruteForce) {

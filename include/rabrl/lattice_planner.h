@@ -105,7 +105,10 @@ class LatticePlanner {
   // The factor alpha <= 1 of the 2-D heuristic (docs/planning.md): every primitive's cost is at
   // least alpha times a walk's cost on the 8-connected cell graph.
   double grid_heuristic_factor() const { return alpha_; }
-  bool uses_dubins_heuristic() const { return dubins_ok_; }
+  // Which obstacle-free curve bound the heuristic takes for an exact goal pose: Dubins for an
+  // ackermann set driven forwards, Reeds-Shepp with reverse, none for other motion models.
+  bool uses_dubins_heuristic() const { return curve_bound_ == CurveBound::kDubins; }
+  bool uses_reeds_shepp_heuristic() const { return curve_bound_ == CurveBound::kReedsShepp; }
   const Costmap& costmap() const { return cm_; }  // inflated by robot_radius
 
   struct SweptCell {
@@ -150,7 +153,8 @@ class LatticePlanner {
   std::vector<Motion> motions_;
   std::vector<std::vector<int>> by_heading_;  // motions starting at each heading
   double alpha_ = 1.0, min_cost_ = 0.0, polyline_ratio_ = 1.0;
-  bool dubins_ok_ = false;
+  enum class CurveBound { kNone, kDubins, kReedsShepp };
+  CurveBound curve_bound_ = CurveBound::kNone;
   // Search buffers, zero-filled by calloc per query: the pages a search never touches are never
   // mapped, so a query costs what it visits, not the whole (cell x heading) space.
   struct Buffers;
