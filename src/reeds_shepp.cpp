@@ -27,7 +27,7 @@ Vec operator-(Vec a, Vec b) { return {a.x - b.x, a.y - b.y}; }
 Vec operator*(double k, Vec a) { return {k * a.x, k * a.y}; }
 double Dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y; }
 double Cross(Vec a, Vec b) { return a.x * b.y - a.y * b.x; }
-double Norm(Vec a) { return std::hypot(a.x, a.y); }
+double Norm(Vec a) { return std::sqrt(a.x * a.x + a.y * a.y); }
 Vec Left(Vec u) { return {-u.y, u.x}; }                             // u turned by +pi/2: n(u)
 Vec Right(Vec u) { return {u.y, -u.x}; }                            // u turned by -pi/2
 Vec Turned(Vec u, double s) { return s > 0 ? Left(u) : Right(u); }  // by s pi/2
@@ -35,6 +35,9 @@ Vec HeadingOfNormal(Vec n) { return Right(n); }                     // the u wit
 
 // The shorter arc between headings a and b (radians of arc = length in units of R).
 double Arc(Vec a, Vec b) { return std::abs(std::atan2(Cross(a, b), Dot(a, b))); }
+// The chord |a - b| <= Arc(a, b), without a libm call: candidates whose chords already reach the
+// shortest so far are dropped before their arcs are computed.
+double Chord(Vec a, Vec b) { return Norm(a - b); }
 
 // sqrt of x, with x slightly below 0 (rounding at a family's boundary) taken as 0; -1 when x is
 // clearly negative.
@@ -68,15 +71,22 @@ int TangentHeadings(Vec delta, double k, Vec out[2]) {
 
 // Circles c[0..n) of alternating sides, c[0] of side s, each touching the next: the heading at
 // the contact of c[i] (side s_i) and c[i+1] satisfies n(u) = s_i (c[i] - c[i+1]) / 2.
-double ChainLength(const Pose& a, const Pose& b, const Vec* c, int n, double s) {
+// Stops at `bound` (the shortest so far): each arc only adds, so a longer prefix cannot win.
+double ChainLength(const Pose& a, const Pose& b, const Vec* c, int n, double s, double bound) {
+  Vec h[4];
+  double chords = 0.0;
+  for (int i = 0; i + 1 < n; ++i, s = -s) {
+    h[i] = HeadingOfNormal((0.5 * s) * (c[i] - c[i + 1]));
+    chords += Chord(i ? h[i - 1] : a.u, h[i]);
+  }
+  if (chords + Chord(h[n - 2], b.u) >= bound) return kInf;
   double length = 0.0;
   Vec u = a.u;
-  for (int i = 0; i + 1 < n; ++i, s = -s) {
-    const Vec next = HeadingOfNormal((0.5 * s) * (c[i] - c[i + 1]));
-    length += Arc(u, next);
-    u = next;
+  for (int i = 0; i + 1 < n && length < bound; ++i) {
+    length += Arc(u, h[i]);
+    u = h[i];
   }
-  return length + Arc(u, b.u);
+  return length < bound ? length + Arc(u, b.u) : kInf;
 }
 
 // CSC: the straight on a common tangent of a's circle A (side sa) and b's circle B (side sb).
@@ -84,8 +94,12 @@ double ChainLength(const Pose& a, const Pose& b, const Vec* c, int n, double s) 
 void Csc(const Pose& a, const Pose& b, double sa, double sb, Shortest* best) {
   const Vec delta = Centre(b, sb) - Centre(a, sa);
   Vec u[2];
-  for (int k = 0, n = TangentHeadings(delta, sb - sa, u); k < n; ++k)
-    best->Offer(Arc(a.u, u[k]) + std::abs(Dot(u[k], delta)) + Arc(u[k], b.u));
+  for (int k = 0, n = TangentHeadings(delta, sb - sa, u); k < n; ++k) {
+    const double straight = std::abs(Dot(u[k], delta));
+    if (straight + Chord(a.u, u[k]) + Chord(u[k], b.u) >= best->length) continue;
+    const double arc1 = Arc(a.u, u[k]);
+    if (straight + arc1 < best->length) best->Offer(straight + arc1 + Arc(u[k], b.u));
+  }
 }
 
 // C|C|C, CC|C, C|CC: A and B of side s, a middle circle M touching both (|M - A| = |M - B| = 2),
@@ -97,7 +111,7 @@ void Ccc(const Pose& a, const Pose& b, double s, Shortest* best) {
   const Vec w = (1.0 / d) * Left(delta), mid = 0.5 * (A + B);
   for (double side : {1.0, -1.0}) {
     const Vec c[3] = {A, mid + (side * h) * w, B};
-    best->Offer(ChainLength(a, b, c, 3, s));
+    best->Offer(ChainLength(a, b, c, 3, s, best->length));
   }
 }
 
@@ -115,7 +129,7 @@ void Cccc(const Pose& a, const Pose& b, double s, Shortest* best) {
     for (double side : {1.0, -1.0}) {
       const Vec m1 = A + t * e + (side * h) * w;
       const Vec c[4] = {A, m1, m1 + (2.0 * g) * e, B};
-      best->Offer(ChainLength(a, b, c, 4, s));
+      best->Offer(ChainLength(a, b, c, 4, s, best->length));
     }
   }
   // Half turn: M1 = O + v, M2 = O - v, |v| = 1; |M1 - A| = 2 gives v . delta = 3 - d^2 / 4.
@@ -125,7 +139,7 @@ void Cccc(const Pose& a, const Pose& b, double s, Shortest* best) {
   for (double side : {1.0, -1.0}) {
     const Vec v = cg * e + (side * sg) * w;
     const Vec c[4] = {A, o + v, o - v, B};
-    best->Offer(ChainLength(a, b, c, 4, s));
+    best->Offer(ChainLength(a, b, c, 4, s, best->length));
   }
 }
 
@@ -138,9 +152,15 @@ void CcSc(const Pose& a, const Pose& b, double sa, double sb, Shortest* best) {
   const Vec delta = Centre(b, sb) - Centre(a, sa);
   Vec u2[2];
   for (int k = 0, n = TangentHeadings(delta, sa + sb, u2); k < n; ++k) {
-    // u1 for sigma = -1 is the opposite of u1 for sigma = +1: its arc from a.u is pi less it.
-    const double arc1 = Arc(a.u, Turned(u2[k], -1.0)), rest = 0.5 * kPi + Arc(u2[k], b.u);
     const double along = Dot(u2[k], delta);
+    const Vec u1 = Turned(u2[k], -1.0);
+    if (0.5 * kPi + Chord(u2[k], b.u) +
+            std::min(std::abs(along + 2.0 * sa) + Chord(a.u, u1),
+                     std::abs(along - 2.0 * sa) + Chord(a.u, -1.0 * u1)) >=
+        best->length)
+      continue;
+    // u1 for sigma = -1 is the opposite of u1 for sigma = +1: its arc from a.u is pi less it.
+    const double arc1 = Arc(a.u, u1), rest = 0.5 * kPi + Arc(u2[k], b.u);
     best->Offer(arc1 + std::abs(along + 2.0 * sa) + rest);
     best->Offer(kPi - arc1 + std::abs(along - 2.0 * sa) + rest);
   }
@@ -153,9 +173,14 @@ void CcScc(const Pose& a, const Pose& b, double sa, double sb, Shortest* best) {
   const Vec delta = Centre(b, sb) - Centre(a, sa);
   Vec u2[2];
   for (int k = 0, n = TangentHeadings(delta, sa - sb, u2); k < n; ++k) {
-    // As in CcSc, sigma = -1 turns each end's arc into pi less it.
-    const double arc1 = Arc(a.u, Turned(u2[k], -1.0)), arc3 = Arc(Turned(u2[k], -1.0), b.u);
     const double along = Dot(u2[k], delta);
+    // The straight is |along + {0, +-4}|: at least |along| - 4.
+    const Vec v = Turned(u2[k], -1.0);
+    const double ends = std::min(Chord(a.u, v), Chord(a.u, -1.0 * v)) +
+                        std::min(Chord(v, b.u), Chord(-1.0 * v, b.u));
+    if (kPi + std::max(0.0, std::abs(along) - 4.0) + ends >= best->length) continue;
+    // As in CcSc, sigma = -1 turns each end's arc into pi less it.
+    const double arc1 = Arc(a.u, v), arc3 = Arc(v, b.u);
     for (double s1 : {1.0, -1.0})
       for (double s2 : {1.0, -1.0})
         best->Offer((s1 > 0 ? arc1 : kPi - arc1) + kPi +
@@ -173,11 +198,12 @@ double ClosestCentres(const Pose& a, const Pose& b) {
 
 double UnitLength(const Pose& a, const Pose& b) {
   Shortest best;
+  for (double sa : {1.0, -1.0})  // CSC first: it is most often the shortest, and prunes the rest
+    for (double sb : {1.0, -1.0}) Csc(a, b, sa, sb, &best);
   for (double sa : {1.0, -1.0}) {
     Ccc(a, b, sa, &best);
     Cccc(a, b, sa, &best);
     for (double sb : {1.0, -1.0}) {
-      Csc(a, b, sa, sb, &best);
       CcSc(a, b, sa, sb, &best);
       CcSc(b, a, sb, sa, &best);
       CcScc(a, b, sa, sb, &best);

@@ -475,7 +475,7 @@ TEST(LatticePlanner, ReversePathsAreNearReedsShepp) {
 // to 12 R apart on an empty map, driven either way, at R = 30 cells (1.5 m at 5 cm). At R = 20
 // cells the worst of 200 was 1.15% (paths that turn by 100 to 180 degrees: the lattice's turns
 // end on cell centres and take radii above R to get there, which costs more where the cells are
-// coarser). Two threads, about 60 s.
+// coarser). Two threads, about 65 s.
 TEST(LatticePlanner, SixtyFourHeadingReversePathsAreWithinOnePercentOfReedsShepp) {
   const double res = 0.05, radius = 1.5;
   const MotionPrimitiveSet set = Primitives(radius, res, 64, 16);
