@@ -1,13 +1,16 @@
 // The lattice planner on a 1024^2 costmap, opposite corners, beside the grid A* baseline in the
-// same process: `build/bench/lattice_bench [size] [runs]` (docs/benchmarks.md).
+// same process; then reverse planning with 64 headings on an empty map, PAIRS random pose pairs
+// (default 10): `build/bench/lattice_bench [size] [runs] [pairs]` (docs/benchmarks.md).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
 
 #include "rabrl/lattice_planner.h"
 #include "rabrl/planner.h"
+#include "rabrl/random.h"
 
 using namespace rabrl;
 
@@ -75,5 +78,44 @@ int main(int argc, char** argv) {
           name, w, tl, tl / tg, r.expansions, r.cost, r.length);
     }
   }
+  // Reverse: 64 headings, turns of up to 16, R = 1 m at 0.05 m (20 cells), an empty 400^2 map,
+  // pose pairs 8 to 12 R apart at cell centres (the 64-heading test's setting), one at a time.
+  const int pairs = argc > 3 ? std::atoi(argv[3]) : 10;
+  PrimitiveGeneratorOptions r;
+  r.resolution = 0.05;
+  r.turning_radius = 1.0;
+  r.num_headings = 64;
+  r.max_heading_change = 16;
+  const MotionPrimitiveSet set64 = GeneratePrimitives(r);
+  Costmap empty;
+  empty.width = empty.height = 400;
+  empty.resolution = 0.05;
+  empty.cost.assign(400 * 400, 1.0);
+  LatticePlannerOptions o;
+  o.allow_reverse = true;
+  LatticePlanner lp(empty, set64, o);
+  Rng rng(23);
+  long expansions = 0;
+  double seconds = 0.0, length = 0.0;
+  for (int k = 0; k < pairs;) {
+    auto pose = [&] {
+      return LatticePose{(50 + static_cast<double>(rng.below(300)) + 0.5) * 0.05,
+                         (50 + static_cast<double>(rng.below(300)) + 0.5) * 0.05,
+                         set64.heading_angles[rng.below(64)]};
+    };
+    const LatticePose a = pose(), b = pose();
+    const double d = std::hypot(a.x - b.x, a.y - b.y);
+    if (d < 8.0 || d > 12.0) continue;
+    LatticePlanResult res;
+    seconds += Best(1, [&] { res = lp.Plan(a, b); });
+    expansions += res.expansions;
+    length += res.length;
+    ++k;
+  }
+  std::printf(
+      "\n| reverse, 64 headings, R = 20 cells, empty 400^2 | pairs | time (s, total) | "
+      "expansions | length (m, total) |\n|---|---|---|---|---|\n");
+  std::printf("| lattice, weight 1.00 | %d | %.3f | %ld | %.3f |\n", pairs, seconds, expansions,
+              length);
   return 0;
 }
