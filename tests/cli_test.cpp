@@ -75,6 +75,20 @@ TEST(Cli, PrimitivesAndLatticePlan) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/x.json"));
 }
 
+// `plan --reverse`: a goal 3 m straight behind the start, the same heading, on free ground. The
+// shortest Reeds-Shepp path is the straight line backwards (3 m), and the lattice has it (its
+// heading-0 straight is one cell): so the plan is exactly 3 m. Forward only it must turn round.
+TEST(Cli, ReversePlanDrivesStraightBack) {
+  std::string out;
+  const std::string plan = "plan --map " + kMap + " --start 6.25,1.25,0 --goal 3.25,1.25,0 ";
+  ASSERT_EQ(Rabrl(plan + "--reverse", &out), 0) << out;
+  EXPECT_NE(out.find("length_m: 3.000000"), std::string::npos) << out;
+  ASSERT_EQ(Rabrl(plan, &out), 0) << out;
+  const std::size_t at = out.find("length_m: ");
+  ASSERT_NE(at, std::string::npos) << out;
+  EXPECT_GT(std::stod(out.substr(at + 10)), 3.0 + 2.0) << out;
+}
+
 // `rabrl plot`: the map's class colours are in the picture (a map alone), costmaps and paths
 // draw, and bad inputs give one line without a file.
 TEST(Cli, PlotDrawsTheMapAndCostmaps) {
