@@ -273,6 +273,22 @@ void CheckMemory(const MemoryEstimate& need, const std::string& what) {
               "; use fewer --threads, fewer drive goals, or crop the map (rabrl crop)");
 }
 
+void CheckMemoryOrFewerThreads(const std::function<MemoryEstimate(int threads)>& estimate,
+                               const std::string& what) {
+  const int asked = ThreadCount();
+  if (globals().threads == 0 && !FitsInMemory(estimate(asked)))
+    for (int t = asked - 1; t >= 1; --t) {
+      const MemoryEstimate need = estimate(t);
+      if (!FitsInMemory(need)) continue;
+      Note(what + ": " + std::to_string(t) + (t == 1 ? " thread" : " threads") + " instead of " +
+           std::to_string(asked) + ", the most that fit in memory (about " + need.Report() + "; " +
+           std::to_string(asked) + " would need " + estimate(asked).Report() + ")");
+      globals().threads = t;
+      return;
+    }
+  CheckMemory(estimate(asked), what);
+}
+
 int DistinctGoals(const std::vector<Demonstration>& demos) {
   std::vector<int> goals;
   for (const auto& d : demos)

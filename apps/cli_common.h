@@ -27,6 +27,12 @@ Globals& globals();
 // exceeds --memory-limit, or the machine's MemAvailable (/proc/meminfo) when no limit is given;
 // no check where neither is known.
 void CheckMemory(const MemoryEstimate& need, const std::string& what);
+// The same for a job whose need grows with its threads (estimate(t)): where --threads was not
+// given and the job does not fit on every core, the most threads it fits with are used (a note
+// says so; ThreadCount() returns them from then on). With --threads given, or where not even one
+// thread fits, CheckMemory of the threads asked for.
+void CheckMemoryOrFewerThreads(const std::function<MemoryEstimate(int threads)>& estimate,
+                               const std::string& what);
 // Whether `need` is within that limit (true where no limit is known).
 bool FitsInMemory(const MemoryEstimate& need);
 // The number of distinct goals of the demonstrations (one goal order each).

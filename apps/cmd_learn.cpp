@@ -134,16 +134,21 @@ void AddLearn(CLI::App& root) {
          const int goals = DistinctGoals(demos);
          const MotionGraphSize size = MotionGraph::SizeOf(map);
          StringToSweepOrder(sweep_order, &so.sweep_order);
+         // Without --threads, a job that does not fit on every core runs on fewer.
          if (method == "maxent") {
-           CheckMemory(EstimateMemory(map, size, 1, goals, true, true, ThreadCount()),
-                       "learn --method maxent");
+           CheckMemoryOrFewerThreads(
+               [&](int t) { return EstimateMemory(map, size, 1, goals, true, true, t); },
+               "learn --method maxent");
          } else {
            const bool full = likelihood == "paper";
            if (so.sweep_order == SweepOrder::kCost) {
              // An order per (goal, cluster), built per batch and dropped after its last group.
-             CheckMemory(EstimateMemory(map, size, 1L << 40, goals * so.max_orders, full, false,
-                                        ThreadCount()),
-                         "learn");
+             CheckMemoryOrFewerThreads(
+                 [&](int t) {
+                   return EstimateMemory(map, size, 1L << 40, goals * so.max_orders, full, false,
+                                         t);
+                 },
+                 "learn");
            } else {
              const MemoryEstimate kept =
                  EstimateMemory(map, size, 1L << 40, goals, full, true, ThreadCount());
@@ -151,10 +156,14 @@ void AddLearn(CLI::App& root) {
              if (!so.keep_goal_orders)
                Note("goal orders are built per batch and dropped: keeping them would need " +
                     kept.Report());
-             CheckMemory(so.keep_goal_orders ? kept
-                                             : EstimateMemory(map, size, 1L << 40, goals, full,
-                                                              false, ThreadCount()),
-                         "learn");
+             if (so.keep_goal_orders)
+               CheckMemory(kept, "learn");
+             else
+               CheckMemoryOrFewerThreads(
+                   [&](int t) {
+                     return EstimateMemory(map, size, 1L << 40, goals, full, false, t);
+                   },
+                   "learn");
            }
          }
          const RobotModel model(map, so);

@@ -2,8 +2,8 @@
 # `rabrl learn` end to end on a 512 x 512 map: W = {-2,-1,0,1} over 3 features (flat prior so
 # that every vector is evaluated) x 5 demonstrations, on 2 threads (docs/benchmarks.md).
 #   bench/learn_512.sh [BUILD] [OUT]
-# Environment: N (the map's side, default 512), DATA_ONLY=1 (write the map and demonstrations,
-# time nothing: bench/single_solve_orders.sh uses it).
+# Environment: N (the map's side, default 512), DRIVES (demonstrations, default 5), DATA_ONLY=1
+# (write the map and demonstrations, time nothing: bench/single_solve_orders.sh uses it).
 # The map is random terrain like bench_solver's (8 x 8-cell blocks of grass, mud and asphalt,
 # 20% single-cell obstacles, seeded); the 5 demonstrations are `rabrl plan` paths between seeded
 # random free cells under w = (grass -1, mud -2, asphalt 0.5). Timed: the whole `rabrl learn`
@@ -12,10 +12,10 @@ set -euo pipefail
 BUILD=${1:-build}
 OUT=${2:-out/bench-learn-512}
 mkdir -p "$OUT"
-/usr/bin/python3 - "$OUT" "${N:-512}" <<'EOF'
+/usr/bin/python3 - "$OUT" "${N:-512}" "${DRIVES:-5}" <<'EOF'
 import os, random, struct, sys, zlib
 out = sys.argv[1]
-n, bs = int(sys.argv[2]), 8
+n, bs, drives = int(sys.argv[2]), 8, int(sys.argv[3])
 rng = random.Random(42)
 colors = [(0, 128, 0), (139, 69, 19), (128, 128, 128), (0, 0, 0)]
 block = [[rng.randrange(3) for _ in range(n // bs + 1)] for _ in range(n // bs + 1)]
@@ -41,7 +41,7 @@ classes:
 free = lambda: next((c, r) for c, r in iter(lambda: (rng.randrange(n), rng.randrange(n)), None)
                     if labels[r][c] != 3)
 with open(os.path.join(out, 'pairs.txt'), 'w') as f:
-    for k in range(5):
+    for k in range(drives):
         (c0, r0), (c1, r1) = free(), free()
         f.write(f'{c0 + 0.5},{n - 1 - r0 + 0.5} {c1 + 0.5},{n - 1 - r1 + 0.5}\n')
 EOF

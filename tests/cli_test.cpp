@@ -342,6 +342,41 @@ TEST(Cli, LikelihoodIsTheSameOnEveryThreadCount) {
   }
 }
 
+// Without --threads, a job that fits on 1 thread but not on 2 (a limit between the two
+// estimates; OMP_NUM_THREADS=2 so that "every core" is 2 on any machine) runs on 1, says so, and
+// writes what --threads 1 writes; with --threads 2 it is refused.
+TEST(Cli, LearnRunsOnFewerThreadsWhereAllWouldNotFit) {
+  const std::string dir = test::TempDir("cli_fewer_threads");
+  const FeatureMap map = io::ReadMap(kMap);
+  const MotionGraphSize size = MotionGraph::SizeOf(map);
+  const int orders = 2 * SolverOptions{}.max_orders;  // two goals, cost orders
+  const double one = EstimateMemory(map, size, 1L << 40, orders, false, false, 1).total();
+  const double two = EstimateMemory(map, size, 1L << 40, orders, false, false, 2).total();
+  ASSERT_GT(two, one);
+  char limit[64];
+  std::snprintf(limit, sizeof limit, "%.17g", (one + two) / 2 / (1024.0 * 1024.0 * 1024.0));
+  const std::string args = "learn --prior flat --map " + kMap + " --demos " + kDemos + " --out ";
+  std::string out;
+  ASSERT_EQ(test::Run("OMP_NUM_THREADS=2 " + kBin + " --memory-limit " + limit + " " + args + dir +
+                          "/auto",
+                      &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("learn: 1 thread instead of 2, the most that fit in memory"),
+            std::string::npos)
+      << out;
+  ASSERT_EQ(Rabrl("--threads 1 " + args + dir + "/one", &out), 0) << out;
+  auto bytes = [](const std::string& path) {
+    std::ifstream f(path);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  EXPECT_FALSE(bytes(dir + "/one/posterior.csv").empty());
+  EXPECT_EQ(bytes(dir + "/auto/posterior.csv"), bytes(dir + "/one/posterior.csv"));
+  ExpectOneLineError(std::string("--threads 2 --memory-limit ") + limit + " " + args + dir + "/two",
+                     "needs about");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/two"));
+}
+
 TEST(Cli, LearnStreamsGoalOrdersWhereKeepingThemWouldNotFit) {
   // Four drives toward four goals (the example's two and the same two driven back) on 1 thread:
   // keeping every goal's order needs 4 of them, streaming at most 2. With a limit between the
