@@ -11,8 +11,10 @@
 // between headings u and v is the angle between them, either way round (a cusp turns it back):
 // the shorter is |atan2(u x v, u . v)|. Each family is a chain of circles joined where they touch
 // (centres 2 apart, opposite sides) or by a common tangent; the few chains of each family whose
-// junction headings follow from the ends are enumerated, and each chain's length is an admissible
-// path's, so the shortest over all of them is the Reeds-Shepp length.
+// junction headings follow from the ends are enumerated. Each chain's length is an admissible
+// path's, and the chains include every sufficient family's shortest (Reeds and Shepp 1990): the
+// shortest of them is the Reeds-Shepp length. The tests check it against the families' closed
+// forms (tests/reeds_shepp_oracle.h).
 namespace rabrl {
 namespace {
 
