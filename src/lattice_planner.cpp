@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <string>
 
@@ -560,13 +561,16 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   };
 
   // A*.
-  // Per state, in one record (a successor costs one cache miss, not three): g, valid once
-  // reached; parent + 1 (s + 1 for a start), 0 = not reached; closed.
-  struct Record {
+  // Per state, in one record (a successor costs one cache miss, not two): g, valid once
+  // reached; parent + 1 (s + 1 for a start), 0 = not reached. Whether a state is closed is a
+  // bit of its own (2 MiB for a 1024^2 search, so it stays in the cache): a closed successor, or
+  // a closed state's stale queue entry, is then skipped without touching its record.
+  struct __attribute__((packed)) Record {  // 12 bytes: more records per cache line
     double g;
     int parent1;
-    int closed;
   };
+  std::vector<std::uint64_t> closed((static_cast<std::size_t>(num_states_) + 63) / 64, 0);
+  auto is_closed = [&closed](int st) { return (closed[st >> 6] >> (st & 63)) & 1u; };
   ZeroArray<Record> rec(num_states_);
   const int start_cell = cm_.index(s);
   BucketQueue<Node> open(cheap[start_cell], 0.02 * std::max(min_cost_, 1e-300));
@@ -589,7 +593,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   while (open.NonEmpty()) {
     const Node n = open.Pop();
     const int st = n.state();
-    if (rec[st].closed || n.g > rec[st].g) continue;  // closed, or a stale entry
+    if (is_closed(st) || n.g > rec[st].g) continue;  // closed, or a stale entry
     if (!n.full()) {
       const double f = n.g + curve_heuristic(st);
       if (f > n.f) {
@@ -597,7 +601,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
         continue;
       }
     }
-    rec[st].closed = 1;
+    closed[st >> 6] |= std::uint64_t{1} << (st & 63);
     ++out.expansions;
     const int cell = static_cast<int>(n.rank) / (headings_ * turns_);
     if (is_goal_cell[cell] && goal_heading[heading_of(st)]) {
@@ -606,8 +610,8 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
     }
     Successors(st, &edges);
     for (const Edge& e : edges) {
+      if (is_closed(e.to)) continue;
       Record& r = rec[e.to];
-      if (r.closed) continue;
       const double cost = n.g + e.cost;
       if (r.parent1 == 0 || cost < r.g) {
         r.g = cost;
