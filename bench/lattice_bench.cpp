@@ -81,12 +81,8 @@ int main(int argc, char** argv) {
   // Reverse: 64 headings, turns of up to 16, R = 1 m at 0.05 m (20 cells), an empty 400^2 map,
   // pose pairs 8 to 12 R apart at cell centres (the 64-heading test's setting), one at a time.
   const int pairs = argc > 3 ? std::atoi(argv[3]) : 10;
-  PrimitiveGeneratorOptions r;
-  r.resolution = 0.05;
-  r.turning_radius = 1.0;
-  r.num_headings = 64;
-  r.max_heading_change = 16;
-  const MotionPrimitiveSet set64 = GeneratePrimitives(r);
+  const MotionPrimitiveSet set64 = GeneratePrimitives(
+      {.turning_radius = 1.0, .resolution = 0.05, .num_headings = 64, .max_heading_change = 16});
   Costmap empty;
   empty.width = empty.height = 400;
   empty.resolution = 0.05;

@@ -450,18 +450,23 @@ TEST(LatticePlanner, ReedsSheppLengthMatchesTheClosedForms) {
 
 // With reverse: 200 random pose pairs 8 to 12 R apart on an empty map, 16 headings, R = 5 cells;
 // every lattice path is at least the Reeds-Shepp length (its curves are Reeds-Shepp-feasible).
-TEST(LatticePlanner, ReversePathsAreNearReedsShepp) {
-  const double res = 0.2, radius = 1.0;
-  const MotionPrimitiveSet set = Primitives(radius, res, 16, 4);
-  const Costmap cm = EmptyCostmap(120, res);
+// 200 pose pairs 8 to 12 R apart on an empty n x n map (cells `margin` from its edge), planned
+// with reverse: each lattice path length over the oracle's Reeds-Shepp length, sorted.
+std::vector<double> ReedsSheppRatios(double res, double radius, int headings, int change, int n,
+                                     int margin, std::uint64_t seed) {
+  const MotionPrimitiveSet set = Primitives(radius, res, headings, change);
+  const Costmap cm = EmptyCostmap(n, res);
   LatticePlannerOptions o;
   o.allow_reverse = true;
-  Rng rng(21);
-  const PosePairs pairs = RandomPairs(cm, set, 20, 8 * radius, 12 * radius, rng);
-  const std::vector<double> ratio =
-      LengthRatios(cm, set, o, pairs, [&](const auto& s, const auto& g) {
-        return test::rs::Length(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
-      });
+  Rng rng(seed);
+  const PosePairs pairs = RandomPairs(cm, set, margin, 8 * radius, 12 * radius, rng);
+  return LengthRatios(cm, set, o, pairs, [&](const auto& s, const auto& g) {
+    return test::rs::Length(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
+  });
+}
+
+TEST(LatticePlanner, ReversePathsAreNearReedsShepp) {
+  const std::vector<double> ratio = ReedsSheppRatios(0.2, 1.0, 16, 4, 120, 20, 21);
   std::printf(
       "16 headings with reverse: lattice / Reeds-Shepp length: min %.4f, median %.4f, "
       "95th percentile %.4f, max %.4f\n",
@@ -477,17 +482,7 @@ TEST(LatticePlanner, ReversePathsAreNearReedsShepp) {
 // end on cell centres and take radii above R to get there, which costs more where the cells are
 // coarser). Two threads, about 65 s.
 TEST(LatticePlanner, SixtyFourHeadingReversePathsAreWithinOnePercentOfReedsShepp) {
-  const double res = 0.05, radius = 1.5;
-  const MotionPrimitiveSet set = Primitives(radius, res, 64, 16);
-  const Costmap cm = EmptyCostmap(600, res);
-  LatticePlannerOptions o;
-  o.allow_reverse = true;
-  Rng rng(23);
-  const PosePairs pairs = RandomPairs(cm, set, 75, 8 * radius, 12 * radius, rng);
-  const std::vector<double> ratio =
-      LengthRatios(cm, set, o, pairs, [&](const auto& s, const auto& g) {
-        return test::rs::Length(s.x, s.y, s.yaw, g.x, g.y, g.yaw, radius);
-      });
+  const std::vector<double> ratio = ReedsSheppRatios(0.05, 1.5, 64, 16, 600, 75, 23);
   std::printf(
       "64 headings with reverse: lattice / Reeds-Shepp length: min %.4f, median %.4f, max %.4f\n",
       ratio[0], ratio[100], ratio.back());
