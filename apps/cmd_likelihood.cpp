@@ -42,6 +42,14 @@ void AddLikelihood(CLI::App& root) {
          const auto demos = io::ReadDemonstrations(demos_path, map);
          const auto w = io::ParseNamedValues(weights, map.feature_names(), "--weights");
          // tau (kappa_w - r_w) is the cost field of weights tau w with base cost tau b.
+         // Memory first (without --threads, fewer threads where all would not fit).
+         const MotionGraphSize size = MotionGraph::SizeOf(map);
+         const int goals = DistinctGoals(demos);
+         auto need = [&](int t) {
+           return EstimateMemory(map, size, 1, goals, true, true,
+                                 std::max(1, std::min<int>(t, demos.size())));
+         };
+         CheckMemoryOrFewerThreads(need, "likelihood");
          const int threads = std::max(1, std::min<int>(ThreadCount(), demos.size()));
          SolverOptions so;
          so.base_cost = tau * base;
@@ -53,10 +61,6 @@ void AddLikelihood(CLI::App& root) {
          so.ranges = demos.size() == 1 ? 2 : 1;
          so.threads = std::max(1, ThreadCount() / threads);
          const RobotModel model(map, so);
-         // The graph is built (a small part of the total): its own size, not a recount.
-         const MotionGraphSize size{model.graph().num_nodes(), model.graph().num_edges()};
-         CheckMemory(EstimateMemory(map, size, 1, DistinctGoals(demos), true, true, threads),
-                     "likelihood");
          std::vector<double> tw = w;
          for (double& x : tw) x *= tau;
          nlohmann::json out;

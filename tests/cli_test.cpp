@@ -342,10 +342,10 @@ TEST(Cli, LikelihoodIsTheSameOnEveryThreadCount) {
   }
 }
 
-// Without --threads, a job that fits on 1 thread but not on 2 (a limit between the two
+// Without --threads, a learn job that fits on 1 thread but not on 2 (a limit between the two
 // estimates; OMP_NUM_THREADS=2 so that "every core" is 2 on any machine) runs on 1, says so, and
-// writes what --threads 1 writes; with --threads 2 it is refused.
-TEST(Cli, LearnRunsOnFewerThreadsWhereAllWouldNotFit) {
+// writes what --threads 1 writes; with --threads 2 it is refused. The same for likelihood.
+TEST(Cli, JobsRunOnFewerThreadsWhereAllWouldNotFit) {
   const std::string dir = test::TempDir("cli_fewer_threads");
   const FeatureMap map = io::ReadMap(kMap);
   const MotionGraphSize size = MotionGraph::SizeOf(map);
@@ -375,6 +375,17 @@ TEST(Cli, LearnRunsOnFewerThreadsWhereAllWouldNotFit) {
   ExpectOneLineError(std::string("--threads 2 --memory-limit ") + limit + " " + args + dir + "/two",
                      "needs about");
   EXPECT_FALSE(std::filesystem::exists(dir + "/two"));
+  // likelihood: the same, its threads at most its two demonstrations.
+  const double one_l = EstimateMemory(map, size, 1, 2, true, true, 1).total();
+  const double two_l = EstimateMemory(map, size, 1, 2, true, true, 2).total();
+  ASSERT_GT(two_l, one_l);
+  std::snprintf(limit, sizeof limit, "%.17g", (one_l + two_l) / 2 / (1024.0 * 1024.0 * 1024.0));
+  const std::string lk =
+      "likelihood --map " + kMap + " --demos " + kDemos + " --weights grass=0,mud=-1,asphalt=1";
+  ASSERT_EQ(test::Run("OMP_NUM_THREADS=2 " + kBin + " --memory-limit " + limit + " " + lk, &out), 0)
+      << out;
+  EXPECT_NE(out.find("likelihood: 1 thread instead of 2"), std::string::npos) << out;
+  ExpectOneLineError(std::string("--threads 2 --memory-limit ") + limit + " " + lk, "needs about");
 }
 
 TEST(Cli, LearnStreamsGoalOrdersWhereKeepingThemWouldNotFit) {
