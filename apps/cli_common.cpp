@@ -276,17 +276,18 @@ void CheckMemory(const MemoryEstimate& need, const std::string& what) {
 void CheckMemoryOrFewerThreads(const std::function<MemoryEstimate(int threads)>& estimate,
                                const std::string& what) {
   const int asked = ThreadCount();
-  if (globals().threads == 0 && !FitsInMemory(estimate(asked)))
+  const MemoryEstimate all = estimate(asked);
+  if (globals().threads == 0 && !FitsInMemory(all))
     for (int t = asked - 1; t >= 1; --t) {
       const MemoryEstimate need = estimate(t);
       if (!FitsInMemory(need)) continue;
       Note(what + ": " + std::to_string(t) + (t == 1 ? " thread" : " threads") + " instead of " +
            std::to_string(asked) + ", the most that fit in memory (about " + need.Report() + "; " +
-           std::to_string(asked) + " would need " + estimate(asked).Report() + ")");
+           std::to_string(asked) + " would need " + all.Report() + ")");
       globals().threads = t;
       return;
     }
-  CheckMemory(estimate(asked), what);
+  CheckMemory(all, what);
 }
 
 int DistinctGoals(const std::vector<Demonstration>& demos) {
