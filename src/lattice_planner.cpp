@@ -563,8 +563,11 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   // A*.
   // Per state, in one record (a successor costs one cache miss, not two): g, valid once
   // reached; parent + 1 (s + 1 for a start), 0 = not reached. Whether a state is closed is a
-  // bit of its own (2 MiB for a 1024^2 search, so it stays in the cache): a closed successor, or
-  // a closed state's stale queue entry, is then skipped without touching its record.
+  // bit of its own (2 MiB for a 1024^2 search, so it stays in the cache): a closed successor is
+  // skipped without touching its record. A pop reads no record either: a state's entries carry
+  // the same h, so the one of least g has the least f and is popped first, and the costlier
+  // ones popped later find the state closed. (Two g that round to the same f are equal to
+  // within rounding; reading the record to tell them apart cost 13% of the 1024^2 search.)
   struct __attribute__((packed)) Record {  // 12 bytes: more records per cache line
     double g;
     int parent1;
@@ -593,7 +596,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   while (open.NonEmpty()) {
     const Node n = open.Pop();
     const int st = n.state();
-    if (is_closed(st) || n.g > rec[st].g) continue;  // closed, or a stale entry
+    if (is_closed(st)) continue;  // a costlier entry of a closed state
     if (!n.full()) {
       const double f = n.g + curve_heuristic(st);
       if (f > n.f) {
