@@ -10,14 +10,6 @@
 #include "rabrl/error.h"
 
 namespace rabrl {
-namespace {
-double Dot(const std::vector<double>& a, const std::vector<double>& b) {
-  double s = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) s += a[i] * b[i];
-  return s;
-}
-}  // namespace
-
 bool MaxEntIrlOptions::Validate(std::string* error) const {
   auto fail = [&](const char* m) {
     if (error) *error = m;
@@ -110,12 +102,15 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
 
   MaxEntIrlResult res;
   MaxEntIrlSummary& s = res.summary;
-  // Parameters x = (w, y), ln tau = lo + (hi - lo) s(y) when tau is learned (s logistic).
+  // Parameters x = (w, t), t = ln tau in [lo, hi] when tau is learned: a bound constraint,
+  // handled by projection and an active set (below). A logistic map onto the range, tried
+  // first, flattens the objective as tau nears a bound (s' -> 0): with the optimum at
+  // tau_max, as on the benchmark maps, L-BFGS then spent most of its iterations creeping
+  // toward it (51 iterations against 18 at 512^2, docs/benchmarks.md).
   const bool learn = options.learn_tau && options.tau_max > options.tau_min;
   const double lo = std::log(options.tau_min), hi = std::log(options.tau_max);
-  auto logistic = [](double y) { return 1.0 / (1.0 + std::exp(-y)); };
   auto tau_of = [&](const std::vector<double>& x) {
-    return learn ? std::exp(lo + (hi - lo) * logistic(x[D])) : options.initial_tau;
+    return learn ? std::exp(x[D]) : options.initial_tau;
   };
   // Minimise F(x) = -L(w, tau) + l2/2 |w - w0|^2.
   auto eval = [&](const std::vector<double>& x, std::vector<double>& grad) {
@@ -127,66 +122,82 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
       grad[k] = -grad[k] + options.l2 * (w[k] - w0[k]);
       f += 0.5 * options.l2 * (w[k] - w0[k]) * (w[k] - w0[k]);
     }
-    if (learn) {
-      const double sy = logistic(x[D]);
-      grad[D] = -grad[D] * (hi - lo) * sy * (1.0 - sy);
-    }
+    if (learn) grad[D] = -grad[D];
     return std::make_pair(f, ll);
   };
   const int P = D + (learn ? 1 : 0);
   std::vector<double> w = w0, g(P), gn(P), wn(P);
-  if (learn) {
-    // y0 with tau(y0) = initial_tau (kept off the exact bounds, where s' = 0)
-    const double f0 = std::clamp((std::log(options.initial_tau) - lo) / (hi - lo), 1e-3, 1 - 1e-3);
-    w.push_back(std::log(f0 / (1.0 - f0)));
-  }
+  if (learn) w.push_back(std::clamp(std::log(options.initial_tau), lo, hi));
+  // t is active when it sits on a bound and descent would leave the range: it is then held
+  // there, and the step, the gradient's norm and L-BFGS's products see only the free
+  // parameters (the projected gradient).
+  std::vector<double> free_mask(P, 1.0);
+  auto update_active = [&](const std::vector<double>& x, const std::vector<double>& grad) {
+    if (!learn) return false;
+    const bool active = (x[D] <= lo && grad[D] > 0.0) || (x[D] >= hi && grad[D] < 0.0);
+    const bool changed = (free_mask[D] == 0.0) != active;
+    free_mask[D] = active ? 0.0 : 1.0;
+    return changed;
+  };
+  auto dot_free = [&](const std::vector<double>& u, const std::vector<double>& v) {
+    double r = 0.0;
+    for (int k = 0; k < P; ++k) r += free_mask[k] * u[k] * v[k];
+    return r;
+  };
   auto [f, ll] = eval(w, g);
   std::deque<std::pair<std::vector<double>, std::vector<double>>> hist;  // (s, y)
+  update_active(w, g);
   const double gtol = options.gradient_tolerance * static_cast<double>(demos.size());
   s.termination = "iteration limit";
   for (s.iterations = 0; s.iterations < options.max_iterations; ++s.iterations) {
-    if (std::sqrt(Dot(g, g)) <= gtol) {
+    if (std::sqrt(dot_free(g, g)) <= gtol) {
       s.converged = true;
       s.termination = "gradient tolerance reached";
       break;
     }
-    // L-BFGS two-loop recursion: direction p = -H g.
+    // L-BFGS two-loop recursion on the free parameters: direction p = -H g.
     std::vector<double> q = g;
+    for (int k = 0; k < P; ++k) q[k] *= free_mask[k];
     std::vector<double> alpha(hist.size());
     for (int i = static_cast<int>(hist.size()) - 1; i >= 0; --i) {
-      alpha[i] = Dot(hist[i].first, q) / Dot(hist[i].second, hist[i].first);
-      for (int k = 0; k < P; ++k) q[k] -= alpha[i] * hist[i].second[k];
+      alpha[i] = dot_free(hist[i].first, q) / dot_free(hist[i].second, hist[i].first);
+      for (int k = 0; k < P; ++k) q[k] -= free_mask[k] * alpha[i] * hist[i].second[k];
     }
     double gamma = 1.0;
     if (!hist.empty())
-      gamma =
-          Dot(hist.back().first, hist.back().second) / Dot(hist.back().second, hist.back().second);
+      gamma = dot_free(hist.back().first, hist.back().second) /
+              dot_free(hist.back().second, hist.back().second);
     else
-      gamma = 1.0 / std::max(1.0, std::sqrt(Dot(g, g)));
+      gamma = 1.0 / std::max(1.0, std::sqrt(dot_free(g, g)));
     for (auto& v : q) v *= gamma;
     for (std::size_t i = 0; i < hist.size(); ++i) {
-      const double beta = Dot(hist[i].second, q) / Dot(hist[i].second, hist[i].first);
-      for (int k = 0; k < P; ++k) q[k] += hist[i].first[k] * (alpha[i] - beta);
+      const double beta = dot_free(hist[i].second, q) / dot_free(hist[i].second, hist[i].first);
+      for (int k = 0; k < P; ++k) q[k] += free_mask[k] * hist[i].first[k] * (alpha[i] - beta);
     }
     std::vector<double> p(P);
-    for (int k = 0; k < P; ++k) p[k] = -q[k];
-    double slope = Dot(p, g);
+    for (int k = 0; k < P; ++k) p[k] = -free_mask[k] * q[k];
+    double slope = dot_free(p, g);
     if (!(slope < 0)) {  // not a descent direction: restart with steepest descent
       hist.clear();
-      const double gn2 = std::sqrt(Dot(g, g));
-      for (int k = 0; k < P; ++k) p[k] = -g[k] / std::max(1.0, gn2);
-      slope = Dot(p, g);
+      const double gn2 = std::sqrt(dot_free(g, g));
+      for (int k = 0; k < P; ++k) p[k] = -free_mask[k] * g[k] / std::max(1.0, gn2);
+      slope = dot_free(p, g);
     }
+    // Backtracking along the projected path x(step) = clamp(x + step p), with Armijo's
+    // condition on the step actually taken.
     double step = 1.0, fn = 0.0, lln = 0.0;
     bool accepted = false;
     for (int ls = 0; ls < 40; ++ls) {
       for (int k = 0; k < P; ++k) wn[k] = w[k] + step * p[k];
+      if (learn) wn[D] = std::clamp(wn[D], lo, hi);
+      double taken = 0.0;
+      for (int k = 0; k < P; ++k) taken += g[k] * (wn[k] - w[k]);
       try {
         std::tie(fn, lln) = eval(wn, gn);
       } catch (const Error&) {
         fn = INFINITY;  // a step into a divergent model: shrink it
       }
-      if (fn <= f + 1e-4 * step * slope) {
+      if (fn <= f + 1e-4 * taken) {
         accepted = true;
         break;
       }
@@ -202,15 +213,16 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
       sv[k] = wn[k] - w[k];
       yv[k] = gn[k] - g[k];
     }
-    if (Dot(sv, yv) > 1e-12) {
-      hist.emplace_back(sv, yv);
-      if (static_cast<int>(hist.size()) > options.memory) hist.pop_front();
-    }
     const double rel = std::abs(f - fn) / std::max(1.0, std::abs(f));
     w = wn;
     g = gn;
     f = fn;
     ll = lln;
+    update_active(w, g);  // the pairs stay: their products are over the free parameters
+    if (dot_free(sv, yv) > 1e-12) {
+      hist.emplace_back(sv, yv);
+      if (static_cast<int>(hist.size()) > options.memory) hist.pop_front();
+    }
     if (rel < 1e-12) {
       s.converged = true;
       s.termination = "objective change below 1e-12 relative";
@@ -224,7 +236,7 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
   s.tau_at_bound = learn && (std::log(res.tau) - lo < 0.01 * (hi - lo) ||
                              hi - std::log(res.tau) < 0.01 * (hi - lo));
   s.log_likelihood = ll;
-  s.gradient_norm = std::sqrt(Dot(g, g));
+  s.gradient_norm = std::sqrt(dot_free(g, g));  // projected: 0 along an active bound
   return res;
 }
 

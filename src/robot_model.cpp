@@ -116,20 +116,37 @@ struct FlowRange {
   int lo, hi, own_lo, own_hi;
 };
 
-void SweepFlow(const InflowTable& in, int n, FlowRange r, int start, bool backward, double scale,
-               double* d, double* res, double* dmax) {
+// kEarlierMask[e][k]: 1 for the slots k < e, else 0. A multiply, not a branch per slot: the
+// number of earlier slots varies from cell to cell, and the branches mispredicted.
+constexpr auto kEarlierMask = [] {
+  std::array<std::array<double, InflowTable::kSlots>, InflowTable::kSlots + 1> m{};
+  for (int e = 0; e <= InflowTable::kSlots; ++e)
+    for (int k = 0; k < e; ++k) m[e][k] = 1.0;
+  return m;
+}();
+
+// kOneRange: the range owns every position (no neighbour is read from the copy), which drops
+// the per-slot ownership test: the same arithmetic, 8 compares and selects fewer per cell.
+template <bool kOneRange>
+void SweepFlowImpl(const InflowTable& in, int n, FlowRange r, int start, bool backward,
+                   double scale, double* d, double* res, double* dmax) {
   double rmax = 0.0, m = 0.0;
   const auto own_lo = static_cast<unsigned>(r.own_lo);
   const auto own_size = static_cast<unsigned>(r.own_hi - r.own_lo);
   auto update = [&](int p) {
     const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-    const int earlier = in.earlier[p];
+    const double* mask = kEarlierMask[in.earlier[p]].data();
     double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
     for (int k = 0; k < InflowTable::kSlots; ++k) {
       const int t = in.neighbour[at + k];
-      const bool other = static_cast<unsigned>(t) - own_lo >= own_size;
-      v[k] = d[t + (other ? n : 0)] * in.probability[at + k];
-      not_updated[k] = (k < earlier || other) ? v[k] : 0.0;  // read only where scale > 0
+      if constexpr (kOneRange) {
+        v[k] = d[t] * in.probability[at + k];
+        not_updated[k] = v[k] * mask[k];  // read only where scale > 0
+      } else {
+        const bool other = static_cast<unsigned>(t) - own_lo >= own_size;
+        v[k] = d[t + (other ? n : 0)] * in.probability[at + k];
+        not_updated[k] = other ? v[k] : v[k] * mask[k];
+      }
     }
     double s = (p == start ? 1.0 : 0.0) + SlotSum(v);
     const double old = d[p];
@@ -147,6 +164,14 @@ void SweepFlow(const InflowTable& in, int n, FlowRange r, int start, bool backwa
     for (int p = r.lo; p < r.hi; ++p) update(p);
   *res = rmax;
   *dmax = m;
+}
+
+void SweepFlow(const InflowTable& in, int n, FlowRange r, int start, bool backward, double scale,
+               double* d, double* res, double* dmax) {
+  if (r.own_lo == 0 && r.own_hi == n)
+    SweepFlowImpl<true>(in, n, r, start, backward, scale, d, res, dmax);
+  else
+    SweepFlowImpl<false>(in, n, r, start, backward, scale, d, res, dmax);
 }
 }  // namespace
 

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 
 #include "rabrl/random.h"
 #include "test_util.h"
@@ -43,6 +44,70 @@ TEST(MaxEntIrl, RecoversTrueWeightsFromSampledPaths) {
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(r.weights[k] - mr, truth[k] - mt, 0.2) << k;
   // The truth is not better than the fit.
   EXPECT_GE(r.summary.log_likelihood, MaxEntObjective(model, demos, truth, nullptr, 0) - 1e-6);
+}
+
+// On a tau range that excludes the data's own, the fit must stop on the nearer bound with the
+// Karush-Kuhn-Tucker conditions: tau on the bound, the objective's slope in ln tau pointing out
+// of the range, and w the optimum of the fit with tau fixed there.
+TEST(MaxEntIrl, TauOnABoundMeetsTheBoundConstrainedOptimum) {
+  Rng rng(77);
+  std::vector<std::string> rows(12, std::string(12, '.'));
+  for (auto& r : rows)
+    for (auto& c : r) {
+      const double u = rng.uniform();
+      c = u < 0.08 ? '#' : u < 0.45 ? 'g' : u < 0.65 ? 'm' : '.';
+    }
+  const FeatureMap m = test::CharMap(rows);
+  const RobotModel model(m, SolverOptions{});
+  std::vector<int> free;
+  for (int i = 0; i < m.num_cells(); ++i)
+    if (!m.is_obstacle(i)) free.push_back(i);
+  // 60 paths sampled at rationality tau: the cost field tau (kappa_w - r_w), weights tau w with
+  // base cost tau b.
+  auto sample = [&](double tau) {
+    SolverOptions so;
+    so.base_cost = tau * model.options().base_cost;
+    const RobotModel sampler(m, so);
+    const std::vector<double> truth = {-0.8 * tau, -2.0 * tau, 0.5 * tau};
+    std::vector<Demonstration> demos;
+    for (int g = 0; g < 6; ++g) {
+      const int goal = free[rng.below(free.size())];
+      const SoftValues sv = sampler.Solve(truth, goal);
+      for (int s = 0; s < 10; ++s) {
+        int start;
+        do start = free[rng.below(free.size())];
+        while (start == goal || sv.ValueAtNode(model.graph().node_of_cell[start]) == INFINITY);
+        demos.push_back({"s", sampler.SamplePath(sv, start, rng)});
+      }
+    }
+    return demos;
+  };
+  // (data's tau, range, the bound expected, the sign of dL/dln tau there)
+  for (const auto& [data_tau, lo, hi, bound, outward] :
+       {std::tuple{1.0, 2.0, 8.0, 2.0, -1.0}, std::tuple{6.0, 1.0, 2.0, 2.0, 1.0}}) {
+    const std::vector<Demonstration> demos = sample(data_tau);
+    MaxEntIrlOptions o;
+    o.tau_min = lo;
+    o.tau_max = hi;
+    o.initial_tau = lo;
+    const MaxEntIrlResult r = FitMaxEntIrl(model, demos, o);
+    EXPECT_TRUE(r.summary.converged) << r.summary.FullReport();
+    EXPECT_TRUE(r.summary.tau_at_bound);
+    EXPECT_NEAR(r.tau, bound, 1e-12 * bound);
+    std::vector<double> grad;
+    const double ll = MaxEntObjective(model, demos, r.weights, &grad, 0, r.tau, true);
+    EXPECT_GT(outward * grad[3], 1e-3) << "dL/dln tau = " << grad[3] << " at tau " << r.tau;
+    // w: the optimum with tau held at the bound (a separate fit, tau not learned).
+    MaxEntIrlOptions fixed;
+    fixed.learn_tau = false;
+    fixed.tau_min = fixed.tau_max = fixed.initial_tau = bound;
+    const MaxEntIrlResult rf = FitMaxEntIrl(model, demos, fixed);
+    EXPECT_NEAR(ll, rf.summary.log_likelihood, 1e-6 * std::abs(ll));
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(r.weights[k], rf.weights[k], 1e-3) << k;
+      EXPECT_LT(std::abs(grad[k]), 1e-3) << k;  // stationary in w
+    }
+  }
 }
 
 TEST(MaxEntIrl, UnseenFeatureKeepsItsInitialWeightExactly) {

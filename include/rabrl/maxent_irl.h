@@ -3,9 +3,10 @@
 // model as RABRL (rationality.h): maximise
 //   L(w, tau) = sum_i log P(xi_i | w, tau)  (- l2/2 |w - w0|^2, off by default),
 //   P(xi | w, tau) = exp(-tau C_w(xi)) / Z,
-// over continuous w from w0 and tau in [tau_min, tau_max] (ln tau = lo + (hi - lo) s(y), s the
-// logistic function, so the bounds hold), with L-BFGS and a backtracking (Armijo) line search,
-// using the exact gradients
+// over continuous w from w0 and ln tau in [ln tau_min, ln tau_max] (a bound constraint: an
+// active set holds ln tau on a bound while descent would leave the range, L-BFGS works on the
+// free parameters, and the line search projects onto the range), with L-BFGS and a
+// backtracking (Armijo) line search, using the exact gradients
 //   dL/dw      = tau sum_i [(f_i - mu) - (L_i - E[L]) phi(s*)]      (robot_model.h, at tau w)
 //   dL/dln tau = sum_i (E[tau C_w] - tau C_w(xi_i)).
 // A feature with no cell in the map has f = mu = 0 and no share in kappa, so its gradient is
