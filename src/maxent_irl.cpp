@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <map>
+#include <memory>
 #include <sstream>
 
 #include "rabrl/error.h"
@@ -43,12 +45,51 @@ std::string MaxEntIrlSummary::FullReport() const {
   return o.str();
 }
 
-double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>& demos,
-                       const std::vector<double>& w, std::vector<double>* gradient, int threads,
-                       double tau, bool tau_gradient) {
+namespace {
+// The sweep orders of FitMaxEntIrl's evaluations, one per goal, kept while the iterates' costs
+// stay close to those an order was built for. An order is a Dijkstra order under the cost
+// field's distinct row costs, and depends only on their ratios; any order gives the same fixed
+// point to the solver's tolerance, a closer one fewer sweeps. The late iterates of a fit differ
+// by 1e-3 in w, and building each one's order took 30% of a 512^2 fit.
+struct MaxEntOrders {
+  // The largest relative change of a cost ratio for which an order is kept. At 512^2 (125
+  // solves): 1% built 65 orders, 3% 50, 5% 40 and was the fastest; at 10% the extra sweeps cost
+  // more than the 30 builds saved (docs/benchmarks.md).
+  static constexpr double kReuse = 0.05;
+  struct Entry {
+    std::shared_ptr<const GoalOrder> order;
+    std::vector<double> ratios;  // row costs / their minimum, when it was built
+  };
+  std::map<int, Entry> by_goal;  // goal cell -> entry; every goal present before the solves
+};
+
+std::shared_ptr<const GoalOrder> OrderOf(const RobotModel& model, const std::vector<double>& ws,
+                                         double base, int goal, MaxEntOrders* cache) {
+  if (!cache || model.options().sweep_order != SweepOrder::kCost)
+    return model.OrderFor(ws, goal, base);
+  double kappa;
+  std::vector<double> cost = model.solver().RowCosts(ws, &kappa, base);
+  const double cmin = *std::min_element(cost.begin(), cost.end());
+  for (double& c : cost) c /= cmin;
+  MaxEntOrders::Entry& e = cache->by_goal.at(goal);
+  bool close = e.order && e.ratios.size() == cost.size();
+  for (std::size_t k = 0; close && k < cost.size(); ++k)
+    close = std::abs(cost[k] / e.ratios[k] - 1.0) <= MaxEntOrders::kReuse;
+  if (!close) {
+    e.order = model.OrderFor(ws, goal, base);
+    e.ratios = std::move(cost);
+  }
+  return e.order;
+}
+
+double Objective(const RobotModel& model, const std::vector<Demonstration>& demos,
+                 const std::vector<double>& w, std::vector<double>* gradient, int threads,
+                 double tau, bool tau_gradient, MaxEntOrders* orders) {
   std::vector<int> goals;
   for (const auto& d : demos)
     if (std::find(goals.begin(), goals.end(), d.goal()) == goals.end()) goals.push_back(d.goal());
+  if (orders)
+    for (int g : goals) orders->by_goal[g];  // the map's shape is fixed before the threads
   // The cost field tau (kappa_w - r_w): weights tau w with base tau b (rationality.h).
   std::vector<double> ws = w;
   for (double& x : ws) x *= tau;
@@ -61,7 +102,8 @@ double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>
   for (std::size_t gi = 0; gi < goals.size(); ++gi) {
     try {
       std::vector<SoftValues> sv;
-      model.solver().SolveBatch(model.OrderFor(ws, goals[gi], base[0]), {ws}, &sv, nullptr, &base);
+      model.solver().SolveBatch(OrderOf(model, ws, base[0], goals[gi], orders), {ws}, &sv, nullptr,
+                                &base);
       for (std::size_t j = 0; j < demos.size(); ++j)
         if (demos[j].goal() == goals[gi]) {
           evals[j] = model.Evaluate(sv[0], demos[j]);
@@ -90,6 +132,14 @@ double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>
   return f;
 }
 
+}  // namespace
+
+double MaxEntObjective(const RobotModel& model, const std::vector<Demonstration>& demos,
+                       const std::vector<double>& w, std::vector<double>* gradient, int threads,
+                       double tau, bool tau_gradient) {
+  return Objective(model, demos, w, gradient, threads, tau, tau_gradient, nullptr);
+}
+
 MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstration>& demos,
                              const MaxEntIrlOptions& options) {
   std::string err;
@@ -112,11 +162,12 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
   auto tau_of = [&](const std::vector<double>& x) {
     return learn ? std::exp(x[D]) : options.initial_tau;
   };
+  MaxEntOrders orders;
   // Minimise F(x) = -L(w, tau) + l2/2 |w - w0|^2.
   auto eval = [&](const std::vector<double>& x, std::vector<double>& grad) {
     ++s.evaluations;
     const std::vector<double> w(x.begin(), x.begin() + D);
-    const double ll = MaxEntObjective(model, demos, w, &grad, options.threads, tau_of(x), learn);
+    const double ll = Objective(model, demos, w, &grad, options.threads, tau_of(x), learn, &orders);
     double f = -ll;
     for (int k = 0; k < D; ++k) {
       grad[k] = -grad[k] + options.l2 * (w[k] - w0[k]);
