@@ -58,63 +58,39 @@ SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const 
 }
 
 namespace {
-// The inflow of every position p > 0 in 8 slots (a cell has at most 8 moves): slot k holds a
-// neighbour t and pi(t -> p), 0 where the slot is empty (its t is then the goal, whose D is 0)
-// or t is the goal (which absorbs). Why a fixed width: a variable-length loop over the moves,
-// with its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8
-// slots with a tree sum and table masks 9.8-12.9 ns (docs/benchmarks.md).
-// Slots are in the order of t, so the first `earlier[p]` have t < p. `reach[p]` is the
-// highest position next to any position up to p: with D = 0 above position h, a backward sweep
-// can make D non-zero only below reach[h - 1] + 1 (the flow climbs at most one move per
-// backward sweep), so it sweeps no further. The cells above would compute exactly 0.
+// The flow's inflow table: for an active position p (below), 8 slots (a cell has at most 8
+// moves), slot k holding a neighbour t and pi(t -> p), 0 where the slot is empty (its t is then
+// the goal, whose D is 0) or t is the goal (which absorbs). Slots are in the order of t, so the
+// first `earlier[p]` have t < p. Why a fixed width: a variable-length loop over the moves, with
+// its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8 slots with
+// a tree sum and table masks 9.8-12.9 ns (docs/benchmarks.md). Filled when p becomes active,
+// so a flow pays only for the positions it reaches.
 struct InflowTable {
   static constexpr int kSlots = 8;
   std::vector<int> neighbour;
   std::vector<double> probability;
   std::vector<std::uint8_t> earlier;
-  std::vector<int> reach;
 };
 
-// Into a table reused per thread: a fresh one (12 bytes x 8 slots per position, 77 MB at
-// 1024^2) cost its page faults on every call.
-void MakeInflowTable(const SoftValues& sv, ForkJoin& pool, InflowTable& in) {
+void FillInflow(const SoftValues& sv, int p, InflowTable& in) {
   const GoalOrder& o = *sv.order;
-  const int n = o.size();
-  in.neighbour.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0);
-  in.probability.assign(static_cast<std::size_t>(n) * InflowTable::kSlots, 0.0);
-  in.earlier.assign(n, 0);
-  in.reach.assign(n, 0);
-  // Position by position (independent: split over the pool's threads).
-  pool.ParallelFor(1, n, [&](int p) {
-    const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-    for (int e = o.offsets[p], k = 0; e < o.offsets[p + 1]; ++e, ++k) {
-      const int t = o.targets[e];
-      in.reach[p] = std::max(in.reach[p], t);
-      if (t == 0) continue;  // the goal absorbs: probability 0
-      in.neighbour[at + k] = t;
-      in.probability[at + k] = sv.policy(t, o.reverse[e]);
-    }
-    in.earlier[p] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
-  });
-  for (int p = 1; p < n; ++p) in.reach[p] = std::max(in.reach[p], in.reach[p - 1]);
+  const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+  int k = 0;
+  for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e, ++k) {
+    const int t = o.targets[e];
+    in.neighbour[at + k] = t;  // the goal (t = 0) absorbs: probability 0
+    in.probability[at + k] = t == 0 ? 0.0 : sv.policy(t, o.reverse[e]);
+  }
+  for (; k < InflowTable::kSlots; ++k) {
+    in.neighbour[at + k] = 0;
+    in.probability[at + k] = 0.0;
+  }
+  in.earlier[p] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
 }
 
 double SlotSum(const double* v) {
   return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
 }
-
-// One sweep of positions [lo, hi) of the flow, in a range that owns positions [own_lo,
-// own_hi): a neighbour outside it is read as it was at the start of the sweep, from d + n
-// (SolverOptions::ranges; with one range every position is owned). The largest |change| and
-// D into res, dmax. With SolverOptions::adaptive_relaxation the flow gets the value sweep's
-// over-relaxation (its math at SweepRange in soft_value_iteration.cpp: x is the share of the
-// cell's sum from cells not yet updated in this sweep: earlier ones in the range, and those of
-// other ranges), and every sweep runs backward, the way the flow runs (toward the goal, toward
-// lower positions). Without it (scale 0), plain Gauss-Seidel. Branch-free, cells whose D is
-// still 0 included: branches mispredict along the wavefront.
-struct FlowRange {
-  int lo, hi, own_lo, own_hi;
-};
 
 // kEarlierMask[e][k]: 1 for the slots k < e, else 0. A multiply, not a branch per slot: the
 // number of earlier slots varies from cell to cell, and the branches mispredicted.
@@ -125,56 +101,41 @@ constexpr auto kEarlierMask = [] {
   return m;
 }();
 
-// kOneRange: the range owns every position (no neighbour is read from the copy), which drops
-// the per-slot ownership test: the same arithmetic, 8 compares and selects fewer per cell.
-template <bool kOneRange>
-void SweepFlowImpl(const InflowTable& in, int n, FlowRange r, int start, bool backward,
-                   double scale, double* d, double* res, double* dmax) {
-  double rmax = 0.0, m = 0.0;
-  const auto own_lo = static_cast<unsigned>(r.own_lo);
-  const auto own_size = static_cast<unsigned>(r.own_hi - r.own_lo);
-  auto update = [&](int p) {
-    const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-    const double* mask = kEarlierMask[in.earlier[p]].data();
-    double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
-    for (int k = 0; k < InflowTable::kSlots; ++k) {
-      const int t = in.neighbour[at + k];
-      if constexpr (kOneRange) {
-        v[k] = d[t] * in.probability[at + k];
-        not_updated[k] = v[k] * mask[k];  // read only where scale > 0
-      } else {
-        const bool other = static_cast<unsigned>(t) - own_lo >= own_size;
-        v[k] = d[t + (other ? n : 0)] * in.probability[at + k];
-        not_updated[k] = other ? v[k] : v[k] * mask[k];
-      }
-    }
-    double s = (p == start ? 1.0 : 0.0) + SlotSum(v);
-    const double old = d[p];
-    // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
-    const double x = SlotSum(not_updated) / std::max(old, 1e-300);
-    const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
-    s = std::max(0.5 * s, s + f * (s - old));
-    rmax = std::max(rmax, std::abs(s - old));
-    m = std::max(m, s);
-    d[p] = s;
-  };
-  if (backward)
-    for (int p = r.hi - 1; p >= r.lo; --p) update(p);
-  else
-    for (int p = r.lo; p < r.hi; ++p) update(p);
-  *res = rmax;
-  *dmax = m;
-}
+// A flow below this many expected visits into a position is not followed there (the position
+// stays inactive, D = 0). Every inactive position's inflow is then below 8 x kFlowFloor, and
+// the flow left out is at most 8 kFlowFloor per position (7e-14 visits in all on a 1024^2 map),
+// against a flow of 1 from the start: far inside the flow's 1e-11 relative tolerance.
+constexpr double kFlowFloor = 1e-20;
 
-void SweepFlow(const InflowTable& in, int n, FlowRange r, int start, bool backward, double scale,
-               double* d, double* res, double* dmax) {
-  if (r.own_lo == 0 && r.own_hi == n)
-    SweepFlowImpl<true>(in, n, r, start, backward, scale, d, res, dmax);
-  else
-    SweepFlowImpl<false>(in, n, r, start, backward, scale, d, res, dmax);
+// The flow's update of position p (over-relaxed Gauss-Seidel, backward): with
+// SolverOptions::adaptive_relaxation the value sweep's over-relaxation (its math at SweepRange
+// in soft_value_iteration.cpp: x is the share of the cell's sum from cells not yet updated in
+// this sweep, the earlier ones); without it (scale 0) plain Gauss-Seidel. Branch-free.
+inline double FlowUpdate(const InflowTable& in, int p, int start, double scale, const double* d) {
+  const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+  const double* mask = kEarlierMask[in.earlier[p]].data();
+  double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
+  for (int k = 0; k < InflowTable::kSlots; ++k) {
+    v[k] = d[in.neighbour[at + k]] * in.probability[at + k];
+    not_updated[k] = v[k] * mask[k];  // read only where scale > 0
+  }
+  const double s = (p == start ? 1.0 : 0.0) + SlotSum(v);
+  const double old = d[p];
+  // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
+  const double x = SlotSum(not_updated) / std::max(old, 1e-300);
+  const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
+  return std::max(0.5 * s, s + f * (s - old));
 }
 }  // namespace
 
+// The flow D(p) = [p = s] + sum_t D(t) pi(t -> p), solved by backward sweeps (toward the goal,
+// toward lower positions) over the active positions only: the start, and every position into
+// which some active position sends at least kFlowFloor. A soft-optimal flow keeps to a corridor
+// between start and goal (at 1024^2 on the benchmark terrain, 1-6% of the positions carry more
+// than 1e-18 visits), so the sweeps skip the rest of the map. A position made active during a
+// sweep joins it at once when it lies below the current one (downhill flow crosses the map in
+// one sweep), else from the next sweep (the flow climbs one move per sweep, as in a full sweep).
+// One thread; the bits do not depend on SolverOptions::ranges or threads.
 Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
                                       double relative_tolerance) const {
   if (sv.summary.targets_only)
@@ -185,65 +146,79 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   if (sp < 0)
     throw Error("goal " + CellText(map_, graph_.cell_of_node[o.goal_node]) +
                 " is unreachable from " + CellText(map_, start_cell));
-  // The update gathers: D(p) = [p = s] + sum_t D(t) pi(t -> p). Ranges and threads as the
-  // value solver's (SolverOptions::ranges, threads): the bits depend on the ranges only.
-  const SolverOptions& so = solver_.options();
-  const int ranges = so.RangesFor(n);
-  ForkJoin pool(so.TeamFor(n));
-  // This thread's table, by a reference that the pool's threads share (the name of a
-  // thread_local would be their own).
-  thread_local InflowTable table;
-  InflowTable& in = table;
-  MakeInflowTable(sv, pool, in);
+  // This thread's buffers, sized once: only the active positions' slots are written and read.
+  thread_local InflowTable in;
+  thread_local std::vector<std::uint8_t> active;
+  const std::size_t slots = static_cast<std::size_t>(n) * InflowTable::kSlots;
+  if (in.neighbour.size() < slots) {
+    in.neighbour.resize(slots);
+    in.probability.resize(slots);
+  }
+  if (in.earlier.size() < static_cast<std::size_t>(n)) in.earlier.resize(n);
+  active.assign(n, 0);
   Visitation vis;
   auto& d = vis.visits;
-  d.assign(ranges > 1 ? 2 * static_cast<std::size_t>(n) : n, 0.0);
-  std::vector<double> range_res(ranges), range_max(ranges);
-  // The ranges of [1, hi): equal parts, the first owning the goal's position and the last
-  // everything above hi (where D is 0).
-  auto split = [ranges, n](int hi) {
-    std::vector<FlowRange> r(ranges);
-    for (int k = 0; k < ranges; ++k) {
-      r[k].lo = 1 + static_cast<int>((static_cast<long>(hi - 1) * k) / ranges);
-      r[k].hi = 1 + static_cast<int>((static_cast<long>(hi - 1) * (k + 1)) / ranges);
-      r[k].own_lo = k == 0 ? 0 : r[k].lo;
-      r[k].own_hi = k == ranges - 1 ? n : r[k].hi;
+  d.assign(n, 0.0);
+  std::vector<int> list;    // the active positions, descending
+  std::vector<int> later;   // activated above the sweep's current position: from the next sweep
+  std::vector<int> joined;  // activated below it: swept in this sweep (a max-heap)
+  std::vector<int> swept;   // this sweep's positions, in sweep order (descending)
+  auto activate = [&](int p, int current) {
+    active[p] = 1;
+    FillInflow(sv, p, in);
+    if (p < current) {
+      joined.push_back(p);
+      std::push_heap(joined.begin(), joined.end());
+    } else {
+      later.push_back(p);
     }
-    return r;
   };
-  int nonzero = sp + 1;  // D = 0 at positions >= nonzero
+  active[sp] = 1;
+  FillInflow(sv, sp, in);
+  list.push_back(sp);
   double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
+  const SolverOptions& so = solver_.options();
   const int max_sweeps = so.max_sweeps;
   bool converged = false;
   // With adaptive relaxation (the default) 238 -> 71 sweeps for a 512^2 start-to-centre flow,
   // 1.8x faster (BM_ExpectedVisits), and the paper likelihood's expected counts agree within
-  // 7e-12 relative. Without it, Gauss-Seidel alternating backward and forward.
-  const bool relaxed = so.adaptive_relaxation;
-  double scale = relaxed ? 1.0 : 0.0, best = std::numeric_limits<double>::infinity();
+  // 7e-12 relative. Without it, plain backward Gauss-Seidel.
+  double scale = so.adaptive_relaxation ? 1.0 : 0.0, best = std::numeric_limits<double>::infinity();
   int since_best = 0;
   for (int sweep = 1; sweep <= max_sweeps && !converged; ++sweep) {
-    const bool backward = relaxed || sweep % 2 == 1;
-    // A backward sweep goes no higher than the flow can climb; a forward one carries it
-    // any distance.
-    nonzero = backward ? std::max(nonzero, std::min(n, in.reach[nonzero - 1] + 1)) : n;
-    const std::vector<FlowRange> parts = split(nonzero);
-    if (ranges == 1) {
-      SweepFlow(in, n, parts[0], sp, backward, scale, d.data(), &range_res[0], &range_max[0]);
-    } else {
-      // Each range reads the others from a copy taken at the start of the sweep.
-      pool.Deal(ranges, [&](int k) {
-        std::copy(d.begin() + parts[k].lo, d.begin() + parts[k].hi, d.begin() + n + parts[k].lo);
-      });
-      pool.Deal(ranges, [&](int k) {
-        SweepFlow(in, n, parts[k], sp, backward, scale, d.data(), &range_res[k], &range_max[k]);
-      });
+    double res = 0.0, dmax = 0.0;
+    swept.clear();
+    std::size_t i = 0;
+    while (i < list.size() || !joined.empty()) {
+      int p;
+      if (!joined.empty() && (i == list.size() || joined.front() > list[i])) {
+        p = joined.front();
+        std::pop_heap(joined.begin(), joined.end());
+        joined.pop_back();
+      } else {
+        p = list[i++];
+      }
+      swept.push_back(p);
+      const double s = FlowUpdate(in, p, sp, scale, d.data());
+      res = std::max(res, std::abs(s - d[p]));
+      dmax = std::max(dmax, s);
+      d[p] = s;
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+        const int t = o.targets[e];
+        if (t != 0 && !active[t] && s * sv.policy(p, e) >= kFlowFloor) activate(t, p);
+      }
     }
-    const double res = *std::max_element(range_res.begin(), range_res.end());
-    const double dmax = *std::max_element(range_max.begin(), range_max.end());
+    // The next sweep's list: this one's, and the positions activated above it.
+    std::sort(later.begin(), later.end(), std::greater<int>());
+    list.resize(swept.size() + later.size());
+    std::merge(swept.begin(), swept.end(), later.begin(), later.end(), list.begin(),
+               std::greater<int>());
+    const bool grew = !later.empty();
+    later.clear();
     vis.sweeps = sweep;
     if (!std::isfinite(res)) throw Error("expected visitation diverged");
-    if (res <= relative_tolerance * dmax * 1e-3) converged = true;
-    if (sweep >= 3) {
+    if (!grew && res <= relative_tolerance * dmax * 1e-3) converged = true;
+    if (!grew && sweep >= 3) {
       const double q = std::sqrt(res / r2);
       if (q < 1.0 && res * q / (1.0 - q) <= relative_tolerance * dmax) converged = true;
     }
@@ -259,33 +234,24 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
     }
   }
   if (!converged) throw Error("expected visitation did not converge");
-  d.resize(n);
   const int D = graph_.num_features;
   for (int e = o.offsets[0]; e < o.offsets[1]; ++e)
     vis.arrival += d[o.targets[e]] * sv.policy(o.targets[e], o.reverse[e]);
-  // mu and E[L]: per range (D + 1 sums each), added in range order: the bits depend on the
-  // ranges, not on the threads.
-  std::vector<double> sums(static_cast<std::size_t>(ranges) * (D + 1), 0.0);
-  const std::vector<FlowRange> parts = split(n);
-  pool.Deal(ranges, [&](int r) {
-    double* sum = &sums[static_cast<std::size_t>(r) * (D + 1)];
-    for (int p = parts[r].lo; p < parts[r].hi; ++p) {
-      if (d[p] == 0.0) continue;
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-        const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
-        sum[D] += flow;
-        const double* phi =
-            &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
-        for (int k = 0; k < D; ++k) sum[k] += flow * phi[k];
-      }
+  // mu and E[L], over the active positions in increasing order (the others have D = 0).
+  std::vector<double> sum(D + 1, 0.0);
+  for (auto it = list.rbegin(); it != list.rend(); ++it) {
+    const int p = *it;
+    if (d[p] == 0.0) continue;
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+      const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
+      sum[D] += flow;
+      const double* phi =
+          &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
+      for (int k = 0; k < D; ++k) sum[k] += flow * phi[k];
     }
-  });
-  vis.expected_features.assign(D, 0.0);
-  for (int r = 0; r < ranges; ++r) {
-    const double* sum = &sums[static_cast<std::size_t>(r) * (D + 1)];
-    for (int k = 0; k < D; ++k) vis.expected_features[k] += sum[k];
-    vis.expected_length += sum[D];
   }
+  vis.expected_features.assign(sum.begin(), sum.begin() + D);
+  vis.expected_length = sum[D];
   return vis;
 }
 

@@ -398,31 +398,63 @@ TEST(RobotModel, RelaxedFlowMatchesPlainGaussSeidelInFewerSweeps) {
   EXPECT_NEAR(a.arrival, 1.0, 1e-9);
 }
 
-TEST(RobotModel, FlowSweptInRangesMatchesOneRangeAndIsTheSameOnEveryThreadCount) {
-  // 200^2 blocks (~34,000 free cells: two ranges of positions), a start far from the goal so
-  // that the flow crosses both. Two ranges, each reading the other as it was at the start of
-  // the sweep (SolverOptions::ranges), give the one-range visits and counts within the
-  // tolerance, the same bits on 1 and 2 threads, and bits of their own (the split ran).
+TEST(RobotModel, FlowKeepsToItsCorridorAndMatchesTheFullFlow) {
+  // 200^2 blocks, a start far from the goal. ExpectedVisits sweeps only the positions the flow
+  // reaches with at least 1e-20 visits; the reference here iterates the flow equation
+  // D(p) = [p = s] + sum_t D(t) pi(t -> p) over every position (plain Gauss-Seidel, backward,
+  // to 1e-15 of the largest D). Visits and counts agree, the corridor is a minority of the
+  // positions, and the flow's bits do not depend on the solver's ranges or threads.
   Rng rng(7);
   std::vector<std::string> rows = test::BlockTerrain(200, 0.15, rng);
   rows[190][5] = rows[8][190] = '.';
   const FeatureMap m = test::CharMap(rows);
   const std::vector<double> w = {-1, -2, 0.5};
   const int start = m.index(5, 190), goal = m.index(190, 8);
-  SolverOptions one_range, split1, split2;
-  split1.ranges = split2.ranges = 2;
-  split2.threads = 2;
-  const RobotModel model(m, one_range), model1(m, split1), model2(m, split2);
+  SolverOptions split;
+  split.ranges = split.threads = 2;
+  const RobotModel model(m, SolverOptions{}), model2(m, split);
   const SoftValues sv = model.Solve(w, goal);
-  ASSERT_GT(sv.order->size(), 2 * 16384 + 1);  // two ranges of at least 16384 positions
-  const Visitation a = model.ExpectedVisits(sv, start);
-  const Visitation b = model1.ExpectedVisits(sv, start);
-  const Visitation c = model2.ExpectedVisits(sv, start);
-  EXPECT_EQ(b.visits, c.visits);
-  EXPECT_EQ(b.expected_features, c.expected_features);
-  EXPECT_NE(a.visits, b.visits);
-  ExpectFlowsAgree(a, b, 1e-9);
-  EXPECT_NEAR(b.arrival, 1.0, 1e-9);
+  const GoalOrder& o = *sv.order;
+  const int n = o.size(), sp = o.pos_of_node[model.graph().node_of_cell[start]];
+  std::vector<std::vector<std::pair<int, double>>> inflow(n);  // (t, pi(t -> p))
+  for (int t = 1; t < n; ++t)
+    for (int e = o.offsets[t]; e < o.offsets[t + 1]; ++e)
+      if (o.targets[e] != 0) inflow[o.targets[e]].push_back({t, sv.policy(t, e)});
+  std::vector<double> dense(n, 0.0);
+  for (int sweep = 0;; ++sweep) {
+    ASSERT_LT(sweep, 100000);
+    double change = 0.0, dmax = 0.0;
+    for (int p = n - 1; p >= 1; --p) {
+      double s = p == sp ? 1.0 : 0.0;
+      for (const auto& [t, pi] : inflow[p]) s += dense[t] * pi;
+      change = std::max(change, std::abs(s - dense[p]));
+      dmax = std::max(dmax, s);
+      dense[p] = s;
+    }
+    if (change <= 1e-15 * dmax) break;
+  }
+  const Visitation vis = model.ExpectedVisits(sv, start);
+  double dmax = 0.0;
+  int reached = 0;
+  for (int p = 0; p < n; ++p) {
+    dmax = std::max(dmax, dense[p]);
+    reached += vis.visits[p] != 0.0;
+  }
+  for (int p = 0; p < n; ++p) EXPECT_NEAR(vis.visits[p], dense[p], 1e-9 * dmax) << p;
+  std::vector<double> mu(3, 0.0);
+  for (int p = 1; p < n; ++p)
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+      const double flow = dense[p] * sv.policy(p, e) * (o.diagonal[e] ? std::sqrt(2.0) : 1.0);
+      for (int k = 0; k < 3; ++k)
+        mu[k] += flow * model.graph().features[o.node_of_pos[o.targets[e]] * 3 + k];
+    }
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(vis.expected_features[k], mu[k], 1e-10 * std::abs(mu[k])) << k;
+  EXPECT_LT(2 * reached, n) << reached << " of " << n << " positions reached";
+  EXPECT_NEAR(vis.arrival, 1.0, 1e-9);
+  const Visitation other = model2.ExpectedVisits(sv, start);
+  EXPECT_EQ(vis.visits, other.visits);
+  EXPECT_EQ(vis.expected_features, other.expected_features);
 }
 
 }  // namespace rabrl

@@ -61,6 +61,9 @@ class RobotModel {
   std::shared_ptr<const GoalOrder> OrderFor(const std::vector<double>& w, int goal_cell,
                                             double base_cost = 0.0) const;
   SoftValues Solve(const std::vector<double>& w, int goal_cell) const;
+  // The expected visits D of the soft-optimal policy from start_cell, and mu_w and E[L] from
+  // them, to relative_tolerance. Swept over the flow's corridor only (positions reached with at
+  // least 1e-20 visits; the rest stay 0: docs/model.md), on one thread.
   Visitation ExpectedVisits(const SoftValues& values, int start_cell,
                             double relative_tolerance = 1e-11) const;
 

@@ -97,7 +97,7 @@ struct SolverOptions {
   int ranges = 0;
   // The ranges one solve of `positions` positions is split into, and the threads that sweep
   // them: ranges (else threads), at most one per 16384 positions; threads at most the ranges.
-  // The expected visits split their flow the same way.
+  // (The expected visits sweep their corridor on one thread: RobotModel::ExpectedVisits.)
   int RangesFor(int positions) const {
     return std::max(1, std::min(ranges > 0 ? ranges : threads, (positions - 1) / 16384));
   }
