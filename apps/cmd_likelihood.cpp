@@ -80,7 +80,10 @@ void AddLikelihood(CLI::App& root) {
              // Reused per thread: the solver trades its buffers with the result's, so a
              // thread's later solves need no fresh pages.
              thread_local SoftValues sv;
-             model.solver().Solve(model.OrderFor(tw, demos[j].goal()), tw, &sv);
+             // The last demonstration's order is used nowhere else: the new one reuses its
+             // memory (no fresh pages).
+             auto order = model.OrderFor(tw, demos[j].goal(), 0.0, std::move(sv.order));
+             model.solver().Solve(order, tw, &sv);
              evals[j] = model.Evaluate(sv, demos[j]);
            } catch (const std::exception& e) {
              errors[j] = e.what();

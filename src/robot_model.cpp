@@ -44,11 +44,13 @@ std::shared_ptr<const GoalOrder> RobotModel::Order(int goal_cell) const {
   return orders_.emplace(g, std::move(order)).first->second;
 }
 
-std::shared_ptr<const GoalOrder> RobotModel::OrderFor(const std::vector<double>& w, int goal_cell,
-                                                      double base_cost) const {
+std::shared_ptr<const GoalOrder> RobotModel::OrderFor(
+    const std::vector<double>& w, int goal_cell, double base_cost,
+    std::shared_ptr<const GoalOrder> recycle) const {
   if (options().sweep_order != SweepOrder::kCost) return Order(goal_cell);
   double kappa;
-  return MakeGoalOrder(graph_, node(goal_cell), solver_.RowCosts(w, &kappa, base_cost));
+  return MakeGoalOrder(graph_, node(goal_cell), solver_.RowCosts(w, &kappa, base_cost),
+                       std::move(recycle));
 }
 
 SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const {
@@ -64,7 +66,8 @@ namespace {
 // first `earlier[p]` have t < p. Why a fixed width: a variable-length loop over the moves, with
 // its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8 slots with
 // a tree sum and table masks 9.8-12.9 ns (docs/benchmarks.md). Filled when p becomes active,
-// so a flow pays only for the positions it reaches.
+// at p's index among the active positions (in the order they became active): the table holds
+// the corridor only, contiguous, and a flow pays only for the positions it reaches.
 struct InflowTable {
   static constexpr int kSlots = 8;
   std::vector<int> neighbour;
@@ -72,9 +75,15 @@ struct InflowTable {
   std::vector<std::uint8_t> earlier;
 };
 
-void FillInflow(const SoftValues& sv, int p, InflowTable& in) {
+void FillInflow(const SoftValues& sv, int p, int index, InflowTable& in) {
   const GoalOrder& o = *sv.order;
-  const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
+  const std::size_t at = static_cast<std::size_t>(index) * InflowTable::kSlots;
+  if (in.neighbour.size() < at + InflowTable::kSlots) {  // grows by doubling, kept per thread
+    const std::size_t size = std::max<std::size_t>(2 * in.neighbour.size(), 1 << 16);
+    in.neighbour.resize(size);
+    in.probability.resize(size);
+    in.earlier.resize(size / InflowTable::kSlots);
+  }
   int k = 0;
   for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e, ++k) {
     const int t = o.targets[e];
@@ -85,7 +94,7 @@ void FillInflow(const SoftValues& sv, int p, InflowTable& in) {
     in.neighbour[at + k] = 0;
     in.probability[at + k] = 0.0;
   }
-  in.earlier[p] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
+  in.earlier[index] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
 }
 
 double SlotSum(const double* v) {
@@ -111,9 +120,10 @@ constexpr double kFlowFloor = 1e-20;
 // SolverOptions::adaptive_relaxation the value sweep's over-relaxation (its math at SweepRange
 // in soft_value_iteration.cpp: x is the share of the cell's sum from cells not yet updated in
 // this sweep, the earlier ones); without it (scale 0) plain Gauss-Seidel. Branch-free.
-inline double FlowUpdate(const InflowTable& in, int p, int start, double scale, const double* d) {
-  const std::size_t at = static_cast<std::size_t>(p) * InflowTable::kSlots;
-  const double* mask = kEarlierMask[in.earlier[p]].data();
+inline double FlowUpdate(const InflowTable& in, int p, int index, int start, double scale,
+                         const double* d) {
+  const std::size_t at = static_cast<std::size_t>(index) * InflowTable::kSlots;
+  const double* mask = kEarlierMask[in.earlier[index]].data();
   double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
   for (int k = 0; k < InflowTable::kSlots; ++k) {
     v[k] = d[in.neighbour[at + k]] * in.probability[at + k];
@@ -146,16 +156,11 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   if (sp < 0)
     throw Error("goal " + CellText(map_, graph_.cell_of_node[o.goal_node]) +
                 " is unreachable from " + CellText(map_, start_cell));
-  // This thread's buffers, sized once: only the active positions' slots are written and read.
+  // This thread's buffers, kept: the table grows to the largest corridor it has held.
   thread_local InflowTable in;
-  thread_local std::vector<std::uint8_t> active;
-  const std::size_t slots = static_cast<std::size_t>(n) * InflowTable::kSlots;
-  if (in.neighbour.size() < slots) {
-    in.neighbour.resize(slots);
-    in.probability.resize(slots);
-  }
-  if (in.earlier.size() < static_cast<std::size_t>(n)) in.earlier.resize(n);
-  active.assign(n, 0);
+  thread_local std::vector<int> index;  // per position: its index among the active, -1 if none
+  index.assign(n, -1);
+  int num_active = 0;
   Visitation vis;
   auto& d = vis.visits;
   d.assign(n, 0.0);
@@ -164,8 +169,8 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   std::vector<int> joined;  // activated below it: swept in this sweep (a max-heap)
   std::vector<int> swept;   // this sweep's positions, in sweep order (descending)
   auto activate = [&](int p, int current) {
-    active[p] = 1;
-    FillInflow(sv, p, in);
+    index[p] = num_active++;
+    FillInflow(sv, p, index[p], in);
     if (p < current) {
       joined.push_back(p);
       std::push_heap(joined.begin(), joined.end());
@@ -173,8 +178,8 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
       later.push_back(p);
     }
   };
-  active[sp] = 1;
-  FillInflow(sv, sp, in);
+  index[sp] = num_active++;
+  FillInflow(sv, sp, index[sp], in);
   list.push_back(sp);
   double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
   const SolverOptions& so = solver_.options();
@@ -199,13 +204,13 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
         p = list[i++];
       }
       swept.push_back(p);
-      const double s = FlowUpdate(in, p, sp, scale, d.data());
+      const double s = FlowUpdate(in, p, index[p], sp, scale, d.data());
       res = std::max(res, std::abs(s - d[p]));
       dmax = std::max(dmax, s);
       d[p] = s;
       for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
         const int t = o.targets[e];
-        if (t != 0 && !active[t] && s * sv.policy(p, e) >= kFlowFloor) activate(t, p);
+        if (t != 0 && index[t] < 0 && s * sv.policy(p, e) >= kFlowFloor) activate(t, p);
       }
     }
     // The next sweep's list: this one's, and the positions activated above it.

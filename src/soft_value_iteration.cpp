@@ -181,7 +181,8 @@ std::string FormatWeights(const std::vector<std::string>& names, const std::vect
 }
 
 std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_node,
-                                               const std::vector<double>& row_cost) {
+                                               const std::vector<double>& row_cost,
+                                               std::shared_ptr<const GoalOrder> recycle) {
   if (goal_node < 0 || goal_node >= g.num_nodes()) throw Error("goal is not a free cell");
   const int D = g.num_features;
   const std::size_t rows = D > 0 ? g.distinct_rows.size() / D : 1;
@@ -189,7 +190,11 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
     throw Error("goal order: one cost per distinct feature row expected");
   for (double c : row_cost)
     if (!(c > 0.0) || !std::isfinite(c)) throw Error("goal order: row costs must be > 0");
-  auto order = std::make_shared<GoalOrder>();
+  // The only owner of `recycle` may write to it: it was made non-const, here.
+  auto order = recycle && recycle.use_count() == 1 ? std::const_pointer_cast<GoalOrder>(recycle)
+                                                   : std::make_shared<GoalOrder>();
+  recycle.reset();
+  order->node_of_pos.clear();
   order->goal_node = goal_node;
   // Dijkstra backward from the goal: the move t -> n costs its length (1, sqrt 2) times the cost
   // of the cell it enters, c(n) (1 for the geometric order), so dist is the geometric distance to

@@ -57,9 +57,11 @@ class RobotModel {
   std::shared_ptr<const GoalOrder> Order(int goal_cell) const;
   // The order a single solve of w sweeps (SolverOptions::sweep_order): with kCost the goal's
   // cost-to-go order under w's own costs (base_cost > 0 replaces the options' b, as for a
-  // rationality tau), built per call; with kGeometric Order(goal_cell).
-  std::shared_ptr<const GoalOrder> OrderFor(const std::vector<double>& w, int goal_cell,
-                                            double base_cost = 0.0) const;
+  // rationality tau), built per call (in `recycle`'s buffers, as MakeGoalOrder); with
+  // kGeometric Order(goal_cell).
+  std::shared_ptr<const GoalOrder> OrderFor(
+      const std::vector<double>& w, int goal_cell, double base_cost = 0.0,
+      std::shared_ptr<const GoalOrder> recycle = nullptr) const;
   SoftValues Solve(const std::vector<double>& w, int goal_cell) const;
   // The expected visits D of the soft-optimal policy from start_cell, and mu_w and E[L] from
   // them, to relative_tolerance. Swept over the flow's corridor only (positions reached with at

@@ -162,8 +162,12 @@ struct GoalOrder {
   std::vector<int> first_later;
   int size() const { return static_cast<int>(node_of_pos.size()); }
 };
+// `recycle`: an order no longer used anywhere else (its use_count is 1), whose buffers the new
+// order takes over instead of fresh memory (at 1024^2 an order is ~80 MB, and the page faults
+// of fresh memory cost ~10% of a `rabrl likelihood` run); ignored when it is shared or null.
 std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goal_node,
-                                               const std::vector<double>& row_cost = {});
+                                               const std::vector<double>& row_cost = {},
+                                               std::shared_ptr<const GoalOrder> recycle = nullptr);
 
 struct SoftValues {
   std::shared_ptr<const GoalOrder> order;
