@@ -76,7 +76,7 @@ std::shared_ptr<const GoalOrder> OrderOf(const RobotModel& model, const std::vec
   for (std::size_t k = 0; close && k < cost.size(); ++k)
     close = std::abs(cost[k] / e.ratios[k] - 1.0) <= MaxEntOrders::kReuse;
   if (!close) {
-    e.order = model.OrderFor(ws, goal, base);
+    e.order = model.OrderFor(ws, goal, base, std::move(e.order));  // in the old one's memory
     e.ratios = std::move(cost);
   }
   return e.order;
