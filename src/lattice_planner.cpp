@@ -270,6 +270,15 @@ struct GridItem {
   bool operator<(const GridItem& o) const { return d != o.d ? d > o.d : cell > o.cell; }
 };
 
+// The heading-free bound's items, popped by f = d + distance bound to the start (ties: the
+// lower cell).
+struct BoundItem {
+  double f, g;
+  int cell;
+  double key() const { return f; }
+  bool operator<(const BoundItem& o) const { return f != o.f ? f > o.f : cell > o.cell; }
+};
+
 }  // namespace
 
 void ValidateLatticePlannerOptions(const LatticePlannerOptions& o) {
@@ -397,6 +406,26 @@ void LatticePlanner::CompileMotions(const MotionPrimitiveSet& set) {
       by_heading_[m.start_heading].push_back(static_cast<int>(motions_.size()));
       motions_.push_back(std::move(m));
     }
+  // The heading-free bound's edges: each distinct motion shape once (offset and swept cells;
+  // the cheapest multiplier among motions of one shape).
+  shapes_.clear();
+  for (int k = 0; k < static_cast<int>(motions_.size()); ++k) {
+    const Motion& m = motions_[k];
+    bool dup = false;
+    for (int& j : shapes_) {
+      const Motion& o = motions_[j];
+      if (o.dcol != m.dcol || o.drow != m.drow || o.swept.size() != m.swept.size()) continue;
+      bool same = true;
+      for (std::size_t q = 0; q < m.swept.size() && same; ++q)
+        same = o.swept[q].dcol == m.swept[q].dcol && o.swept[q].drow == m.swept[q].drow &&
+               o.swept[q].length == m.swept[q].length;
+      if (!same) continue;
+      if (m.multiplier < o.multiplier) j = k;
+      dup = true;
+      break;
+    }
+    if (!dup) shapes_.push_back(k);
+  }
   // Dubins' bound holds for forward curves of curvature <= 1 / R that leave and reach each
   // lattice state along its heading: the arcs and straights of an ackermann set; Reeds-Shepp's
   // for the same curves driven either way.
@@ -485,6 +514,120 @@ std::vector<double> LatticePlanner::GridHeuristic(const std::vector<int>& goal_c
   return d;
 }
 
+// A* from the goal cells toward the start cell on the lattice with its headings dropped (the
+// heading-free graph): an edge from cell c to c + (dcol, drow) for every compiled motion, costing
+// what that motion costs from c (EdgeCost: exact, with every penalty but the state-dependent
+// change penalty). Every lattice path projects to a walk of no greater cost on it, so a cell's
+// distance d(c) to the goal cells bounds the cost-to-go of every state there from below, and is
+// consistent along every lattice edge.
+//
+// The search runs toward the start, ordered by d + r(c), r(c) = min cost x the distance from c
+// to the start cell (every motion costs at least min cost x its polyline, which joins the two
+// cell centres: r is consistent), and stops once that order passes F = (1 + kSlack) d(start) +
+// the cost of an LSL turn loop (2 + 4 pi) R: cells settled by then have their exact d, and every
+// other cell has d + r >= F. The bound is b(c) = d(c) where settled, else max(0, F - r(c)): both
+// consistent, a minimum of the two. A lattice state at an unsettled cell has g >= r(c), so f >=
+// F: as long as the cheapest path costs at most F, the search expands exactly what it would with
+// d everywhere, and settles only an ellipse about the start and goal instead of the map.
+std::vector<double> LatticePlanner::HeadingFreeBound(int start_cell,
+                                                     const std::vector<int>& goal_cells) const {
+  constexpr double kSlack = 0.01;
+  const int w = cm_.width;
+  const std::vector<double> from_start = GridHeuristic({start_cell});
+  auto to_start = [&](int c) { return alpha_ * from_start[c]; };
+  std::vector<double> d(cm_.cost.size(), Costmap::kLethal);
+  std::vector<char> settled(cm_.cost.size(), 0);
+  BucketQueue<BoundItem> open(0.0, 0.02 * std::max(min_cost_, 1e-300));
+  for (int t : goal_cells) {
+    d[t] = 0.0;
+    if (from_start[t] != Costmap::kLethal) open.push({to_start(t), 0.0, t});
+  }
+  // Each shape as linear cell offsets from the predecessor cell (EdgeCost's sum, without its
+  // bounds checks, for cells far enough from the map's edge for every shape): the cells of
+  // positive length, summed in EdgeCost's order (a lethal one makes the sum +inf), and those
+  // touched at a corner (length 0: checked for lethal only). The same bits as EdgeCost.
+  struct Shape {
+    int offset;  // from = cell - offset
+    double multiplier;
+    std::vector<int> cells, corners;
+    std::vector<double> lengths;
+  };
+  std::vector<Shape> shapes;
+  int margin_lo_c = 0, margin_hi_c = 0, margin_lo_r = 0, margin_hi_r = 0;
+  for (const int k : shapes_) {
+    const Motion& m = motions_[k];
+    Shape sh{m.drow * w + m.dcol, m.multiplier, {}, {}, {}};
+    for (const SweptCell& c : m.swept) {
+      (c.length > 0.0 ? sh.cells : sh.corners).push_back(c.drow * w + c.dcol);
+      if (c.length > 0.0) sh.lengths.push_back(c.length);
+    }
+    margin_lo_c = std::max(margin_lo_c, m.dcol - m.min_dcol);
+    margin_hi_c = std::max(margin_hi_c, m.max_dcol - m.dcol);
+    margin_lo_r = std::max(margin_lo_r, m.drow - m.min_drow);
+    margin_hi_r = std::max(margin_hi_r, m.max_drow - m.drow);
+    shapes.push_back(std::move(sh));
+  }
+  const double* cost = cm_.cost.data();
+  double stop = Costmap::kLethal;
+  bool exhausted = true;
+  while (open.NonEmpty()) {
+    const BoundItem it = open.Pop();
+    if (it.f > stop) {
+      exhausted = false;
+      break;
+    }
+    if (settled[it.cell] || it.g > d[it.cell]) continue;
+    settled[it.cell] = 1;
+    if (it.cell == start_cell) stop = (1.0 + kSlack) * it.g;
+    const int col = it.cell % w, row = it.cell / w;
+    auto relax = [&](int from, double c) {
+      const double nd = it.g + c;
+      // A cell the 2-D graph cannot reach from the start is on no path from it (the 2-D graph
+      // joins every pair of cells a motion joins): it is not queued.
+      if (nd < d[from] && from_start[from] != Costmap::kLethal) {
+        d[from] = nd;
+        open.push({nd + to_start(from), nd, from});
+      }
+    };
+    if (col >= margin_lo_c && col < w - margin_hi_c && row >= margin_lo_r &&
+        row < cm_.height - margin_hi_r) {
+      for (const Shape& sh : shapes) {
+        const int from = it.cell - sh.offset;
+        if (settled[from]) continue;  // final already: the order is consistent
+        double c = 0.0;
+        for (std::size_t q = 0; q < sh.cells.size(); ++q)
+          c += sh.lengths[q] * cost[from + sh.cells[q]];
+        bool blocked = !(c < Costmap::kLethal);
+        for (const int q : sh.corners) blocked |= cost[from + q] == Costmap::kLethal;
+        if (!blocked) relax(from, c * sh.multiplier);
+      }
+      continue;
+    }
+    for (const int k : shapes_) {
+      const Motion& m = motions_[k];
+      const int pc = col - m.dcol, pr = row - m.drow;
+      if (pc < 0 || pr < 0 || pc >= w || pr >= cm_.height) continue;
+      const int from = pr * w + pc;
+      if (settled[from]) continue;
+      double c;
+      if (EdgeCost(pc, pr, m, &c)) relax(from, c);
+    }
+  }
+  for (std::size_t c = 0; c < d.size(); ++c)
+    if (!settled[c])
+      d[c] = exhausted ? Costmap::kLethal
+                       : std::max(0.0, stop - to_start(static_cast<int>(c)));  // unreached: inf
+  return d;
+}
+
+std::vector<double> LatticePlanner::CellCostToGoBound(int start_cell,
+                                                      const std::vector<int>& goal_cells) const {
+  if (uses_heading_free_bound()) return HeadingFreeBound(start_cell, goal_cells);
+  std::vector<double> grid = GridHeuristic(goal_cells);
+  for (double& v : grid) v *= alpha_;
+  return grid;
+}
+
 LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePose& goal) {
   const double res = cm_.resolution;
   auto to_cell = [&](const LatticePose& p, const char* what) {
@@ -527,8 +670,9 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   std::vector<char> is_goal_cell(cm_.cost.size(), 0);
   for (int c : goal_cells) is_goal_cell[c] = 1;
 
-  // Heuristic: max(alpha * grid, curve or straight-line bound), both consistent.
-  const std::vector<double> grid = GridHeuristic(goal_cells);
+  // Heuristic: max(the cell bound, curve or straight-line bound), each consistent.
+  const int start_cell = cm_.index(s);
+  const std::vector<double> grid = CellCostToGoBound(start_cell, goal_cells);
   const bool curve = curve_bound_ != CurveBound::kNone && !any_goal_heading && tol == 0 &&
                      options_.yaw_tolerance == 0;
   const int goal_k = any_goal_heading ? 0 : NearestHeading(goal.yaw);
@@ -546,8 +690,7 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   for (std::size_t cell = 0; cell < cheap.size(); ++cell) {
     const auto xy = centre(static_cast<int>(cell));
     const double d = std::hypot(xy[0] - gxy[0], xy[1] - gxy[1]);
-    cheap[cell] =
-        options_.heuristic_weight * std::max(alpha_ * grid[cell], min_cost_ * (d / res - tol));
+    cheap[cell] = options_.heuristic_weight * std::max(grid[cell], min_cost_ * (d / res - tol));
     curve_may_bind[cell] = curve && options_.heuristic_weight * kappa * (d + lsl) > cheap[cell];
   }
   const bool reeds_shepp = curve_bound_ == CurveBound::kReedsShepp;
@@ -575,7 +718,6 @@ LatticePlanResult LatticePlanner::Plan(const LatticePose& start, const LatticePo
   std::vector<std::uint64_t> closed((static_cast<std::size_t>(num_states_) + 63) / 64, 0);
   auto is_closed = [&closed](int st) { return (closed[st >> 6] >> (st & 63)) & 1u; };
   ZeroArray<Record> rec(num_states_);
-  const int start_cell = cm_.index(s);
   BucketQueue<Node> open(cheap[start_cell], 0.02 * std::max(min_cost_, 1e-300));
   if (grid[start_cell] == Costmap::kLethal)
     throw Error("goal (" + std::to_string(goal.x) + ", " + std::to_string(goal.y) +

@@ -196,6 +196,57 @@ TEST(LatticePlanner, CheapestPathMatchesExhaustiveDijkstra) {
   EXPECT_GE(compared, 20);
 }
 
+// The heading-free bound (the per-cell heuristic of a cheapest-path search): consistent along
+// every lattice edge of every state, and at the start and at random cells no more than the
+// exhaustive Dijkstra's cheapest cost to the goal cell from any heading there.
+TEST(LatticePlanner, HeadingFreeBoundIsAConsistentLowerBound) {
+  LatticePlannerOptions plain, penalties, reverse;
+  penalties.turn_penalty = 1.3;
+  penalties.change_penalty = 2.0;
+  reverse.allow_reverse = true;
+  reverse.reverse_penalty = 1.5;
+  Rng rng(11);
+  constexpr int kW = 28, kH = 24;
+  const MotionPrimitiveSet set = Primitives(0.5, 0.25);
+  int edges_checked = 0, bounds_checked = 0;
+  for (const LatticePlannerOptions& o : {plain, penalties, reverse})
+    for (int trial = 0; trial < 6; ++trial) {
+      const Costmap cm = RandomCostmap(kW, kH, 0.25, 0.08, rng);
+      LatticePlanner lp(cm, set, o);
+      ASSERT_TRUE(lp.uses_heading_free_bound());
+      const int s = static_cast<int>(rng.below(kW * kH)), g = static_cast<int>(rng.below(kW * kH));
+      if (cm.is_lethal(s) || cm.is_lethal(g) || s == g) continue;
+      const std::vector<double> bound = lp.CellCostToGoBound(s, {g});
+      ASSERT_EQ(bound[g], 0.0);
+      std::vector<LatticePlanner::Edge> edges;
+      for (int c = 0; c < kW * kH; ++c) {
+        if (cm.is_lethal(c)) continue;
+        for (int h = 0; h < lp.num_headings(); ++h)
+          for (int t = 0; t < lp.turns(); ++t) {
+            lp.Successors(lp.state(c, h, t), &edges);
+            for (const auto& e : edges) {
+              if (bound[e.cell] == kInf) continue;
+              EXPECT_LE(bound[c], e.cost + bound[e.cell] + 1e-9 * (1 + bound[c])) << c;
+              ++edges_checked;
+            }
+          }
+      }
+      auto is_goal = [&](int st) { return lp.cell_of(st) == g; };
+      for (int k = 0; k < 4; ++k) {
+        const int c = k == 0 ? s : static_cast<int>(rng.below(kW * kH));
+        if (cm.is_lethal(c)) continue;
+        std::vector<int> starts;
+        for (int h = 0; h < lp.num_headings(); ++h) starts.push_back(lp.state(c, h, 0));
+        const double cheapest = ExhaustiveCost(lp, starts, is_goal);
+        EXPECT_LE(bound[c], cheapest * (1 + 1e-9)) << "cell " << c;
+        if (cheapest == kInf) continue;
+        ++bounds_checked;
+      }
+    }
+  EXPECT_GT(edges_checked, 100000);
+  EXPECT_GE(bounds_checked, 30);
+}
+
 // The edge cost: sum over the crossed cells of length x cost, against the midpoint rule with
 // 20000 samples per polyline segment (error below 1e-4 of a cell per boundary crossing).
 TEST(LatticePlanner, EdgeCostIsTheIntegralAlongThePrimitive) {

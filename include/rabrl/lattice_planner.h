@@ -109,6 +109,19 @@ class LatticePlanner {
   // ackermann set driven forwards, Reeds-Shepp with reverse, none for other motion models.
   bool uses_dubins_heuristic() const { return curve_bound_ == CurveBound::kDubins; }
   bool uses_reeds_shepp_heuristic() const { return curve_bound_ == CurveBound::kReedsShepp; }
+  // The per-cell part of the heuristic: for a cheapest-path search (heuristic_weight 1) with a
+  // set of at most kHeadingFreeShapes motions of distinct shape, the heading-free graph's
+  // distance (every motion from every cell, headings dropped: docs/planning.md); else alpha
+  // times the 2-D graph's (cheaper to compute, and a weighted search expands few states). Either
+  // is a lower bound of every state's cost to the goal cells and consistent along every lattice
+  // edge. The heading-free one is computed toward start_cell (exact in an ellipse about the
+  // start and goal, a lower bound elsewhere); +inf where no goal cell can be reached.
+  static constexpr int kHeadingFreeShapes = 256;
+  bool uses_heading_free_bound() const {
+    return options_.heuristic_weight == 1.0 &&
+           static_cast<int>(shapes_.size()) <= kHeadingFreeShapes;
+  }
+  std::vector<double> CellCostToGoBound(int start_cell, const std::vector<int>& goal_cells) const;
   const Costmap& costmap() const { return cm_; }  // inflated by robot_radius
 
   struct SweptCell {
@@ -145,6 +158,7 @@ class LatticePlanner {
   void CompileMotions(const MotionPrimitiveSet& set);
   bool EdgeCost(int col, int row, const Motion& m, double* cost) const;
   std::vector<double> GridHeuristic(const std::vector<int>& goal_cells) const;
+  std::vector<double> HeadingFreeBound(int start_cell, const std::vector<int>& goal_cells) const;
 
   Costmap cm_;
   MotionPrimitiveSet set_;
@@ -152,6 +166,7 @@ class LatticePlanner {
   int headings_ = 0, turns_ = 1, num_states_ = 0, tiles_x_ = 1;
   std::vector<Motion> motions_;
   std::vector<std::vector<int>> by_heading_;  // motions starting at each heading
+  std::vector<int> shapes_;  // motions of distinct shape: the heading-free bound's edges
   double alpha_ = 1.0, min_cost_ = 0.0, polyline_ratio_ = 1.0;
   enum class CurveBound { kNone, kDubins, kReedsShepp };
   CurveBound curve_bound_ = CurveBound::kNone;
