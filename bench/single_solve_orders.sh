@@ -9,15 +9,9 @@ BUILD=${1:-build}
 OUT=${2:-out/bench-single-solve-orders}
 ROUNDS=${ROUNDS:-2}
 HERE=$(dirname "$0")
-N=1024 DATA_ONLY=1 "$HERE/learn_512.sh" "$BUILD" "$OUT/1024"
-N=512 DATA_ONLY=1 "$HERE/learn_512.sh" "$BUILD" "$OUT/512"
-ms() {
-  local start end
-  start=$(date +%s%N)
-  "$@" > /dev/null
-  end=$(date +%s%N)
-  echo $(((end - start) / 1000000))
-}
+# shellcheck source=bench/common.sh
+. "$HERE/common.sh"
+single_solve_workloads "$BUILD" "$OUT"
 echo "| round | workload | geometric | cost |"
 echo "|---|---|---|---|"
 for r in $(seq "$ROUNDS"); do

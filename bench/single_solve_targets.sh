@@ -12,15 +12,9 @@ BASE=${2:-}
 OUT=${3:-out/bench-single-solve-targets}
 ROUNDS=${ROUNDS:-3}
 HERE=$(dirname "$0")
-N=1024 DATA_ONLY=1 "$HERE/learn_512.sh" "$BUILD" "$OUT/1024"
-N=512 DATA_ONLY=1 "$HERE/learn_512.sh" "$BUILD" "$OUT/512"
-ms() {
-  local start end
-  start=$(date +%s%N)
-  "$@" > /dev/null
-  end=$(date +%s%N)
-  echo $(((end - start) / 1000000))
-}
+# shellcheck source=bench/common.sh
+. "$HERE/common.sh"
+single_solve_workloads "$BUILD" "$OUT"
 bins=("$BUILD/rabrl")
 [ -n "$BASE" ] && bins=("$BASE" "$BUILD/rabrl")
 echo "| round | workload | ${bins[*]} (ms) |"

@@ -10,32 +10,50 @@
 
 namespace rabrl {
 
-TEST(MaxEntIrl, RecoversTrueWeightsFromSampledPaths) {
-  // A random terrain map; 200 paths sampled from the model with known w*.
-  Rng rng(2024);
-  std::vector<std::string> rows(16, std::string(16, '.'));
+namespace {
+
+// An n x n map of random terrain: 8% obstacles, then grass, mud and asphalt.
+FeatureMap RandomTerrain(int n, Rng& rng) {
+  std::vector<std::string> rows(n, std::string(n, '.'));
   for (auto& r : rows)
     for (auto& c : r) {
       const double u = rng.uniform();
       c = u < 0.08 ? '#' : u < 0.45 ? 'g' : u < 0.65 ? 'm' : '.';
     }
-  const FeatureMap m = test::CharMap(rows);
-  const RobotModel model(m, SolverOptions{});
-  const std::vector<double> truth = {-0.8, -2.0, 0.5};
-  std::vector<Demonstration> demos;
+  return test::CharMap(rows);
+}
+
+// per_goal paths sampled from `sampler` under w toward each of `goals` random goal cells, from
+// random starts that reach them.
+std::vector<Demonstration> SampledPaths(const RobotModel& sampler, const std::vector<double>& w,
+                                        int goals, int per_goal, Rng& rng) {
+  const FeatureMap& m = sampler.map();
   std::vector<int> free;
   for (int i = 0; i < m.num_cells(); ++i)
     if (!m.is_obstacle(i)) free.push_back(i);
-  for (int g = 0; g < 10; ++g) {
+  std::vector<Demonstration> demos;
+  for (int g = 0; g < goals; ++g) {
     const int goal = free[rng.below(free.size())];
-    const SoftValues sv = model.Solve(truth, goal);
-    for (int s = 0; s < 20; ++s) {
+    const SoftValues sv = sampler.Solve(w, goal);
+    for (int s = 0; s < per_goal; ++s) {
       int start;
       do start = free[rng.below(free.size())];
-      while (start == goal || sv.ValueAtNode(model.graph().node_of_cell[start]) == INFINITY);
-      demos.push_back({"s", model.SamplePath(sv, start, rng)});
+      while (start == goal || sv.ValueAtNode(sampler.graph().node_of_cell[start]) == INFINITY);
+      demos.push_back({"s", sampler.SamplePath(sv, start, rng)});
     }
   }
+  return demos;
+}
+
+}  // namespace
+
+TEST(MaxEntIrl, RecoversTrueWeightsFromSampledPaths) {
+  // A random terrain map; 200 paths sampled from the model with known w*.
+  Rng rng(2024);
+  const FeatureMap m = RandomTerrain(16, rng);
+  const RobotModel model(m, SolverOptions{});
+  const std::vector<double> truth = {-0.8, -2.0, 0.5};
+  const std::vector<Demonstration> demos = SampledPaths(model, truth, 10, 20, rng);
   const MaxEntIrlResult r = FitMaxEntIrl(model, demos, MaxEntIrlOptions{});
   EXPECT_TRUE(r.summary.converged) << r.summary.FullReport();
   // Identified up to a common shift: compare centred vectors.
@@ -51,36 +69,15 @@ TEST(MaxEntIrl, RecoversTrueWeightsFromSampledPaths) {
 // of the range, and w the optimum of the fit with tau fixed there.
 TEST(MaxEntIrl, TauOnABoundMeetsTheBoundConstrainedOptimum) {
   Rng rng(77);
-  std::vector<std::string> rows(12, std::string(12, '.'));
-  for (auto& r : rows)
-    for (auto& c : r) {
-      const double u = rng.uniform();
-      c = u < 0.08 ? '#' : u < 0.45 ? 'g' : u < 0.65 ? 'm' : '.';
-    }
-  const FeatureMap m = test::CharMap(rows);
+  const FeatureMap m = RandomTerrain(12, rng);
   const RobotModel model(m, SolverOptions{});
-  std::vector<int> free;
-  for (int i = 0; i < m.num_cells(); ++i)
-    if (!m.is_obstacle(i)) free.push_back(i);
   // 60 paths sampled at rationality tau: the cost field tau (kappa_w - r_w), weights tau w with
   // base cost tau b.
   auto sample = [&](double tau) {
     SolverOptions so;
     so.base_cost = tau * model.options().base_cost;
     const RobotModel sampler(m, so);
-    const std::vector<double> truth = {-0.8 * tau, -2.0 * tau, 0.5 * tau};
-    std::vector<Demonstration> demos;
-    for (int g = 0; g < 6; ++g) {
-      const int goal = free[rng.below(free.size())];
-      const SoftValues sv = sampler.Solve(truth, goal);
-      for (int s = 0; s < 10; ++s) {
-        int start;
-        do start = free[rng.below(free.size())];
-        while (start == goal || sv.ValueAtNode(model.graph().node_of_cell[start]) == INFINITY);
-        demos.push_back({"s", sampler.SamplePath(sv, start, rng)});
-      }
-    }
-    return demos;
+    return SampledPaths(sampler, {-0.8 * tau, -2.0 * tau, 0.5 * tau}, 6, 10, rng);
   };
   // (data's tau, range, the bound expected, the sign of dL/dln tau there)
   for (const auto& [data_tau, lo, hi, bound, outward] :
