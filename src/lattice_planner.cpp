@@ -615,8 +615,11 @@ std::vector<double> LatticePlanner::HeadingFreeBound(int start_cell,
   }
   for (std::size_t c = 0; c < d.size(); ++c)
     if (!settled[c])
-      d[c] = exhausted ? Costmap::kLethal
-                       : std::max(0.0, stop - to_start(static_cast<int>(c)));  // unreached: inf
+      // After an exhausted search, a cell the start reaches but the search did not reaches no
+      // goal (+inf); a cell the start cannot reach is never searched (0 is a bound there).
+      d[c] = !exhausted ? std::max(0.0, stop - to_start(static_cast<int>(c)))
+             : from_start[c] == Costmap::kLethal ? 0.0
+                                                 : Costmap::kLethal;
   return d;
 }
 

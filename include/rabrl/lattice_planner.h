@@ -115,7 +115,8 @@ class LatticePlanner {
   // times the 2-D graph's (cheaper to compute, and a weighted search expands few states). Either
   // is a lower bound of every state's cost to the goal cells and consistent along every lattice
   // edge. The heading-free one is computed toward start_cell (exact in an ellipse about the
-  // start and goal, a lower bound elsewhere); +inf where no goal cell can be reached.
+  // start and goal, a lower bound elsewhere); +inf where no goal cell can be reached, 0 where
+  // the start cannot reach (no search goes there).
   static constexpr int kHeadingFreeShapes = 256;
   bool uses_heading_free_bound() const {
     return options_.heuristic_weight == 1.0 &&
