@@ -491,24 +491,50 @@ std::vector<double> LatticePlanner::GridHeuristic(const std::vector<int>& goal_c
     open.push({0.0, t});
   }
   const auto& steps = GridSteps();
+  // The steps as linear offsets, for cells two or more from the map's edge (no bounds checks).
+  struct LinearStep {
+    int to, num_cells, cells[4];
+    double length;
+  };
+  std::vector<LinearStep> linear;
+  for (const GridStep& st : steps) {
+    LinearStep ls{st.drow * w + st.dcol, st.num_cells, {}, st.length};
+    for (int q = 0; q < st.num_cells; ++q) ls.cells[q] = st.cells[q][1] * w + st.cells[q][0];
+    linear.push_back(ls);
+  }
+  const double* cost = cm_.cost.data();
+  auto relax = [&](double dist, int nb, double m, double length) {
+    const double nd = dist + length * m;
+    if (nd < d[nb]) {
+      d[nb] = nd;
+      open.push({nd, nb});
+    }
+  };
   while (open.NonEmpty()) {
     const auto [dist, cell] = open.Pop();
     if (dist > d[cell]) continue;
     const int col = cell % w, row = cell / w;
+    if (col >= 2 && row >= 2 && col < w - 2 && row < h - 2) {
+      for (const LinearStep& st : linear) {
+        const int nb = cell + st.to;
+        // A step adds >= 0: a neighbour already this near cannot improve.
+        if (d[nb] <= dist || cost[nb] == Costmap::kLethal) continue;
+        double m = Costmap::kLethal;
+        for (int q = 0; q < st.num_cells; ++q) m = std::min(m, cost[cell + st.cells[q]]);
+        relax(dist, nb, m, st.length);
+      }
+      continue;
+    }
     for (const GridStep& st : steps) {
       const int c = col + st.dcol, r = row + st.drow;
       if (c < 0 || r < 0 || c >= w || r >= h) continue;
       const int nb = r * w + c;
-      if (cm_.cost[nb] == Costmap::kLethal) continue;
+      if (d[nb] <= dist || cost[nb] == Costmap::kLethal) continue;
       // The step's cells lie inside the box of its two ends, on the map; lethal is +inf.
       double m = Costmap::kLethal;
       for (int q = 0; q < st.num_cells; ++q)
-        m = std::min(m, cm_.cost[(row + st.cells[q][1]) * w + col + st.cells[q][0]]);
-      const double nd = dist + st.length * m;
-      if (nd < d[nb]) {
-        d[nb] = nd;
-        open.push({nd, nb});
-      }
+        m = std::min(m, cost[(row + st.cells[q][1]) * w + col + st.cells[q][0]]);
+      relax(dist, nb, m, st.length);
     }
   }
   return d;
