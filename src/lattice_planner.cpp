@@ -547,11 +547,11 @@ std::vector<double> LatticePlanner::GridHeuristic(const std::vector<int>& goal_c
 // distance d(c) to the goal cells bounds the cost-to-go of every state there from below, and is
 // consistent along every lattice edge.
 //
-// The search runs toward the start, ordered by d + r(c), r(c) = min cost x the distance from c
-// to the start cell (every motion costs at least min cost x its polyline, which joins the two
-// cell centres: r is consistent), and stops once that order passes F = (1 + kSlack) d(start) +
-// the cost of an LSL turn loop (2 + 4 pi) R: cells settled by then have their exact d, and every
-// other cell has d + r >= F. The bound is b(c) = d(c) where settled, else max(0, F - r(c)): both
+// The search runs toward the start, ordered by d + r(c), r(c) = alpha x the 2-D graph's
+// distance from the start cell to c (every motion costs at least alpha x a walk on that graph
+// between its ends, and the 2-D graph is undirected: r is consistent), and stops once that order
+// passes F = (1 + kSlack) d(start): cells settled by then have their exact d, and every other
+// cell has d + r >= F. The bound is b(c) = d(c) where settled, else max(0, F - r(c)): both
 // consistent, a minimum of the two. A lattice state at an unsettled cell has g >= r(c), so f >=
 // F: as long as the cheapest path costs at most F, the search expands exactly what it would with
 // d everywhere, and settles only an ellipse about the start and goal instead of the map.

@@ -156,7 +156,7 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
   // handled by projection and an active set (below). A logistic map onto the range, tried
   // first, flattens the objective as tau nears a bound (s' -> 0): with the optimum at
   // tau_max, as on the benchmark maps, L-BFGS then spent most of its iterations creeping
-  // toward it (51 iterations against 18 at 512^2, docs/benchmarks.md).
+  // toward it (51 iterations against 23 at 512^2, docs/benchmarks.md).
   const bool learn = options.learn_tau && options.tau_max > options.tau_min;
   const double lo = std::log(options.tau_min), hi = std::log(options.tau_max);
   auto tau_of = [&](const std::vector<double>& x) {
@@ -184,11 +184,9 @@ MaxEntIrlResult FitMaxEntIrl(const RobotModel& model, const std::vector<Demonstr
   // parameters (the projected gradient).
   std::vector<double> free_mask(P, 1.0);
   auto update_active = [&](const std::vector<double>& x, const std::vector<double>& grad) {
-    if (!learn) return false;
+    if (!learn) return;
     const bool active = (x[D] <= lo && grad[D] > 0.0) || (x[D] >= hi && grad[D] < 0.0);
-    const bool changed = (free_mask[D] == 0.0) != active;
     free_mask[D] = active ? 0.0 : 1.0;
-    return changed;
   };
   auto dot_free = [&](const std::vector<double>& u, const std::vector<double>& v) {
     double r = 0.0;

@@ -1,16 +1,12 @@
 #include "rabrl/robot_model.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <map>
 
-#include "fork_join.h"
 #include "rabrl/error.h"
 
 namespace rabrl {
@@ -178,9 +174,7 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
       later.push_back(p);
     }
   };
-  index[sp] = num_active++;
-  FillInflow(sv, sp, index[sp], in);
-  list.push_back(sp);
+  activate(sp, n);  // swept first, in the first sweep
   double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
   const SolverOptions& so = solver_.options();
   const int max_sweeps = so.max_sweeps;

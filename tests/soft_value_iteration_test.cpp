@@ -764,5 +764,38 @@ TEST(SoftValueIteration, CostOrdersPutEachCellAfterItsCheapestWay) {
   bad[0] = 1e-9;
   EXPECT_NE(test::ErrorOf([&] { MakeGoalOrder(g, goal, bad); }).find("2^24"), std::string::npos);
 }
+
+TEST(SoftValueIteration, ARecycledGoalOrderEqualsAFreshOne) {
+  // MakeGoalOrder(..., recycle): built in the buffers of an order no one else holds, every
+  // array equals a fresh build's (nothing of the old order is left over), and the old object is
+  // the one reused; an order that is still shared is left as it was.
+  const FeatureMap m = RandomMap(30, 20, 0.2, 4);
+  const RobotModel model(m, SolverOptions{});
+  const MotionGraph& g = model.graph();
+  const int rows = static_cast<int>(g.distinct_rows.size()) / g.num_features;
+  std::vector<double> cost(rows);
+  for (int r = 0; r < rows; ++r) cost[r] = 1.0 + 2.5 * r;
+  auto same = [](const GoalOrder& a, const GoalOrder& b) {
+    return a.goal_node == b.goal_node && a.node_of_pos == b.node_of_pos &&
+           a.pos_of_node == b.pos_of_node && a.offsets == b.offsets && a.targets == b.targets &&
+           a.diagonal == b.diagonal && a.move_kind == b.move_kind && a.reverse == b.reverse &&
+           a.first_later == b.first_later;
+  };
+  // Another goal and other costs first, so the recycled buffers hold other contents.
+  auto old = MakeGoalOrder(g, model.node(m.index(29, 19)));
+  const GoalOrder* buffers = old.get();
+  const int goal = model.node(m.index(0, 0));
+  const auto fresh = MakeGoalOrder(g, goal, cost);
+  const auto recycled = MakeGoalOrder(g, goal, cost, std::move(old));
+  EXPECT_EQ(recycled.get(), buffers);
+  EXPECT_TRUE(same(*recycled, *fresh));
+  auto shared = MakeGoalOrder(g, model.node(m.index(29, 19)));
+  const auto keep = shared;  // a second owner: not recycled
+  const GoalOrder before = *shared;
+  const auto other = MakeGoalOrder(g, goal, cost, shared);
+  EXPECT_NE(other.get(), keep.get());
+  EXPECT_TRUE(same(*keep, before));
+  EXPECT_TRUE(same(*other, *fresh));
+}
 }  // namespace
 }  // namespace rabrl
