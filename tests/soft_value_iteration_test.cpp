@@ -716,17 +716,28 @@ TEST(SoftValueIteration, VeryCostlyTerrainSolvesOrIsRefusedWithAClearError) {
 
 namespace rabrl {
 namespace {
+// A 30 x 20 random map, its model, and one cost per distinct feature row (1, 3.5, 6, ...).
+struct RowCostCase {
+  FeatureMap m = RandomMap(30, 20, 0.2, 4);
+  RobotModel model{m, SolverOptions{}};
+  std::vector<double> cost = [this] {
+    const MotionGraph& g = model.graph();
+    std::vector<double> c(g.distinct_rows.size() / g.num_features);
+    for (std::size_t r = 0; r < c.size(); ++r) c[r] = 1.0 + 2.5 * static_cast<double>(r);
+    return c;
+  }();
+};
+
 TEST(SoftValueIteration, CostOrdersPutEachCellAfterItsCheapestWay) {
   // A cost order (MakeGoalOrder with row costs) is by cost-to-go to within the cheapest move:
   // against a Dijkstra on the same costs (brute force over the small graph, in doubles), every
   // position is no more than delta = min cost behind one of its predecessors in distance, every
   // position > 0 has an earlier neighbour, and the geometric order is the unit-cost one.
-  const FeatureMap m = RandomMap(30, 20, 0.2, 4);
-  const RobotModel model(m, SolverOptions{});
+  const RowCostCase rc;
+  const FeatureMap& m = rc.m;
+  const RobotModel& model = rc.model;
   const MotionGraph& g = model.graph();
-  const int rows = static_cast<int>(g.distinct_rows.size()) / g.num_features;
-  std::vector<double> cost(rows);
-  for (int r = 0; r < rows; ++r) cost[r] = 1.0 + 2.5 * r;
+  const std::vector<double>& cost = rc.cost;
   const int goal = model.node(m.index(0, 0));
   const auto o = MakeGoalOrder(g, goal, cost);
   // Bellman-Ford to a fixed point: dist(n) = min over moves n -> t of len c(t) + dist(t).
@@ -753,7 +764,7 @@ TEST(SoftValueIteration, CostOrdersPutEachCellAfterItsCheapestWay) {
       EXPECT_GT(o->first_later[p], o->offsets[p]) << p;  // an earlier neighbour
     }
   }
-  EXPECT_EQ(MakeGoalOrder(g, goal, std::vector<double>(rows, 3.0))->node_of_pos,
+  EXPECT_EQ(MakeGoalOrder(g, goal, std::vector<double>(cost.size(), 3.0))->node_of_pos,
             MakeGoalOrder(g, goal)->node_of_pos);
   // Bad row costs are refused.
   EXPECT_NE(test::ErrorOf([&] { MakeGoalOrder(g, goal, {1.0}); }).find("one cost per"),
@@ -769,12 +780,9 @@ TEST(SoftValueIteration, ARecycledGoalOrderEqualsAFreshOne) {
   // MakeGoalOrder(..., recycle): built in the buffers of an order no one else holds, every
   // array equals a fresh build's (nothing of the old order is left over), and the old object is
   // the one reused; an order that is still shared is left as it was.
-  const FeatureMap m = RandomMap(30, 20, 0.2, 4);
-  const RobotModel model(m, SolverOptions{});
-  const MotionGraph& g = model.graph();
-  const int rows = static_cast<int>(g.distinct_rows.size()) / g.num_features;
-  std::vector<double> cost(rows);
-  for (int r = 0; r < rows; ++r) cost[r] = 1.0 + 2.5 * r;
+  const RowCostCase rc;
+  const MotionGraph& g = rc.model.graph();
+  const int far = rc.model.node(rc.m.index(29, 19)), goal = rc.model.node(rc.m.index(0, 0));
   auto same = [](const GoalOrder& a, const GoalOrder& b) {
     return a.goal_node == b.goal_node && a.node_of_pos == b.node_of_pos &&
            a.pos_of_node == b.pos_of_node && a.offsets == b.offsets && a.targets == b.targets &&
@@ -782,17 +790,16 @@ TEST(SoftValueIteration, ARecycledGoalOrderEqualsAFreshOne) {
            a.first_later == b.first_later;
   };
   // Another goal and other costs first, so the recycled buffers hold other contents.
-  auto old = MakeGoalOrder(g, model.node(m.index(29, 19)));
+  auto old = MakeGoalOrder(g, far);
   const GoalOrder* buffers = old.get();
-  const int goal = model.node(m.index(0, 0));
-  const auto fresh = MakeGoalOrder(g, goal, cost);
-  const auto recycled = MakeGoalOrder(g, goal, cost, std::move(old));
+  const auto fresh = MakeGoalOrder(g, goal, rc.cost);
+  const auto recycled = MakeGoalOrder(g, goal, rc.cost, std::move(old));
   EXPECT_EQ(recycled.get(), buffers);
   EXPECT_TRUE(same(*recycled, *fresh));
-  auto shared = MakeGoalOrder(g, model.node(m.index(29, 19)));
+  auto shared = MakeGoalOrder(g, far);
   const auto keep = shared;  // a second owner: not recycled
   const GoalOrder before = *shared;
-  const auto other = MakeGoalOrder(g, goal, cost, shared);
+  const auto other = MakeGoalOrder(g, goal, rc.cost, shared);
   EXPECT_NE(other.get(), keep.get());
   EXPECT_TRUE(same(*keep, before));
   EXPECT_TRUE(same(*other, *fresh));
