@@ -84,7 +84,7 @@ void FillInflow(const SoftValues& sv, int p, int index, InflowTable& in) {
   for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e, ++k) {
     const int t = o.targets[e];
     in.neighbour[at + k] = t;  // the goal (t = 0) absorbs: probability 0
-    in.probability[at + k] = t == 0 ? 0.0 : sv.policy(t, o.reverse[e]);
+    in.probability[at + k] = t == 0 ? 0.0 : sv.policy(t, o.Reverse(p, e));
   }
   for (; k < InflowTable::kSlots; ++k) {
     in.neighbour[at + k] = 0;
@@ -235,14 +235,14 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   if (!converged) throw Error("expected visitation did not converge");
   const int D = graph_.num_features;
   for (int e = o.offsets[0]; e < o.offsets[1]; ++e)
-    vis.arrival += d[o.targets[e]] * sv.policy(o.targets[e], o.reverse[e]);
+    vis.arrival += d[o.targets[e]] * sv.policy(o.targets[e], o.Reverse(0, e));
   // mu and E[L], over the active positions in increasing order (the others have D = 0).
   std::vector<double> sum(D + 1, 0.0);
   for (auto it = list.rbegin(); it != list.rend(); ++it) {
     const int p = *it;
     if (d[p] == 0.0) continue;
     for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-      const double flow = d[p] * sv.policy(p, e) * (o.diagonal[e] ? kSqrt2 : 1.0);
+      const double flow = d[p] * sv.policy(p, e) * (o.diagonal(e) ? kSqrt2 : 1.0);
       sum[D] += flow;
       const double* phi =
           &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
@@ -370,7 +370,7 @@ MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size
   m.map = C * (4 * D + 5);
   m.graph = 4 * C + N * (12 + 8 * D) + 5 * E;
   const double k = keep_all_orders ? goals : std::min<double>(goals, t + 1);
-  m.orders = k * (16 * N + 13 * E) + 12 * N + 8 * E;
+  m.orders = k * (16 * N + 8 * E) + 12 * N + 8 * E;
   const double lanes = vectors > 1 ? SoftValueSolver::kBatchLanes : 1;
   m.solver = t * lanes * 32 * N;
   if (full_solves) {

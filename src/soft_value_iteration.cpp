@@ -262,12 +262,9 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   const int k = order->offsets[n];
   Reserve(order->first_later, n);
   Reserve(order->targets, k);
-  Reserve(order->diagonal, k);
   Reserve(order->move_kind, k);
-  Reserve(order->reverse, k);
   order->first_later.resize(n);
   order->targets.resize(k);
-  order->diagonal.resize(k);
   order->move_kind.resize(k);
   for (int node = 0; node < g.num_nodes(); ++node) {
     const int p = order->pos_of_node[node];
@@ -289,17 +286,9 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
       const int e = e_of[j];
       if (t_of[j] < p) ++order->first_later[p];
       order->targets[at] = t_of[j];
-      order->diagonal[at] = g.diagonal[e];
       order->move_kind[at] = 2 * g.row_of_node[g.targets[e]] + g.diagonal[e];
     }
   }
-  // Reverse edges in one pass: moves are symmetric and each position's moves are sorted by
-  // target, so visiting p in increasing order meets t's moves back to p in t's own order.
-  order->reverse.assign(k, -1);
-  std::vector<int> cursor(order->offsets.begin(), order->offsets.end() - 1);
-  for (int p = 0; p < n; ++p)
-    for (int e = order->offsets[p]; e < order->offsets[p + 1]; ++e)
-      order->reverse[e] = cursor[order->targets[e]]++;
   return order;
 }
 

@@ -444,7 +444,7 @@ TEST(RobotModel, FlowKeepsToItsCorridorAndMatchesTheFullFlow) {
   std::vector<double> mu(3, 0.0);
   for (int p = 1; p < n; ++p)
     for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-      const double flow = dense[p] * sv.policy(p, e) * (o.diagonal[e] ? std::sqrt(2.0) : 1.0);
+      const double flow = dense[p] * sv.policy(p, e) * (o.diagonal(e) ? std::sqrt(2.0) : 1.0);
       for (int k = 0; k < 3; ++k)
         mu[k] += flow * model.graph().features[o.node_of_pos[o.targets[e]] * 3 + k];
     }
@@ -487,8 +487,7 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
   const auto o = MakeGoalOrder(g, model.node(map.index(30, 20)));
   ASSERT_EQ(o->size(), g.num_nodes());
   const double order_bytes = Bytes(o->node_of_pos) + Bytes(o->pos_of_node) + Bytes(o->offsets) +
-                             Bytes(o->targets) + Bytes(o->diagonal) + Bytes(o->move_kind) +
-                             Bytes(o->reverse) + Bytes(o->first_later);
+                             Bytes(o->targets) + Bytes(o->move_kind) + Bytes(o->first_later);
   const double N = g.num_nodes(), E = g.num_edges();
   const MotionGraphSize size = MotionGraph::SizeOf(map);
   EXPECT_EQ(size.nodes, g.num_nodes());

@@ -529,8 +529,8 @@ TEST(SoftValueIteration, ANonFiniteWeightIsRefusedNotSolved) {
 
 TEST(SoftValueIteration, GoalOrderIsADistanceOrderWithSortedMovesAndTheirReverses) {
   // Against the motion graph: every move of a node appears once at its position, sorted by
-  // target position, first_later splits earlier from later targets, reverse[e] is the move
-  // back, and the kind names the target's feature row and the move's length.
+  // target position, first_later splits earlier from later targets, Reverse(p, e) is the
+  // move back, and the kind names the target's feature row and the move's length.
   const FeatureMap m = RandomMap(37, 23, 0.2, 11);
   const RobotModel model(m, SolverOptions{});
   const MotionGraph& g = model.graph();
@@ -551,13 +551,14 @@ TEST(SoftValueIteration, GoalOrderIsADistanceOrderWithSortedMovesAndTheirReverse
         EXPECT_LT(o.targets[e - 1], t);
       }
       earlier += t < p;
-      ASSERT_GE(o.reverse[e], o.offsets[t]);
-      ASSERT_LT(o.reverse[e], o.offsets[t + 1]);
-      EXPECT_EQ(o.targets[o.reverse[e]], p);
-      EXPECT_EQ(o.reverse[o.reverse[e]], e);
+      const int r = o.Reverse(p, e);
+      ASSERT_GE(r, o.offsets[t]);
+      ASSERT_LT(r, o.offsets[t + 1]);
+      EXPECT_EQ(o.targets[r], p);
+      EXPECT_EQ(o.Reverse(t, r), e);
       const Cell a = m.cell(g.cell_of_node[node]), c = m.cell(g.cell_of_node[o.node_of_pos[t]]);
       const int diagonal = a.col != c.col && a.row != c.row;
-      EXPECT_EQ(o.diagonal[e], diagonal);
+      EXPECT_EQ(o.diagonal(e), diagonal != 0);
       EXPECT_EQ(o.move_kind[e], 2 * g.row_of_node[o.node_of_pos[t]] + diagonal);
     }
     EXPECT_EQ(seen, expected) << p;
@@ -786,8 +787,7 @@ TEST(SoftValueIteration, ARecycledGoalOrderEqualsAFreshOne) {
   auto same = [](const GoalOrder& a, const GoalOrder& b) {
     return a.goal_node == b.goal_node && a.node_of_pos == b.node_of_pos &&
            a.pos_of_node == b.pos_of_node && a.offsets == b.offsets && a.targets == b.targets &&
-           a.diagonal == b.diagonal && a.move_kind == b.move_kind && a.reverse == b.reverse &&
-           a.first_later == b.first_later;
+           a.move_kind == b.move_kind && a.first_later == b.first_later;
   };
   // Another goal and other costs first, so the recycled buffers hold other contents.
   auto old = MakeGoalOrder(g, far);

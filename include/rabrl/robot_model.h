@@ -129,7 +129,7 @@ struct BatchEvaluation {
 // cell C and feature D, in bytes:
 //   map      C (4 D + 5)                        the feature layers, labels and obstacle mask
 //   graph    4 C + N (12 + 8 D) + 5 E           the motion graph
-//   orders   k (16 N + 13 E) + 12 N + 8 E       k goal orders alive at once, one being built
+//   orders   k (16 N + 8 E) + 12 N + 8 E        k goal orders alive at once, one being built
 //   solver   t 256 N                            8 lanes x (u, J, V0, and the next lanes' u, J)
 //   values   t g (24 N + 8 E) + t 105 N         full solves only (expected counts, MaxEnt):
 //                                               each of the g vectors of a thread's group keeps

@@ -152,15 +152,23 @@ struct GoalOrder {
   std::vector<int> pos_of_node;  // -1 when the goal cannot be reached from the node
   std::vector<int> offsets;      // CSR over positions
   std::vector<int> targets;      // edge -> target position
-  std::vector<std::uint8_t> diagonal;
   // edge -> 2 x (the target's index in MotionGraph::distinct_rows) + diagonal: the move's cost
   // per lane comes from a table by this kind, so that no per-edge cost is stored per vector.
   std::vector<int> move_kind;
-  std::vector<int> reverse;  // edge -> the reverse edge
   // Per position p: its edges are sorted by target position, and the first edge toward a
   // later position (t > p) is first_later[p]; every p > 0 has an earlier neighbour.
   std::vector<int> first_later;
   int size() const { return static_cast<int>(node_of_pos.size()); }
+  bool diagonal(int e) const { return (move_kind[e] & 1) != 0; }
+  // The move back along edge e of position p (moves are symmetric): found among the at most 8
+  // moves of e's target rather than stored, which saves 4 bytes per edge (a fifth of an order)
+  // and a pass of scattered writes per build; only the expected visits ask for it.
+  int Reverse(int p, int e) const {
+    const int t = targets[e];
+    int r = offsets[t];
+    while (targets[r] != p) ++r;
+    return r;
+  }
 };
 // `recycle`: an order no longer used anywhere else (its use_count is 1), whose buffers the new
 // order takes over instead of fresh memory (at 1024^2 an order is ~80 MB, and the page faults
