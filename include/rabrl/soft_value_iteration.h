@@ -159,10 +159,11 @@ struct GoalOrder {
   // later position (t > p) is first_later[p]; every p > 0 has an earlier neighbour.
   std::vector<int> first_later;
   int size() const { return static_cast<int>(node_of_pos.size()); }
-  bool diagonal(int e) const { return (move_kind[e] & 1) != 0; }
+  bool diagonal(int e) const { return (move_kind[e] & 1) != 0; }  // the kind's low bit
   // The move back along edge e of position p (moves are symmetric): found among the at most 8
-  // moves of e's target rather than stored, which saves 4 bytes per edge (a fifth of an order)
-  // and a pass of scattered writes per build; only the expected visits ask for it.
+  // moves of e's target rather than stored, which saves 4 bytes per edge (a quarter of an order
+  // on the benchmark terrain) and a pass of scattered writes per build; only the expected visits
+  // ask for it.
   int Reverse(int p, int e) const {
     const int t = targets[e];
     int r = offsets[t];
