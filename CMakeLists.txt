@@ -47,6 +47,7 @@ add_library(rabrl
   src/motion_graph.cpp
   src/vector_math.cpp
   src/sweep_kernel.cpp
+  src/goal_order.cpp
   src/soft_value_iteration.cpp
   src/fork_join.cpp
   src/robot_model.cpp

@@ -49,6 +49,7 @@ void AddLearn(CLI::App& root) {
   // Cost orders by default: the tau quadrature's batches at 512^2 took 8.0-8.4 s against
   // 13.1-14.1 s in the geometric order (docs/benchmarks.md).
   static std::string sweep_order = "cost";
+  static double corridor_stretch = SolverOptions{}.corridor_stretch;
   static int iterations = 200;
   app->add_option("--map", map_path, "Training map")->required();
   static MapEditFlags region;
@@ -83,6 +84,12 @@ void AddLearn(CLI::App& root) {
                   "build: docs/scale.md)")
       ->capture_default_str()
       ->check(CLI::IsMember({"geometric", "cost"}));
+  app->add_option("--corridor-stretch", corridor_stretch,
+                  "The posterior solves a vector whose corridor's stretch 1 / alpha is at most "
+                  "this (high rationalities) in that corridor alone, the cells its likelihood "
+                  "depends on to 1e-13 nats; 0: every solve on the whole map (docs/model.md)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e6));
   app->add_option("--base-cost", base, "Base cost b")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -134,6 +141,7 @@ void AddLearn(CLI::App& root) {
          const int goals = DistinctGoals(demos);
          const MotionGraphSize size = MotionGraph::SizeOf(map);
          StringToSweepOrder(sweep_order, &so.sweep_order);
+         so.corridor_stretch = corridor_stretch;
          // Without --threads, a job that does not fit on every core runs on fewer.
          if (method == "maxent") {
            CheckMemoryOrFewerThreads(
@@ -285,6 +293,8 @@ void AddLearn(CLI::App& root) {
            j["solves"] = p.solves;
            j["distinct_vectors"] = p.distinct_vectors;
            j["sweeps"] = p.sweeps;
+           j["corridor_solves"] = p.corridor_solves;
+           j["map_sweeps"] = p.map_sweeps;
            // How this run went: the only part of model.json that differs between runs of one job.
            j["timings"]["ranks"] = globals().shards ? globals().shards->size() : 1;
            j["timings"]["likelihood_s"] = p.seconds_likelihood;

@@ -49,9 +49,11 @@ class BatchEvaluator {
  private:
   // A cluster of representatives swept in one order: its mean normalised row costs (empty: the
   // geometric order) and its members.
+  // A corridor cluster is one representative swept in its own corridor (MakeCorridorOrder).
   struct Cluster {
     std::vector<double> row_cost;
     std::vector<std::size_t> members;
+    bool corridor = false;
   };
   // One goal and one cluster: the order (built once, dropped when `pending` groups are done),
   // and the positions of the goal's demonstration starts in it (start_index: per demonstration
@@ -85,6 +87,8 @@ class BatchEvaluator {
   void GroupByGoal();
   void FindDistinctCostFields();
   void ClusterByCostRanking();
+  void ClusterShared(const std::vector<std::size_t>& reps);
+  bool InCorridor(std::size_t k) const;
   void MakeUnits();
   Unit& EnsureOrder(std::size_t u);
   void SolveGroup(const Task& task, Buffers* b);
@@ -126,8 +130,10 @@ class BatchEvaluator {
   std::vector<std::vector<Item>> dealt_;        // this phase's solves, per rank, in dealing order
   std::vector<std::vector<std::size_t>> mine_;  // per unit: its representatives on this rank
   long work_ = 0;
-  std::atomic<long> done_{0}, sweeps_{0};
-  long all_sweeps_ = 0;  // every rank's, after an Exchange
+  std::atomic<long> done_{0}, sweeps_{0}, corridors_{0};
+  std::atomic<long long> swept_{0};          // positions swept, over every solve
+  long all_sweeps_ = 0, all_corridors_ = 0;  // every rank's, after an Exchange
+  double all_swept_ = 0;
   BatchEvaluation out_;
   std::string error_;
   std::size_t error_goal_ = 0;
@@ -167,35 +173,56 @@ void BatchEvaluator::FindDistinctCostFields() {
   work_ = static_cast<long>(reps_.size() * goals_.size());
 }
 
+// Representatives whose corridor is narrow enough (SolverOptions::corridor_stretch) are each
+// swept alone in it; the others share orders (ClusterShared). Likelihoods only: expected
+// counts need the whole map's solution, and the likelihood bounds' monotone passes cost less
+// than the corridors' searches (at 1024^2 2.2 s against 2.9 s: a pass is about one sweep).
+bool BatchEvaluator::InCorridor(std::size_t k) const {
+  const double limit = model_.options().corridor_stretch;
+  return !expected_counts_ && !bound_ && limit > 0.0 && CorridorStretch(rep_costs_[k]) <= limit;
+}
+
+void BatchEvaluator::ClusterByCostRanking() {
+  cluster_of_.assign(reps_.size(), 0);
+  std::vector<std::size_t> shared, alone;
+  for (std::size_t k = 0; k < reps_.size(); ++k) (InCorridor(k) ? alone : shared).push_back(k);
+  ClusterShared(shared);
+  for (std::size_t k : alone) {
+    cluster_of_[k] = clusters_.size();
+    clusters_.push_back(Cluster{rep_costs_[k], {k}, true});
+  }
+}
+
 // Clusters for SweepOrder::kCost: the key of a vector is the ranking of the feature rows by its
 // costs (cheapest first, ties by row), cut to the longest prefix that leaves at most max_orders
 // keys; past that, the largest max_orders - 1 clusters by the cheapest row and one for the rest.
 // A cluster's order uses the mean over its members of each row's cost divided by the member's
 // mean row cost (the order is the same for costs scaled alike). kGeometric: one cluster, the
-// geometric order.
-void BatchEvaluator::ClusterByCostRanking() {
-  const std::size_t n = reps_.size();
-  cluster_of_.assign(n, 0);
+// geometric order. No representatives: no cluster.
+void BatchEvaluator::ClusterShared(const std::vector<std::size_t>& reps) {
+  const std::size_t n = reps.size();
+  if (n == 0) return;
   const std::size_t max_orders = static_cast<std::size_t>(model_.options().max_orders);
-  if (model_.options().sweep_order == SweepOrder::kGeometric || n == 0 || max_orders == 1) {
+  if (model_.options().sweep_order == SweepOrder::kGeometric || max_orders == 1) {
     clusters_.assign(1, Cluster{});
-    for (std::size_t k = 0; k < n; ++k) clusters_[0].members.push_back(k);
+    clusters_[0].members = reps;
+    for (std::size_t k : reps) cluster_of_[k] = 0;
     return;
   }
-  const std::size_t rows = rep_costs_[0].size();
+  const std::size_t rows = rep_costs_[reps[0]].size();
   std::vector<std::vector<int>> ranking(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    ranking[k].resize(rows);
-    for (std::size_t r = 0; r < rows; ++r) ranking[k][r] = static_cast<int>(r);
-    const auto& c = rep_costs_[k];
-    std::stable_sort(ranking[k].begin(), ranking[k].end(),
+  for (std::size_t q = 0; q < n; ++q) {
+    ranking[q].resize(rows);
+    for (std::size_t r = 0; r < rows; ++r) ranking[q][r] = static_cast<int>(r);
+    const auto& c = rep_costs_[reps[q]];
+    std::stable_sort(ranking[q].begin(), ranking[q].end(),
                      [&](int a, int b) { return c[a] < c[b]; });
   }
   std::map<std::vector<int>, std::vector<std::size_t>> by_key;
   for (std::size_t prefix = rows; prefix >= 1; --prefix) {
     by_key.clear();
-    for (std::size_t k = 0; k < n; ++k)
-      by_key[std::vector<int>(ranking[k].begin(), ranking[k].begin() + prefix)].push_back(k);
+    for (std::size_t q = 0; q < n; ++q)
+      by_key[std::vector<int>(ranking[q].begin(), ranking[q].begin() + prefix)].push_back(reps[q]);
     if (by_key.size() <= max_orders || prefix == 1) break;
   }
   std::vector<std::vector<std::size_t>> groups;
@@ -245,10 +272,19 @@ void BatchEvaluator::MakeUnits() {
 BatchEvaluator::Unit& BatchEvaluator::EnsureOrder(std::size_t ui) {
   Unit& u = *units_[ui];
   std::call_once(u.built, [&] {
-    const std::vector<double>& cost = clusters_[u.cluster].row_cost;
-    u.order = cost.empty() && model_.options().keep_goal_orders
-                  ? model_.Order(goals_[u.goal])
-                  : MakeGoalOrder(model_.graph(), model_.node(goals_[u.goal]), cost);
+    const Cluster& cluster = clusters_[u.cluster];
+    const std::vector<double>& cost = cluster.row_cost;
+    const int goal = model_.node(goals_[u.goal]);
+    if (cluster.corridor) {
+      std::vector<int> starts;
+      for (int j : by_goal_[u.goal]) starts.push_back(model_.node(demos_[j].start()));
+      u.order =
+          MakeCorridorOrder(model_.graph(), goal, starts, cost, model_.options().corridor_margin);
+    } else {
+      u.order = cost.empty() && model_.options().keep_goal_orders
+                    ? model_.Order(goals_[u.goal])
+                    : MakeGoalOrder(model_.graph(), goal, cost);
+    }
     if (!expected_counts_)
       for (int j : by_goal_[u.goal]) {
         const int p = u.order->pos_of_node[model_.node(demos_[j].start())];
@@ -285,7 +321,14 @@ void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
     const std::size_t i = reps_[group[c]];
     const SolveSummary& summary = at_targets ? b->tvs[c].summary : b->svs[c].summary;
     sweeps_ += summary.sweeps;
-    if (gi == 0) vector_sweeps_[group[c]] = summary.sweeps;
+    swept_ += static_cast<long long>(summary.sweeps) * unit.order->size();
+    if (clusters_[unit.cluster].corridor) ++corridors_;
+    // The work of the solve in sweeps of the whole map (a corridor's are a fraction of one).
+    if (gi == 0)
+      vector_sweeps_[group[c]] = std::max<int>(
+          summary.sweeps > 0,
+          static_cast<int>(std::lround(static_cast<double>(summary.sweeps) * unit.order->size() /
+                                       model_.graph().num_nodes())));
     for (std::size_t k = 0; k < by_goal_[gi].size(); ++k) {
       const int j = by_goal_[gi][k];
       if (!at_targets) {
@@ -451,13 +494,16 @@ void BatchEvaluator::Exchange(bool first_goal) {
     }
   };
   std::vector<double> mine = {error_.empty() ? 0.0 : static_cast<double>(error_goal_) + 1.0,
-                              static_cast<double>(sweeps_)};
+                              static_cast<double>(sweeps_), static_cast<double>(swept_),
+                              static_cast<double>(corridors_)};
   for (const Item& item : dealt_[rank()]) pack(item, &mine);
   const std::vector<std::vector<double>> all = shards_->AllGather(mine);
   all_sweeps_ = 0;
+  all_swept_ = 0;
+  all_corridors_ = 0;
   for (int r = 0; r < ranks(); ++r) {
     const std::vector<double>& v = all[r];
-    if (v.size() < 2) throw Error("EvaluateBatch: rank " + std::to_string(r) + " sent no results");
+    if (v.size() < 4) throw Error("EvaluateBatch: rank " + std::to_string(r) + " sent no results");
     if (v[0] > 0) {
       const auto goal = static_cast<std::size_t>(v[0]) - 1;
       if (error_.empty() || goal < error_goal_) {
@@ -466,8 +512,10 @@ void BatchEvaluator::Exchange(bool first_goal) {
       }
     }
     all_sweeps_ += static_cast<long>(v[1]);
+    all_swept_ += v[2];
+    all_corridors_ += static_cast<long>(v[3]);
     if (r == rank()) continue;
-    std::size_t p = 2;
+    std::size_t p = 4;
     for (const Item& item : dealt_[r]) {
       const std::size_t i = reps_[item.rep];
       if (first_goal) vector_sweeps_[item.rep] = static_cast<int>(v.at(p++));
@@ -545,6 +593,8 @@ BatchEvaluation BatchEvaluator::Run() {
   if (progress_) progress_(work_, work_);
   out_.solves = work_;
   out_.sweeps = shards_ ? all_sweeps_ : sweeps_.load();
+  out_.corridor_solves = shards_ ? all_corridors_ : corridors_.load();
+  out_.swept_cells = shards_ ? all_swept_ : static_cast<double>(swept_.load());
   out_.orders = static_cast<long>(units_.size());
   return std::move(out_);
 }

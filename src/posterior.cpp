@@ -374,6 +374,8 @@ class TauQuadrature {
         options_.threads, progress, bases, options_.shards);
     t_.solves += batch.solves;
     t_.sweeps += batch.sweeps;
+    t_.corridor_solves += batch.corridor_solves;
+    t_.map_sweeps += batch.swept_cells / model_.graph().num_nodes();
     t_.evaluations += static_cast<long>(nodes.size());
     for (std::size_t q = 0; q < nodes.size(); ++q) {
       double sum = 0.0;
@@ -661,6 +663,8 @@ Posterior PosteriorFromTable(const RewardSpace& space, const std::vector<double>
   post.distinct_vectors = static_cast<long>(table.curves.size());
   post.solves = table.solves;
   post.sweeps = table.sweeps;
+  post.corridor_solves = table.corridor_solves;
+  post.map_sweeps = table.map_sweeps;
   post.tau_evaluations = table.evaluations;
   post.pruned_classes = table.pruned;
   post.never_solved_classes = table.never_solved;
@@ -730,7 +734,8 @@ std::string Posterior::FullReport() const {
     o << " over " << quadrature_levels << " refinements (last changed a marginal by "
       << quadrature_change << "), " << pruned_classes << " classes bounded negligible ("
       << never_solved_classes << " before any solve)";
-  o << "; " << solves << " solves, " << sweeps << " sweeps (of every cell), likelihood "
+  o << "; " << solves << " solves (" << corridor_solves << " in their corridor), " << sweeps
+    << " sweeps (" << std::lround(map_sweeps) << " of the whole map's worth), likelihood "
     << seconds_likelihood << " s\n";
   return o.str();
 }

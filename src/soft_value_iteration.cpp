@@ -12,43 +12,17 @@
 #include <memory>
 #include <new>
 #include <sstream>
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
 
 #include "fork_join.h"
 #include "rabrl/error.h"
 #include "rabrl/vector_math.h"
+#include "src/buffers.h"
 #include "src/sweep_kernel.h"
 
 namespace rabrl {
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 const double kSqrt2 = std::sqrt(2.0);
-
-// Gives v room for n doubles before anything is written to it. Large buffers are backed by
-// transparent huge pages where the kernel offers them (madvise mode): the solver touches tens of
-// MB once per solve, and 4 KB page faults cost a one-shot 512^2 solve ~15 ms on the project's VM.
-void AdviseHuge(void* data, std::size_t bytes) {
-#ifdef __linux__
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(data);
-  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1), hi = (begin + bytes) & ~(kHuge - 1);
-  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);  // a hint only
-#else
-  (void)data;
-  (void)bytes;
-#endif
-}
-
-template <class T>
-void Reserve(std::vector<T>& v, std::size_t n) {
-  if (v.capacity() >= n) return;
-  std::vector<T> fresh;
-  fresh.reserve(n);
-  AdviseHuge(fresh.data(), n * sizeof(T));
-  v.swap(fresh);
-}
 
 // The solver's per-lane arrays start on a cache line: a lane group (8 doubles, 64 bytes) then
 // never straddles two lines. malloc's 16-byte alignment split every load and store of the
@@ -133,6 +107,10 @@ bool SolverOptions::Validate(std::string* error) const {
   if (threads < 1) return fail("threads must be >= 1");
   if (ranges < 0) return fail("ranges must be >= 0");
   if (max_orders < 1) return fail("max_orders must be >= 1");
+  if (!(corridor_stretch == 0.0 || corridor_stretch >= 1.0))
+    return fail("corridor_stretch must be 0 (off) or >= 1");
+  if (!(corridor_margin > 0.0) || !std::isfinite(corridor_margin))
+    return fail("corridor_margin must be > 0");
   if (!(rebase_threshold >= 1e3 && rebase_threshold <= 1e300))
     return fail("rebase_threshold must be in [1e3, 1e300]");
   return true;
@@ -178,118 +156,6 @@ std::string FormatWeights(const std::vector<std::string>& names, const std::vect
   }
   o << ")";
   return o.str();
-}
-
-std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_node,
-                                               const std::vector<double>& row_cost,
-                                               std::shared_ptr<const GoalOrder> recycle) {
-  if (goal_node < 0 || goal_node >= g.num_nodes()) throw Error("goal is not a free cell");
-  const int D = g.num_features;
-  const std::size_t rows = D > 0 ? g.distinct_rows.size() / D : 1;
-  if (!row_cost.empty() && row_cost.size() != rows)
-    throw Error("goal order: one cost per distinct feature row expected");
-  for (double c : row_cost)
-    if (!(c > 0.0) || !std::isfinite(c)) throw Error("goal order: row costs must be > 0");
-  // The only owner of `recycle` may write to it: it was made non-const, here.
-  auto order = recycle && recycle.use_count() == 1 ? std::const_pointer_cast<GoalOrder>(recycle)
-                                                   : std::make_shared<GoalOrder>();
-  recycle.reset();
-  order->node_of_pos.clear();
-  order->goal_node = goal_node;
-  // Dijkstra backward from the goal: the move t -> n costs its length (1, sqrt 2) times the cost
-  // of the cell it enters, c(n) (1 for the geometric order), so dist is the geometric distance to
-  // the goal or the cost-to-go under row_cost. With buckets of width delta, the cheapest move
-  // (Dial's algorithm on real costs): a move adds at least delta, so a node reached from bucket k
-  // lands in a later bucket and every node of the bucket being settled already has its final
-  // distance; inside a bucket nodes are settled in the order they arrived. Linear time (the
-  // binary heap took 0.17 s of a 1024^2 order's 0.3 s); the order is by distance to within
-  // delta, and each node comes after the neighbour that reached it, which is all a sweep needs.
-  double cmin = 1.0, cmax = 1.0;
-  if (!row_cost.empty()) {
-    cmin = *std::min_element(row_cost.begin(), row_cost.end());
-    cmax = *std::max_element(row_cost.begin(), row_cost.end());
-  }
-  const double delta = cmin;
-  const long nb = static_cast<long>(std::ceil(kSqrt2 * cmax / delta)) + 2;
-  if (nb > (1L << 24))
-    throw Error("goal order: row costs span more than 2^24 (cheapest to dearest move)");
-  std::vector<double> dist;
-  Reserve(dist, g.num_nodes());
-  dist.assign(g.num_nodes(), kInf);
-  std::vector<std::vector<int>> bucket(nb);
-  auto bucket_of = [&](double d) { return static_cast<long>(d / delta); };
-  dist[goal_node] = 0.0;
-  bucket[0].push_back(goal_node);
-  // Reserved up front and backed by huge pages: growing them cost ~12% of this function, and
-  // 4 KB page faults are slow on virtual machines (~40 ms of the 512^2 order's ~100 ms).
-  Reserve(order->pos_of_node, g.num_nodes());
-  order->pos_of_node.assign(g.num_nodes(), -1);
-  Reserve(order->node_of_pos, g.num_nodes());
-  long queued = 1;
-  for (long k = 0; queued > 0; ++k) {
-    std::vector<int>& here = bucket[k % nb];
-    // Indexed, not iterated: a rounding of d / delta may put a node into this same bucket.
-    for (std::size_t i = 0; i < here.size(); ++i) {
-      const int n = here[i];
-      --queued;
-      if (order->pos_of_node[n] >= 0 || bucket_of(dist[n]) != k) continue;  // settled or stale
-      order->pos_of_node[n] = order->size();
-      order->node_of_pos.push_back(n);
-      const double step = row_cost.empty() ? 1.0 : row_cost[g.row_of_node[n]];
-      for (int e = g.offsets[n]; e < g.offsets[n + 1]; ++e) {
-        const int t = g.targets[e];
-        const double nd = dist[n] + (g.diagonal[e] ? kSqrt2 : 1.0) * step;
-        if (nd < dist[t] && order->pos_of_node[t] < 0) {
-          dist[t] = nd;
-          bucket[bucket_of(nd) % nb].push_back(t);
-          ++queued;
-        }
-      }
-    }
-    here.clear();
-  }
-  // CSR over positions, each position's moves sorted by target position (insertion sort of
-  // at most 8). Filled in node order, where a node's neighbours are near it in memory, not in
-  // position order (a random node per position: ~45 ms of cache misses at 512^2).
-  const int n = order->size();
-  Reserve(order->offsets, n + 1);
-  order->offsets.assign(n + 1, 0);
-  for (int node = 0; node < g.num_nodes(); ++node) {
-    const int p = order->pos_of_node[node];
-    if (p >= 0) order->offsets[p + 1] = g.offsets[node + 1] - g.offsets[node];
-  }
-  for (int p = 0; p < n; ++p) order->offsets[p + 1] += order->offsets[p];
-  const int k = order->offsets[n];
-  Reserve(order->first_later, n);
-  Reserve(order->targets, k);
-  Reserve(order->move_kind, k);
-  order->first_later.resize(n);
-  order->targets.resize(k);
-  order->move_kind.resize(k);
-  for (int node = 0; node < g.num_nodes(); ++node) {
-    const int p = order->pos_of_node[node];
-    if (p < 0) continue;
-    int t_of[8], e_of[8], c = 0;
-    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e) {
-      const int t = order->pos_of_node[g.targets[e]];
-      int j = c++;
-      for (; j > 0 && t_of[j - 1] > t; --j) {
-        t_of[j] = t_of[j - 1];
-        e_of[j] = e_of[j - 1];
-      }
-      t_of[j] = t;
-      e_of[j] = e;
-    }
-    int at = order->offsets[p];
-    order->first_later[p] = at;
-    for (int j = 0; j < c; ++j, ++at) {
-      const int e = e_of[j];
-      if (t_of[j] < p) ++order->first_later[p];
-      order->targets[at] = t_of[j];
-      order->move_kind[at] = 2 * g.row_of_node[g.targets[e]] + g.diagonal[e];
-    }
-  }
-  return order;
 }
 
 double SoftValues::value(int pos) const { return reference[pos] - std::log(scale[pos]); }

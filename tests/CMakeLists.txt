@@ -13,6 +13,7 @@ set(RABRL_TESTS
   motion_primitives_test
   lattice_planner_test
   movingai_test
+  goal_order_test
   soft_value_iteration_test
   robot_model_test
   maxent_irl_test

@@ -274,6 +274,44 @@ TEST(RobotModel, LikelihoodOnlyBatchesStopAtTheStartsWithinTheTolerance) {
   EXPECT_LT(batch.sweeps, full_sweeps);  // it did stop early
 }
 
+TEST(RobotModel, CorridorSolvesAgreeWithWholeMapSolves) {
+  // Rationalities tau 1, 8 and 32 (weights tau w, base tau b): the vectors whose corridor's
+  // stretch is within SolverOptions::corridor_stretch (tau 8, 32) are solved in their corridor
+  // alone, sweeping fewer cells; their log-likelihoods agree with whole-map solves to the
+  // solver's guarantee (the corridor adds at most e^-30 nats), and the bits do not depend on
+  // the thread count.
+  const int n = 96;
+  Rng rng(12);
+  const FeatureMap m = test::CharMap(test::BlockTerrain(n, 0.15, rng));
+  SolverOptions with, without;
+  with.sweep_order = without.sweep_order = SweepOrder::kCost;
+  without.corridor_stretch = 0.0;
+  const RobotModel model(m, with), whole(m, without);
+  const std::vector<Demonstration> demos = SampledDemos(whole, 3, rng);
+  std::vector<std::vector<double>> ws;
+  std::vector<double> bases;
+  for (double tau : {1.0, 8.0, 32.0})
+    for (double g : {-2.0, 0.0})
+      for (double a : {-1.0, 1.0}) {
+        ws.push_back({tau * g, -tau, tau * a});
+        bases.push_back(tau * with.base_cost);
+      }
+  const auto quantity = BatchQuantity::kLogLikelihood;
+  const BatchEvaluation a = EvaluateBatch(model, ws, demos, quantity, 2, {}, bases);
+  const BatchEvaluation b = EvaluateBatch(whole, ws, demos, quantity, 2, {}, bases);
+  EXPECT_EQ(a.corridor_solves, 8 * 3);  // tau 8 and 32, toward each of the 3 goals
+  EXPECT_EQ(b.corridor_solves, 0);
+  EXPECT_LT(a.swept_cells, b.swept_cells);
+  EXPECT_EQ(EvaluateBatch(model, ws, demos, quantity, 1, {}, bases).log_likelihood,
+            a.log_likelihood);
+  for (std::size_t i = 0; i < ws.size(); ++i)
+    for (std::size_t j = 0; j < demos.size(); ++j) {
+      const double ll = b.log_likelihood[i][j];
+      EXPECT_NEAR(a.log_likelihood[i][j], ll, std::max(1e-6, 1e-9 * std::abs(ll)) + 1e-6)
+          << i << " " << j;
+    }
+}
+
 TEST(RobotModel, CostOrderedBatchesAgreeWithTheGeometricOrder) {
   // SweepOrder::kCost sweeps each cluster of vectors (by the ranking of their row costs) in its
   // own order: the fixed point is the same, so the log-likelihoods agree with full single solves

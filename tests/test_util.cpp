@@ -38,17 +38,19 @@ std::vector<std::vector<Edge>> Moves(const FeatureMap& m, const std::vector<doub
 
 // log Z(s, goal) for every cell from (I - M) z = b, z(goal) = 1.
 std::vector<double> DenseLogZ(const FeatureMap& m, const std::vector<double>& w, double b, int goal,
-                              double tau) {
+                              double tau, const std::vector<char>& keep) {
   const auto moves = Moves(m, w, b);
   const int n = m.num_cells();
+  auto kept = [&](int s) { return keep.empty() || keep[s]; };
   Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n);
   Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
   for (int s = 0; s < n; ++s) {
-    if (s == goal || m.is_obstacle(s)) {
+    if (s == goal || m.is_obstacle(s) || !kept(s)) {
       rhs[s] = s == goal ? 1.0 : 0.0;
       continue;
     }
-    for (const Edge& e : moves[s]) A(s, e.to) -= std::exp(-tau * e.cost);
+    for (const Edge& e : moves[s])
+      if (kept(e.to)) A(s, e.to) -= std::exp(-tau * e.cost);
   }
   const Eigen::VectorXd z = A.partialPivLu().solve(rhs);
   std::vector<double> out(n);

@@ -24,8 +24,9 @@ std::vector<std::vector<Edge>> Moves(const FeatureMap& m, const std::vector<doub
 // log Z(s, goal) of the robot model for every cell, from a dense solve of (I - M) z = e_goal with
 // M[s, s'] = exp(-tau l (kappa_w - r_w(s'))) over the 8-connected moves (no corner cutting),
 // written out independently of MotionGraph and the solver (-inf where the goal is unreachable).
+// `keep` (one flag per cell, or empty for all): the cells the paths may use, the others obstacles.
 std::vector<double> DenseLogZ(const FeatureMap& m, const std::vector<double>& w, double b, int goal,
-                              double tau = 1.0);
+                              double tau = 1.0, const std::vector<char>& keep = {});
 // The message of the rabrl::Error that f throws, or "" when it throws none.
 std::string ErrorOf(const std::function<void()>& f);
 // A fresh empty temporary directory.

@@ -82,6 +82,8 @@ struct Posterior {
   double seconds_likelihood = 0.0, seconds_total = 0.0;
   long distinct_vectors = 0;  // likelihood classes (distinct training cost fields)
   long solves = 0, sweeps = 0;
+  long corridor_solves = 0;  // of the solves, those swept in their own corridor
+  double map_sweeps = 0;     // the sweeps' work in sweeps of the whole map (a corridor's: its share)
   long tau_evaluations = 0;        // (class, tau node) pairs solved
   long pruned_classes = 0;         // classes whose likelihood bounds proved negligible
   long never_solved_classes = 0;   // of those, bounded away before any solve (never solved)
@@ -117,7 +119,8 @@ struct LikelihoodTable {
   std::vector<long> class_of;          // per vector; -1 where every prior is zero
   std::vector<TauCurve> curves;        // per class: beta sum_i log P(xi_i | w, tau) over ln tau
   double tau_min = 1, tau_max = 1;
-  long solves = 0, sweeps = 0, evaluations = 0, pruned = 0;
+  long solves = 0, sweeps = 0, evaluations = 0, pruned = 0, corridor_solves = 0;
+  double map_sweeps = 0;  // positions swept / the map's free cells
   long never_solved = 0;  // classes bounded away before any solve (counted in pruned too)
   int levels = 0;
   double change = 0.0;

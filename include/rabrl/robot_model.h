@@ -122,6 +122,8 @@ struct BatchEvaluation {
   long solves = 0;
   long sweeps = 0;
   long orders = 0;  // goal orders used, one per goal and cluster (SolverOptions::sweep_order)
+  long corridor_solves = 0;  // solves swept in their own corridor (SolverOptions::corridor_stretch)
+  double swept_cells = 0;    // positions swept over all solves (a corridor's sweep is its size)
 };
 // The peak memory of EvaluateBatch (and of MaxEnt IRL's solves), from the map and the job's
 // shape, before any of it is allocated: the CLI refuses a job that will not fit (docs/scale.md has

@@ -109,6 +109,14 @@ struct SolverOptions {
   // geometric order: the flow converges faster too), with kGeometric in the cached geometric one.
   SweepOrder sweep_order = SweepOrder::kGeometric;
   int max_orders = 3;
+  // EvaluateBatch's likelihood solves (V at the starts only) of a vector whose corridor
+  // (MakeCorridorOrder) has a stretch 1 / alpha of at most this are solved in that corridor
+  // alone, its own order, one lane: at 1024^2 a rationality tau of 64 leaves 0.6-4% of the map
+  // (a solve ~1/50 of the whole map's), tau 8 4-21%, tau 2 18-63% (docs/scale.md). The error
+  // this adds to V is below e^-corridor_margin nats. 0: no corridors. Full solves (expected
+  // counts, MaxEnt IRL) always sweep the whole map.
+  double corridor_stretch = 1.2;
+  double corridor_margin = 30.0;
   // EvaluateBatch's geometric orders: true, from RobotModel::Order's cache (kept for the model's
   // life and reused by its later batches: the tau quadrature runs 3-6); false, built per batch
   // when first needed and dropped after the goal's last group, so that at most threads + 1 are
@@ -177,6 +185,42 @@ struct GoalOrder {
 std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goal_node,
                                                const std::vector<double>& row_cost = {},
                                                std::shared_ptr<const GoalOrder> recycle = nullptr);
+
+// Corridors (docs/model.md "Corridors"). V at a start s depends, to a bound, only on the cells a
+// path from s to the goal can cross without costing too much more than the cheapest one. With
+// k(y) the cost of entering cell y per unit length (k >= k_min, the cheapest row), c(x, y) =
+// len k(y), d_g the cost-to-go to the goal and d_s the cost from s (exact shortest paths under
+// k), and theta* = 1.7627 the root of 4 e^-theta + 4 e^-(sqrt2 theta) = 1:
+//   alpha = 1 - theta* / k_min  (in (0, 1) when k_min > theta*),
+//   E     = {x : d_s(x) + d_g(x) <= D},  D = (d_g(s) + m) / alpha,
+// the soft value V_E(s) of the solve restricted to E (every other cell an obstacle) satisfies
+//   0 <= V_E(s) - V(s) <= log(1 + e^(V_E(s) - alpha D)) <= e^-m.
+// Proof: u = e^(-alpha d_g) satisfies u(x) >= sum_y e^-c(x,y) u(y) off the goal (d_g(y) >=
+// d_g(x) - c(x, y), and sum_y e^(-(1 - alpha) c(x,y)) <= 4 e^-theta* + 4 e^-(sqrt2 theta*) = 1),
+// so Z = e^-V <= u everywhere; psi = e^(-alpha (D - d_s)) satisfies the same inequality
+// (d_s(y) <= d_s(x) + c(x, y)) and psi >= u >= Z outside E, so it bounds the mass of the paths
+// that leave E, Z(s) - Z_E(s) <= psi(s) = e^(-alpha D) <= e^(-m) e^(-d_g(s)) <= e^-m Z_E(s)
+// (the cheapest path lies in E). The bound holds for every vector whose costs are those of
+// `row_cost` times a positive factor (a rationality tau), with m and alpha scaled alike.
+// The order of E: its cells by d_g, as MakeGoalOrder's with row_cost, moves out of E dropped.
+// Built from an A* search from each start (heuristic k_min times the octile distance to the
+// goal, continued until f = d_s + heuristic passes D, which settles every cell of E) and a
+// Dijkstra search from the goal that expands cells of E only (each one's cheapest path to the
+// goal lies in E).
+struct CorridorReport {
+  long searched = 0;               // cells settled by the starts' searches
+  std::vector<double> start_cost;  // per start, d_g(s) (inf when s cannot reach the goal)
+  std::vector<double> reach;       // per start, D
+};
+// The stretch 1 / alpha of the corridor for row costs (per unit length, those the solver uses),
+// +inf where k_min <= theta* (no corridor bounds the error then).
+double CorridorStretch(const std::vector<double>& row_cost);
+// The order of the union of the starts' corridors, for row_cost and the margin m (nats, in the
+// units of row_cost); throws Error where stretch is infinite.
+std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& graph, int goal_node,
+                                                   const std::vector<int>& start_nodes,
+                                                   const std::vector<double>& row_cost,
+                                                   double margin, CorridorReport* report = nullptr);
 
 struct SoftValues {
   std::shared_ptr<const GoalOrder> order;

@@ -434,6 +434,8 @@ PYBIND11_MODULE(_rabrl, m) {
       .def_readonly("distinct_vectors", &Posterior::distinct_vectors)
       .def_readonly("solves", &Posterior::solves)
       .def_readonly("sweeps", &Posterior::sweeps)
+      .def_readonly("corridor_solves", &Posterior::corridor_solves)
+      .def_readonly("map_sweeps", &Posterior::map_sweeps)
       .def_readonly("tau_evaluations", &Posterior::tau_evaluations)
       .def_readonly("pruned_classes", &Posterior::pruned_classes)
       .def_readonly("never_solved_classes", &Posterior::never_solved_classes)

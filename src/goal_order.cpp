@@ -1,0 +1,319 @@
+// Goal orders (soft_value_iteration.h): a goal's reachable nodes by cost-to-go, and the
+// corridor of some starts (its cells only).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "rabrl/error.h"
+#include "rabrl/rationality.h"
+#include "rabrl/soft_value_iteration.h"
+#include "src/buffers.h"
+
+namespace rabrl {
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+const double kSqrt2 = std::sqrt(2.0);
+
+void CheckRowCosts(const MotionGraph& g, int goal_node, const std::vector<double>& row_cost) {
+  if (goal_node < 0 || goal_node >= g.num_nodes()) throw Error("goal is not a free cell");
+  const int D = g.num_features;
+  const std::size_t rows = D > 0 ? g.distinct_rows.size() / D : 1;
+  if (!row_cost.empty() && row_cost.size() != rows)
+    throw Error("goal order: one cost per distinct feature row expected");
+  for (double c : row_cost)
+    if (!(c > 0.0) || !std::isfinite(c)) throw Error("goal order: row costs must be > 0");
+}
+
+// Dijkstra backward from the goal: the move t -> n costs its length (1, sqrt 2) times the cost
+// of the cell it enters, c(n) (1 for the geometric order), so dist is the geometric distance to
+// the goal or the cost-to-go under row_cost. With buckets of width delta, the cheapest move
+// (Dial's algorithm on real costs): a move adds at least delta, so a node reached from bucket k
+// lands in a later bucket and every node of the bucket being settled already has its final
+// distance; inside a bucket nodes are settled in the order they arrived. Linear time (the
+// binary heap took 0.17 s of a 1024^2 order's 0.3 s); the order is by distance to within
+// delta, and each node comes after the neighbour that reached it, which is all a sweep needs.
+// A settled node that `keep(node, dist)` refuses gets no position and is not expanded.
+// dist: one entry per node, +inf on entry; nodes given a distance are appended to `touched`
+// when it is not null.
+template <class Keep>
+void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<double>& row_cost,
+                      double* dist, GoalOrder* order, Keep keep, std::vector<int>* touched) {
+  double cmin = 1.0, cmax = 1.0;
+  if (!row_cost.empty()) {
+    cmin = *std::min_element(row_cost.begin(), row_cost.end());
+    cmax = *std::max_element(row_cost.begin(), row_cost.end());
+  }
+  const double delta = cmin;
+  const long nb = static_cast<long>(std::ceil(kSqrt2 * cmax / delta)) + 2;
+  if (nb > (1L << 24))
+    throw Error("goal order: row costs span more than 2^24 (cheapest to dearest move)");
+  std::vector<std::vector<int>> bucket(nb);
+  auto bucket_of = [&](double d) { return static_cast<long>(d / delta); };
+  dist[goal_node] = 0.0;
+  if (touched) touched->push_back(goal_node);
+  bucket[0].push_back(goal_node);
+  long queued = 1;
+  for (long k = 0; queued > 0; ++k) {
+    std::vector<int>& here = bucket[k % nb];
+    // Indexed, not iterated: a rounding of d / delta may put a node into this same bucket.
+    for (std::size_t i = 0; i < here.size(); ++i) {
+      const int n = here[i];
+      --queued;
+      if (order->pos_of_node[n] >= 0 || bucket_of(dist[n]) != k) continue;  // settled or stale
+      if (!keep(n, dist[n])) continue;
+      order->pos_of_node[n] = order->size();
+      order->node_of_pos.push_back(n);
+      const double step = row_cost.empty() ? 1.0 : row_cost[g.row_of_node[n]];
+      for (int e = g.offsets[n]; e < g.offsets[n + 1]; ++e) {
+        const int t = g.targets[e];
+        const double nd = dist[n] + (g.diagonal[e] ? kSqrt2 : 1.0) * step;
+        if (nd < dist[t] && order->pos_of_node[t] < 0) {
+          if (touched && dist[t] == kInf) touched->push_back(t);
+          dist[t] = nd;
+          bucket[bucket_of(nd) % nb].push_back(t);
+          ++queued;
+        }
+      }
+    }
+    here.clear();
+  }
+}
+
+// CSR over positions, each position's moves to other positions sorted by target position
+// (insertion sort of at most 8). Filled node by node in ascending node order (`nodes`, or every
+// node when null), where a node's neighbours are near it in memory, not in position order (a
+// random node per position: ~45 ms of cache misses at 512^2).
+void FillMoves(const MotionGraph& g, const std::vector<int>* nodes, GoalOrder* order) {
+  const int n = order->size();
+  const int count = nodes ? static_cast<int>(nodes->size()) : g.num_nodes();
+  auto node_at = [&](int i) { return nodes ? (*nodes)[i] : i; };
+  const std::vector<int>& pos = order->pos_of_node;
+  Reserve(order->offsets, n + 1);
+  order->offsets.assign(n + 1, 0);
+  for (int i = 0; i < count; ++i) {
+    const int node = node_at(i), p = pos[node];
+    if (p < 0) continue;
+    int moves = 0;
+    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e) moves += pos[g.targets[e]] >= 0;
+    order->offsets[p + 1] = moves;
+  }
+  for (int p = 0; p < n; ++p) order->offsets[p + 1] += order->offsets[p];
+  const int k = order->offsets[n];
+  Reserve(order->first_later, n);
+  Reserve(order->targets, k);
+  Reserve(order->move_kind, k);
+  order->first_later.resize(n);
+  order->targets.resize(k);
+  order->move_kind.resize(k);
+  for (int i = 0; i < count; ++i) {
+    const int node = node_at(i), p = pos[node];
+    if (p < 0) continue;
+    int t_of[8], e_of[8], c = 0;
+    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e) {
+      const int t = pos[g.targets[e]];
+      if (t < 0) continue;
+      int j = c++;
+      for (; j > 0 && t_of[j - 1] > t; --j) {
+        t_of[j] = t_of[j - 1];
+        e_of[j] = e_of[j - 1];
+      }
+      t_of[j] = t;
+      e_of[j] = e;
+    }
+    int at = order->offsets[p];
+    order->first_later[p] = at;
+    for (int j = 0; j < c; ++j, ++at) {
+      const int e = e_of[j];
+      if (t_of[j] < p) ++order->first_later[p];
+      order->targets[at] = t_of[j];
+      order->move_kind[at] = 2 * g.row_of_node[g.targets[e]] + g.diagonal[e];
+    }
+  }
+}
+
+// The only owner of `recycle` may write to it: it is made non-const here.
+std::shared_ptr<GoalOrder> FreshOrder(const MotionGraph& g, int goal_node,
+                                      std::shared_ptr<const GoalOrder> recycle) {
+  auto order = recycle && recycle.use_count() == 1 ? std::const_pointer_cast<GoalOrder>(recycle)
+                                                   : std::make_shared<GoalOrder>();
+  recycle.reset();
+  order->node_of_pos.clear();
+  order->goal_node = goal_node;
+  // Reserved up front and backed by huge pages: growing them cost ~12% of MakeGoalOrder, and
+  // 4 KB page faults are slow on virtual machines (~40 ms of the 512^2 order's ~100 ms).
+  Reserve(order->pos_of_node, g.num_nodes());
+  order->pos_of_node.assign(g.num_nodes(), -1);
+  return order;
+}
+
+// Per thread, reused by the corridors it builds: per node the starts' search state and the
+// goal's distances, reset through the nodes touched (a corridor touches a few per cent of a
+// large map, and clearing whole arrays per build would cost more than the search).
+struct CorridorSpace {
+  std::vector<double> cost_from_start, f, slack, dist;
+  std::vector<char> closed;
+  std::vector<int> touched;
+  std::vector<std::vector<int>> buckets;
+  void Fit(int nodes) {
+    if (static_cast<int>(slack.size()) == nodes) return;
+    cost_from_start.assign(nodes, kInf);
+    f.assign(nodes, 0.0);
+    slack.assign(nodes, kInf);
+    dist.assign(nodes, kInf);
+    closed.assign(nodes, 0);
+  }
+};
+CorridorSpace& ThreadCorridorSpace() {
+  thread_local CorridorSpace s;
+  return s;
+}
+
+// One start's A* search (header): d_s on every node with f = d_s + h <= D, h = k_min times the
+// octile distance to the goal (scaled down by 1e-9 so that it stays consistent under rounding),
+// D = (d_s(goal) + margin) stretch; slack[x] = min(slack[x], d_s(x) - D) on those nodes (their
+// indices into space.touched). Returns d_s(goal), +inf when the goal cannot be reached (then
+// no slack is set), and D in *reach.
+// Buckets of f, as wide as the cheapest move, label-correcting (a node is expanded again when
+// its cost drops): h is consistent, so f never falls along a move and, once bucket k is done,
+// every node with f < (k + 1) delta has its final cost (its cheapest path's nodes have f at most
+// its own and were expanded with theirs). Linear time; a binary heap took ~3x as long.
+double SearchFromStart(const MotionGraph& g, int start, int goal,
+                       const std::vector<double>& row_cost, double stretch, double margin,
+                       CorridorSpace& s, double* reach, long* searched) {
+  const double cmin = *std::min_element(row_cost.begin(), row_cost.end());
+  const double cmax = *std::max_element(row_cost.begin(), row_cost.end());
+  const double kmin = cmin * (1.0 - 1e-9), delta = cmin;
+  const int gr = g.cell_of_node[goal] / g.width, gc = g.cell_of_node[goal] % g.width;
+  auto heuristic = [&](int n) {
+    const int dr = std::abs(g.cell_of_node[n] / g.width - gr);
+    const int dc = std::abs(g.cell_of_node[n] % g.width - gc);
+    return kmin * (std::max(dr, dc) + (kSqrt2 - 1.0) * std::min(dr, dc));
+  };
+  // A move raises f by at most sqrt2 (cmax + kmin).
+  const long nb = static_cast<long>(std::ceil(kSqrt2 * (cmax + cmin) / delta)) + 2;
+  std::vector<std::vector<int>>& bucket = s.buckets;
+  if (static_cast<long>(bucket.size()) < nb) bucket.resize(nb);
+  auto bucket_of = [&](double f) { return static_cast<long>(f / delta); };
+  std::vector<int> seen;  // nodes given a cost (reset below)
+  s.cost_from_start[start] = 0.0;
+  s.f[start] = heuristic(start);
+  seen.push_back(start);
+  bucket[bucket_of(s.f[start]) % nb].push_back(start);
+  long queued = 1, expansions = 0;
+  double to_goal = kInf, limit = kInf;
+  for (long k = bucket_of(s.f[start]); queued > 0; ++k) {
+    if (static_cast<double>(k) * delta > limit) break;  // every node with f <= limit is final
+    std::vector<int>& here = bucket[k % nb];
+    for (std::size_t i = 0; i < here.size(); ++i) {
+      const int x = here[i];
+      --queued;
+      if (bucket_of(s.f[x]) != k || s.closed[x]) continue;  // stale, or expanded at this cost
+      s.closed[x] = 1;
+      ++expansions;
+      if (x == goal) continue;  // paths stop at the goal
+      const double dx = s.cost_from_start[x];
+      for (int e = g.offsets[x]; e < g.offsets[x + 1]; ++e) {
+        const int y = g.targets[e];
+        const double nd = dx + (g.diagonal[e] ? kSqrt2 : 1.0) * row_cost[g.row_of_node[y]];
+        if (nd < s.cost_from_start[y]) {
+          if (s.cost_from_start[y] == kInf) {
+            seen.push_back(y);
+            s.f[y] = heuristic(y);  // h, until the cost is added below
+          } else {
+            s.f[y] -= s.cost_from_start[y];
+          }
+          s.cost_from_start[y] = nd;
+          s.f[y] += nd;
+          s.closed[y] = 0;
+          bucket[bucket_of(s.f[y]) % nb].push_back(y);
+          ++queued;
+        }
+      }
+    }
+    here.clear();
+    // The goal's cost is final once its f is below the next bucket.
+    if (to_goal == kInf && s.cost_from_start[goal] < static_cast<double>(k + 1) * delta) {
+      to_goal = s.cost_from_start[goal];
+      limit = (to_goal + margin) * stretch;
+    }
+  }
+  for (long k = 0; k < nb; ++k) bucket[k].clear();
+  *searched += expansions;
+  *reach = limit;
+  for (int x : seen) {
+    if (to_goal < kInf && s.f[x] <= limit) {
+      if (s.slack[x] == kInf) s.touched.push_back(x);
+      s.slack[x] = std::min(s.slack[x], s.cost_from_start[x] - limit);
+    }
+    s.cost_from_start[x] = kInf;
+    s.closed[x] = 0;
+  }
+  return to_goal;
+}
+}  // namespace
+
+std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_node,
+                                               const std::vector<double>& row_cost,
+                                               std::shared_ptr<const GoalOrder> recycle) {
+  CheckRowCosts(g, goal_node, row_cost);
+  auto order = FreshOrder(g, goal_node, std::move(recycle));
+  std::vector<double> dist;
+  Reserve(dist, g.num_nodes());
+  dist.assign(g.num_nodes(), kInf);
+  Reserve(order->node_of_pos, g.num_nodes());
+  SettleByCostToGo(
+      g, goal_node, row_cost, dist.data(), order.get(), [](int, double) { return true; }, nullptr);
+  FillMoves(g, nullptr, order.get());
+  return order;
+}
+
+double CorridorStretch(const std::vector<double>& row_cost) {
+  if (row_cost.empty()) return kInf;
+  const double kmin = *std::min_element(row_cost.begin(), row_cost.end());
+  const double theta = MinimumFiniteTau(1.0);  // theta*, rounded up (bisection's upper end)
+  return kmin > theta ? 1.0 / (1.0 - theta / kmin) : kInf;
+}
+
+std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& g, int goal_node,
+                                                   const std::vector<int>& start_nodes,
+                                                   const std::vector<double>& row_cost,
+                                                   double margin, CorridorReport* report) {
+  CheckRowCosts(g, goal_node, row_cost);
+  const double stretch = CorridorStretch(row_cost);
+  if (!(stretch < kInf))
+    throw Error("corridor: the cheapest row cost must exceed 1.7627 (no corridor bounds V)");
+  for (int s : start_nodes)
+    if (s < 0 || s >= g.num_nodes()) throw Error("corridor: a start is not a free cell");
+  CorridorSpace& space = ThreadCorridorSpace();
+  space.Fit(g.num_nodes());
+  CorridorReport local;
+  CorridorReport& r = report ? *report : local;
+  r = CorridorReport{};
+  double largest = 0.0;
+  for (int s : start_nodes) {
+    double reach = kInf;
+    r.start_cost.push_back(
+        SearchFromStart(g, s, goal_node, row_cost, stretch, margin, space, &reach, &r.searched));
+    r.reach.push_back(reach);
+    if (reach < kInf) largest = std::max(largest, reach);
+  }
+  auto order = FreshOrder(g, goal_node, nullptr);
+  // E: d_g + min over starts (d_s - D) <= 0, with room for the rounding of the sums.
+  const double room = 1e-9 * largest;
+  std::vector<int> touched;
+  SettleByCostToGo(
+      g, goal_node, row_cost, space.dist.data(), order.get(),
+      [&](int n, double d) { return n == goal_node || d + space.slack[n] <= room; }, &touched);
+  for (int x : touched) space.dist[x] = kInf;
+  for (int x : space.touched) space.slack[x] = kInf;
+  space.touched.clear();
+  std::vector<int> nodes = order->node_of_pos;
+  std::sort(nodes.begin(), nodes.end());
+  FillMoves(g, &nodes, order.get());
+  return order;
+}
+
+}  // namespace rabrl
