@@ -83,7 +83,7 @@ struct Posterior {
   long distinct_vectors = 0;  // likelihood classes (distinct training cost fields)
   long solves = 0, sweeps = 0;
   long corridor_solves = 0;  // of the solves, those swept in their own corridor
-  double map_sweeps = 0;     // the sweeps' work in sweeps of the whole map (a corridor's: its share)
+  double map_sweeps = 0;  // the sweeps' work in sweeps of the whole map (a corridor's: its share)
   long tau_evaluations = 0;        // (class, tau node) pairs solved
   long pruned_classes = 0;         // classes whose likelihood bounds proved negligible
   long never_solved_classes = 0;   // of those, bounded away before any solve (never solved)
