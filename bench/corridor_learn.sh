@@ -37,8 +37,10 @@ head = a[0]
 worst = 0.0
 for ra, rb in zip(a[1:], b[1:]):
     for k, name in enumerate(head):
-        if name in ("log_likelihood", "log_posterior"):
-            worst = max(worst, abs(float(ra[k]) - float(rb[k])))
+        if name in ("log_likelihood", "log_posterior") and ra[k] and rb[k]:
+            x, y = float(ra[k]), float(rb[k])
+            if x != y:  # equal infinities count as equal
+                worst = max(worst, abs(x - y))
 print(f"largest |difference| of log likelihood / log posterior over the vectors: {worst:.3g}")
 PY
 done

@@ -149,23 +149,29 @@ std::shared_ptr<GoalOrder> FreshOrder(const MotionGraph& g, int goal_node,
   return order;
 }
 
-// Per thread, reused by the corridors it builds: per node the starts' search state and the
-// goal's distances, reset through the nodes touched (a corridor touches a few per cent of a
-// large map, and clearing whole arrays per build would cost more than the search).
+// Per thread, reused by the corridors it builds: per node the costs of the start's search (then
+// the goal's distances), the slack min_j (d_j - D_j) (a float rounded down: E can only grow) and
+// whether the node was expanded at its cost, 13 bytes; reset through the nodes touched (a
+// corridor touches a few per cent of a large map: clearing whole arrays per build would cost
+// more than the search). EstimateMemory counts them.
 struct CorridorSpace {
-  std::vector<double> cost_from_start, f, slack, dist;
+  std::vector<double> cost;
+  std::vector<float> slack;
   std::vector<char> closed;
   std::vector<int> touched;
   std::vector<std::vector<int>> buckets;
   void Fit(int nodes) {
     if (static_cast<int>(slack.size()) == nodes) return;
-    cost_from_start.assign(nodes, kInf);
-    f.assign(nodes, 0.0);
-    slack.assign(nodes, kInf);
-    dist.assign(nodes, kInf);
+    cost.assign(nodes, kInf);
+    slack.assign(nodes, HUGE_VALF);
     closed.assign(nodes, 0);
   }
 };
+// x as a float no larger than x.
+float RoundedDown(double x) {
+  const float v = static_cast<float>(x);
+  return static_cast<double>(v) > x ? std::nextafter(v, -HUGE_VALF) : v;
+}
 CorridorSpace& ThreadCorridorSpace() {
   thread_local CorridorSpace s;
   return s;
@@ -198,45 +204,40 @@ double SearchFromStart(const MotionGraph& g, int start, int goal,
   if (static_cast<long>(bucket.size()) < nb) bucket.resize(nb);
   auto bucket_of = [&](double f) { return static_cast<long>(f / delta); };
   std::vector<int> seen;  // nodes given a cost (reset below)
-  s.cost_from_start[start] = 0.0;
-  s.f[start] = heuristic(start);
+  s.cost[start] = 0.0;
   seen.push_back(start);
-  bucket[bucket_of(s.f[start]) % nb].push_back(start);
+  const long first = bucket_of(heuristic(start));
+  bucket[first % nb].push_back(start);
   long queued = 1, expansions = 0;
   double to_goal = kInf, limit = kInf;
-  for (long k = bucket_of(s.f[start]); queued > 0; ++k) {
+  for (long k = first; queued > 0; ++k) {
     if (static_cast<double>(k) * delta > limit) break;  // every node with f <= limit is final
     std::vector<int>& here = bucket[k % nb];
     for (std::size_t i = 0; i < here.size(); ++i) {
       const int x = here[i];
       --queued;
-      if (bucket_of(s.f[x]) != k || s.closed[x]) continue;  // stale, or expanded at this cost
+      // Stale, or expanded at this cost.
+      if (bucket_of(s.cost[x] + heuristic(x)) != k || s.closed[x]) continue;
       s.closed[x] = 1;
       ++expansions;
       if (x == goal) continue;  // paths stop at the goal
-      const double dx = s.cost_from_start[x];
+      const double dx = s.cost[x];
       for (int e = g.offsets[x]; e < g.offsets[x + 1]; ++e) {
         const int y = g.targets[e];
         const double nd = dx + (g.diagonal[e] ? kSqrt2 : 1.0) * row_cost[g.row_of_node[y]];
-        if (nd < s.cost_from_start[y]) {
-          if (s.cost_from_start[y] == kInf) {
-            seen.push_back(y);
-            s.f[y] = heuristic(y);  // h, until the cost is added below
-          } else {
-            s.f[y] -= s.cost_from_start[y];
-          }
-          s.cost_from_start[y] = nd;
-          s.f[y] += nd;
+        if (nd < s.cost[y]) {
+          if (s.cost[y] == kInf) seen.push_back(y);
+          s.cost[y] = nd;
           s.closed[y] = 0;
-          bucket[bucket_of(s.f[y]) % nb].push_back(y);
+          bucket[bucket_of(nd + heuristic(y)) % nb].push_back(y);
           ++queued;
         }
       }
     }
     here.clear();
     // The goal's cost is final once its f is below the next bucket.
-    if (to_goal == kInf && s.cost_from_start[goal] < static_cast<double>(k + 1) * delta) {
-      to_goal = s.cost_from_start[goal];
+    if (to_goal == kInf && s.cost[goal] < static_cast<double>(k + 1) * delta) {
+      to_goal = s.cost[goal];
       limit = (to_goal + margin) * stretch;
     }
   }
@@ -244,11 +245,11 @@ double SearchFromStart(const MotionGraph& g, int start, int goal,
   *searched += expansions;
   *reach = limit;
   for (int x : seen) {
-    if (to_goal < kInf && s.f[x] <= limit) {
-      if (s.slack[x] == kInf) s.touched.push_back(x);
-      s.slack[x] = std::min(s.slack[x], s.cost_from_start[x] - limit);
+    if (to_goal < kInf && s.cost[x] + heuristic(x) <= limit) {
+      if (s.slack[x] == HUGE_VALF) s.touched.push_back(x);
+      s.slack[x] = std::min(s.slack[x], RoundedDown(s.cost[x] - limit));
     }
-    s.cost_from_start[x] = kInf;
+    s.cost[x] = kInf;
     s.closed[x] = 0;
   }
   return to_goal;
@@ -305,10 +306,10 @@ std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& g, int goa
   const double room = 1e-9 * largest;
   std::vector<int> touched;
   SettleByCostToGo(
-      g, goal_node, row_cost, space.dist.data(), order.get(),
+      g, goal_node, row_cost, space.cost.data(), order.get(),
       [&](int n, double d) { return n == goal_node || d + space.slack[n] <= room; }, &touched);
-  for (int x : touched) space.dist[x] = kInf;
-  for (int x : space.touched) space.slack[x] = kInf;
+  for (int x : touched) space.cost[x] = kInf;
+  for (int x : space.touched) space.slack[x] = HUGE_VALF;
   space.touched.clear();
   std::vector<int> nodes = order->node_of_pos;
   std::sort(nodes.begin(), nodes.end());

@@ -536,7 +536,9 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
   EXPECT_NEAR(one.map, map_bytes, 0.001 * map_bytes);
   EXPECT_NEAR(one.graph, graph_bytes, 0.01 * graph_bytes);
   EXPECT_NEAR(one.orders - (12 * N + 8 * E), order_bytes, 0.001 * order_bytes);
-  EXPECT_EQ(one.solver, 8 * 32 * N);  // 8 lanes x (u, V0, next u: 8 B; J, next J: 4 B)
+  // 8 lanes x (u, V0, next u: 8 B; J, next J: 4 B); the corridors' search (13 B) and one lane
+  // (u, V0: 8 B; J: 4 B; g: 8 B per move).
+  EXPECT_EQ(one.solver, 8 * 32 * N + 33 * N + 8 * E);
   EXPECT_EQ(one.values, 0.0);
   // Goals: EvaluateBatch keeps at most threads + 1 orders, MaxEnt IRL all of them.
   const MemoryEstimate batch = EstimateMemory(map, size, 64, 10, false, false, 2);
