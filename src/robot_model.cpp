@@ -372,10 +372,10 @@ MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size
   const double k = keep_all_orders ? goals : std::min<double>(goals, t + 1);
   m.orders = k * (16 * N + 8 * E) + 12 * N + 8 * E;
   const double lanes = vectors > 1 ? SoftValueSolver::kBatchLanes : 1;
-  m.solver = t * lanes * 32 * N;
+  m.solver = t * lanes * 24 * N;
   // The posterior's corridors (likelihoods only): per thread the search's 13 bytes per node and
-  // the one-lane solver's buffers (u, V0, J, and g per move), a corridor being at most the map.
-  if (!full_solves && vectors > 1) m.solver += t * (13 * N + 20 * N + 8 * E);
+  // the one-lane solver's buffers (u, J, and g per move), a corridor being at most the map.
+  if (!full_solves && vectors > 1) m.solver += t * (13 * N + 12 * N + 8 * E);
   if (full_solves) {
     // A thread's group: up to 64 vectors (EvaluateBatch), its share of them.
     const double g = std::min<double>(64, std::ceil(static_cast<double>(vectors) / t));

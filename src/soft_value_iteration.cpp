@@ -338,7 +338,7 @@ class LaneSolver {
   // at the end instead of copied (a double cannot straddle a cache line anyway).
   using LaneBuffer = std::conditional_t<L == 1, std::vector<double>, LineVector<double>>;
   struct Workspace {
-    LineVector<double> v0, snapshot, staged_u;
+    LineVector<double> snapshot, staged_u;
     LaneBuffer u, u_next, g1;
     LineVector<std::int32_t> ref_exp, staged_j;
   };
@@ -380,7 +380,7 @@ class LaneSolver {
   const bool jacobi_, refill_;
   const double ln2_ = std::log(2.0);
   Workspace& buf_;
-  LineVector<double>&v0_, &snapshot_, &staged_u_;
+  LineVector<double>&snapshot_, &staged_u_;
   LaneBuffer &u_, &u_next_, &g1_;
   LineVector<std::int32_t>&ref_exp_, &staged_j_;
   int rows_ = 1, kinds_ = 2;
@@ -435,7 +435,6 @@ LaneSolver<L>::LaneSolver(const MotionGraph& graph, const SolverOptions& options
       jacobi_(options.schedule == SweepSchedule::kJacobi),
       refill_(options.schedule != SweepSchedule::kAlternating),
       buf_(ThreadWorkspace()),
-      v0_(buf_.v0),
       snapshot_(buf_.snapshot),
       staged_u_(buf_.staged_u),
       u_(buf_.u),
@@ -500,11 +499,10 @@ void LaneSolver<L>::Prepare(const std::vector<int>& batch, std::int32_t* j_out, 
     for (int k = 0; k < rows_; ++k)
       for (int diag = 0; diag < 2; ++diag)
         move_cost_[(2 * k + diag) * L + l] = (diag ? kSqrt2 : 1.0) * uc_rows_[vector_of_lane(l)][k];
-  v0_.resize(nl_);
+  // V0 goes into u_out first (MonotonePass), then becomes J and u there (MonotoneReference).
   for (int l = 0; l < L; ++l) {
-    v0_[l] = 0.0;
     j_out[l] = 0;
-    u_out[l] = 1.0;
+    u_out[l] = 0.0;
   }
   MonotoneArgs a;
   a.offsets = o_.offsets.data();
@@ -512,14 +510,14 @@ void LaneSolver<L>::Prepare(const std::vector<int>& batch, std::int32_t* j_out, 
   a.targets = o_.targets.data();
   a.kinds = o_.move_kind.data();
   a.move_cost = move_cost_.data();
-  a.v0 = v0_.data();
+  a.v0 = u_out;
   a.ref_exp = j_out;
   a.u = u_out;
   a.n = n_;
   if (!(MonotonePass(L, a) / ln2_ < kMaxRef - 1)) {
     int l = 0;
     for (std::size_t x = 0; x < nl_; ++x)
-      if (!(std::abs(v0_[x]) / ln2_ < kMaxRef - 1)) {
+      if (!(std::abs(u_out[x]) / ln2_ < kMaxRef - 1)) {
         l = static_cast<int>(x % L);
         break;
       }
@@ -529,6 +527,8 @@ void LaneSolver<L>::Prepare(const std::vector<int>& batch, std::int32_t* j_out, 
         " leaves the solver's range (|V| > 1.8e8 nats); lower the weights' spread or the base "
         "cost");
   }
+  MonotoneReference(L, a);
+  for (int l = 0; l < L; ++l) u_out[l] = 1.0;
 }
 
 template <int L>

@@ -128,10 +128,9 @@ HWY_INLINE void SweepImpl(D d, const SweepArgs& a, double* stats) {
 template <class D>
 HWY_INLINE double MonotoneImpl(D d, const MonotoneArgs& a, int lanes) {
   using V = hn::Vec<D>;
-  const hn::Rebind<std::int32_t, D> di;
   const std::size_t kN = hn::Lanes(d);
   const int chunks = static_cast<int>(lanes / kN);
-  const V inf = hn::Set(d, HUGE_VAL), ln2 = hn::Set(d, std::log(2.0));
+  const V inf = hn::Set(d, HUGE_VAL);
   V vmax = hn::Zero(d);
   for (int p = 1; p < a.n; ++p) {
     for (int c = 0; c < chunks; ++c) {
@@ -150,12 +149,26 @@ HWY_INLINE double MonotoneImpl(D d, const MonotoneArgs& a, int lanes) {
       const std::size_t at = static_cast<std::size_t>(p) * lanes + c * kN;
       hn::StoreU(v, d, a.v0 + at);
       vmax = hn::Max(vmax, hn::Abs(v));
-      const V j = hn::Ceil(hn::Div(v, ln2));
-      hn::StoreU(hn::DemoteTo(di, j), di, a.ref_exp + at);
-      hn::StoreU(hn::Exp(d, hn::Sub(hn::Mul(j, ln2), v)), d, a.u + at);
     }
   }
   return hn::GetLane(hn::MaxOfLanes(d, vmax));
+}
+
+// J = ceil(V0 / ln 2) and u = exp(J ln 2 - V0) for positions 1 .. n-1 (v0 may be u itself:
+// each position is read before it is written).
+template <class D>
+HWY_INLINE void ReferenceImpl(D d, const MonotoneArgs& a, int lanes) {
+  using V = hn::Vec<D>;
+  const hn::Rebind<std::int32_t, D> di;
+  const std::size_t kN = hn::Lanes(d);
+  const V ln2 = hn::Set(d, std::log(2.0));
+  for (std::size_t at = static_cast<std::size_t>(lanes); at < static_cast<std::size_t>(a.n) * lanes;
+       at += kN) {
+    const V v = hn::LoadU(d, a.v0 + at);
+    const V j = hn::Ceil(hn::Div(v, ln2));
+    hn::StoreU(hn::DemoteTo(di, j), di, a.ref_exp + at);
+    hn::StoreU(hn::Exp(d, hn::Sub(hn::Mul(j, ln2), v)), d, a.u + at);
+  }
 }
 
 double MonotonePassImpl(int lanes, const MonotoneArgs& a) {
@@ -165,6 +178,16 @@ double MonotonePassImpl(int lanes, const MonotoneArgs& a) {
   }
   const hn::CappedTag<double, 8> d8;
   return MonotoneImpl(d8, a, lanes);
+}
+
+void MonotoneReferenceImpl(int lanes, const MonotoneArgs& a) {
+  if (lanes == 1) {
+    const hn::CappedTag<double, 1> d1;
+    ReferenceImpl(d1, a, 1);
+    return;
+  }
+  const hn::CappedTag<double, 8> d8;
+  ReferenceImpl(d8, a, lanes);
 }
 
 void SweepLanesImpl(int lanes, const SweepArgs& a, double* stats) {
@@ -189,9 +212,14 @@ HWY_AFTER_NAMESPACE();
 namespace rabrl {
 HWY_EXPORT(SweepLanesImpl);
 HWY_EXPORT(MonotonePassImpl);
+HWY_EXPORT(MonotoneReferenceImpl);
 
 double MonotonePass(int lanes, const MonotoneArgs& args) {
   return HWY_DYNAMIC_DISPATCH(MonotonePassImpl)(lanes, args);
+}
+
+void MonotoneReference(int lanes, const MonotoneArgs& args) {
+  HWY_DYNAMIC_DISPATCH(MonotoneReferenceImpl)(lanes, args);
 }
 
 void SweepLanes(int lanes, const SweepArgs& a, double* stats) {

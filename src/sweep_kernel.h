@@ -55,20 +55,23 @@ void SweepLanes(int lanes, const SweepArgs& args, double* stats);
 // 0 has V0 = 0 (its J and u are not written), and for p = 1 .. n-1, over the edges e of p toward
 // earlier positions, [offsets[p], first_later[p]) (at least one exists),
 //   x_e = c(k_e) + V0(t),  V0(p) = m - log sum_e exp(m - x_e),  m = min_e x_e,
-// c(k) = len uc of move kind k (GoalOrder::move_kind) per lane; then J(p) = ceil(V0(p) / ln 2)
-// and u(p) = exp(J(p) ln 2 - V0(p)) in [1, 2). Vectorized over lanes with Highway's exp and
-// log, so a lane's bits do not depend on L. Returns max |V0|.
+// c(k) = len uc of move kind k (GoalOrder::move_kind) per lane, into v0. Vectorized over lanes
+// with Highway's exp and log, so a lane's bits do not depend on L. Returns max |V0|.
+// MonotoneReference then sets J(p) = ceil(V0(p) / ln 2) and u(p) = exp(J(p) ln 2 - V0(p)) in
+// [1, 2) for p >= 1; v0 may be the u array itself (V0 is needed only until then, so the solver
+// keeps no V0 array of its own: 8 bytes per position and lane).
 struct MonotoneArgs {
   const int* offsets = nullptr;
   const int* first_later = nullptr;
   const int* targets = nullptr;
   const int* kinds = nullptr;
   const double* move_cost = nullptr;  // kind x lane
-  double* v0 = nullptr;               // position x lane; position 0 must hold 0
+  double* v0 = nullptr;               // position x lane; position 0 must hold 0 (may be u)
   std::int32_t* ref_exp = nullptr;    // position x lane: J
   double* u = nullptr;                // position x lane
   int n = 0;
 };
 double MonotonePass(int lanes, const MonotoneArgs& args);
+void MonotoneReference(int lanes, const MonotoneArgs& args);
 
 }  // namespace rabrl

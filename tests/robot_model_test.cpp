@@ -536,9 +536,9 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
   EXPECT_NEAR(one.map, map_bytes, 0.001 * map_bytes);
   EXPECT_NEAR(one.graph, graph_bytes, 0.01 * graph_bytes);
   EXPECT_NEAR(one.orders - (12 * N + 8 * E), order_bytes, 0.001 * order_bytes);
-  // 8 lanes x (u, V0, next u: 8 B; J, next J: 4 B); the corridors' search (13 B) and one lane
-  // (u, V0: 8 B; J: 4 B; g: 8 B per move).
-  EXPECT_EQ(one.solver, 8 * 32 * N + 33 * N + 8 * E);
+  // 8 lanes x (u, next u: 8 B; J, next J: 4 B); the corridors' search (13 B) and one lane
+  // (u: 8 B; J: 4 B; g: 8 B per move).
+  EXPECT_EQ(one.solver, 8 * 24 * N + 25 * N + 8 * E);
   EXPECT_EQ(one.values, 0.0);
   // Goals: EvaluateBatch keeps at most threads + 1 orders, MaxEnt IRL all of them.
   const MemoryEstimate batch = EstimateMemory(map, size, 64, 10, false, false, 2);
@@ -546,7 +546,7 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
   EXPECT_NEAR(batch.orders - (12 * N + 8 * E), 3 * order_bytes, 0.003 * order_bytes);
   EXPECT_NEAR(maxent.orders - (12 * N + 8 * E), 10 * order_bytes, 0.01 * order_bytes);
   EXPECT_EQ(batch.solver, 2 * one.solver);
-  EXPECT_EQ(maxent.solver, 2 * 32 * N);  // one lane
+  EXPECT_EQ(maxent.solver, 2 * 24 * N);  // one lane
   // Full solves keep per vector V0, u, the policy's normaliser (8 N each) and the move weights
   // (8 E), and per thread the visitation's inflow table and visits (105 N).
   EXPECT_EQ(maxent.values, 2 * (24 * N + 8 * E) + 2 * 105 * N);

@@ -132,8 +132,8 @@ struct BatchEvaluation {
 //   map      C (4 D + 5)                        the feature layers, labels and obstacle mask
 //   graph    4 C + N (12 + 8 D) + 5 E           the motion graph
 //   orders   k (16 N + 8 E) + 12 N + 8 E        k goal orders alive at once, one being built
-//   solver   t 256 N                            8 lanes x (u, J, V0, and the next lanes' u, J)
-//            + t (33 N + 8 E)                   the posterior's corridors: the search, and one
+//   solver   t 192 N                            8 lanes x (u, J, and the next lanes' u, J)
+//            + t (25 N + 8 E)                   the posterior's corridors: the search, and one
 //                                               lane's solver buffers (a corridor <= the map)
 //   values   t g (24 N + 8 E) + t 105 N         full solves only (expected counts, MaxEnt):
 //                                               each of the g vectors of a thread's group keeps
