@@ -49,7 +49,9 @@ class BatchEvaluator {
  private:
   // A cluster of representatives swept in one order: its mean normalised row costs (empty: the
   // geometric order) and its members.
-  // A corridor cluster is one representative swept in its own corridor (MakeCorridorOrder).
+  // A corridor cluster: representatives with the same costs up to a factor (one terrain ranking
+  // at several rationalities) swept in the corridor of the widest (MakeCorridorOrder), whose
+  // costs are row_cost and which is held to cover each member's reach.
   struct Cluster {
     std::vector<double> row_cost;
     std::vector<std::size_t> members;
@@ -187,9 +189,21 @@ void BatchEvaluator::ClusterByCostRanking() {
   std::vector<std::size_t> shared, alone;
   for (std::size_t k = 0; k < reps_.size(); ++k) (InCorridor(k) ? alone : shared).push_back(k);
   ClusterShared(shared);
+  // Corridor clusters by the costs divided by the cheapest (to 1e-9: tau scales them up to
+  // rounding), in order of their first member; each swept in the corridor of its member of
+  // the largest stretch (lowest rationality), whose corridor holds every member's.
+  std::map<std::vector<long long>, std::size_t> by_shape;
   for (std::size_t k : alone) {
-    cluster_of_[k] = clusters_.size();
-    clusters_.push_back(Cluster{rep_costs_[k], {k}, true});
+    const std::vector<double>& c = rep_costs_[k];
+    const double cmin = *std::min_element(c.begin(), c.end());
+    std::vector<long long> key;
+    for (double x : c) key.push_back(std::llround(x / cmin * 1e9));
+    const auto [it, inserted] = by_shape.emplace(key, clusters_.size());
+    if (inserted) clusters_.push_back(Cluster{c, {}, true});
+    Cluster& cl = clusters_[it->second];
+    cl.members.push_back(k);
+    cluster_of_[k] = it->second;
+    if (CorridorStretch(c) > CorridorStretch(cl.row_cost)) cl.row_cost = c;
   }
 }
 
@@ -278,8 +292,14 @@ BatchEvaluator::Unit& BatchEvaluator::EnsureOrder(std::size_t ui) {
     if (cluster.corridor) {
       std::vector<int> starts;
       for (int j : by_goal_[u.goal]) starts.push_back(model_.node(demos_[j].start()));
-      u.order =
-          MakeCorridorOrder(model_.graph(), goal, starts, cost, model_.options().corridor_margin);
+      CorridorReach reach{0.0, 0.0};
+      for (std::size_t k : cluster.members) {
+        const CorridorReach r =
+            CorridorReachFor(rep_costs_[k], model_.options().corridor_margin, cost);
+        reach.stretch = std::max(reach.stretch, r.stretch);
+        reach.slack = std::max(reach.slack, r.slack);
+      }
+      u.order = MakeCorridorOrder(model_.graph(), goal, starts, cost, reach);
     } else {
       u.order = cost.empty() && model_.options().keep_goal_orders
                     ? model_.Order(goals_[u.goal])

@@ -179,7 +179,7 @@ CorridorSpace& ThreadCorridorSpace() {
 
 // One start's A* search (header): d_s on every node with f = d_s + h <= D, h = k_min times the
 // octile distance to the goal (scaled down by 1e-9 so that it stays consistent under rounding),
-// D = (d_s(goal) + margin) stretch; slack[x] = min(slack[x], d_s(x) - D) on those nodes (their
+// D = stretch d_s(goal) + slack; slack[x] = min(slack[x], d_s(x) - D) on those nodes (their
 // indices into space.touched). Returns d_s(goal), +inf when the goal cannot be reached (then
 // no slack is set), and D in *reach.
 // Buckets of f, as wide as the cheapest move, label-correcting (a node is expanded again when
@@ -187,7 +187,7 @@ CorridorSpace& ThreadCorridorSpace() {
 // every node with f < (k + 1) delta has its final cost (its cheapest path's nodes have f at most
 // its own and were expanded with theirs). Linear time; a binary heap took ~3x as long.
 double SearchFromStart(const MotionGraph& g, int start, int goal,
-                       const std::vector<double>& row_cost, double stretch, double margin,
+                       const std::vector<double>& row_cost, const CorridorReach& r,
                        CorridorSpace& s, double* reach, long* searched) {
   const double cmin = *std::min_element(row_cost.begin(), row_cost.end());
   const double cmax = *std::max_element(row_cost.begin(), row_cost.end());
@@ -238,7 +238,7 @@ double SearchFromStart(const MotionGraph& g, int start, int goal,
     // The goal's cost is final once its f is below the next bucket.
     if (to_goal == kInf && s.cost[goal] < static_cast<double>(k + 1) * delta) {
       to_goal = s.cost[goal];
-      limit = (to_goal + margin) * stretch;
+      limit = r.stretch * to_goal + r.slack;
     }
   }
   for (long k = 0; k < nb; ++k) bucket[k].clear();
@@ -278,13 +278,27 @@ double CorridorStretch(const std::vector<double>& row_cost) {
   return kmin > theta ? 1.0 / (1.0 - theta / kmin) : kInf;
 }
 
+CorridorReach CorridorReachFor(const std::vector<double>& cost, double margin,
+                               const std::vector<double>& order_cost) {
+  const std::vector<double>& k = order_cost.empty() ? cost : order_cost;
+  if (k.size() != cost.size()) throw Error("corridor: one order cost per row cost expected");
+  double rho = 0.0, rho_prime = 0.0;
+  for (std::size_t r = 0; r < cost.size(); ++r) {
+    rho = std::max(rho, k[r] / cost[r]);
+    rho_prime = std::max(rho_prime, cost[r] / k[r]);
+  }
+  if (order_cost.empty()) rho = rho_prime = 1.0;  // exactly, not to rounding
+  const double stretch = CorridorStretch(cost);
+  return {rho * rho_prime * stretch, rho * margin * stretch};
+}
+
 std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& g, int goal_node,
                                                    const std::vector<int>& start_nodes,
                                                    const std::vector<double>& row_cost,
-                                                   double margin, CorridorReport* report) {
+                                                   const CorridorReach& reach_of,
+                                                   CorridorReport* report) {
   CheckRowCosts(g, goal_node, row_cost);
-  const double stretch = CorridorStretch(row_cost);
-  if (!(stretch < kInf))
+  if (!(reach_of.stretch < kInf) || !(reach_of.slack < kInf))
     throw Error("corridor: the cheapest row cost must exceed 1.7627 (no corridor bounds V)");
   for (int s : start_nodes)
     if (s < 0 || s >= g.num_nodes()) throw Error("corridor: a start is not a free cell");
@@ -297,7 +311,7 @@ std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& g, int goa
   for (int s : start_nodes) {
     double reach = kInf;
     r.start_cost.push_back(
-        SearchFromStart(g, s, goal_node, row_cost, stretch, margin, space, &reach, &r.searched));
+        SearchFromStart(g, s, goal_node, row_cost, reach_of, space, &reach, &r.searched));
     r.reach.push_back(reach);
     if (reach < kInf) largest = std::max(largest, reach);
   }

@@ -83,7 +83,8 @@ TEST(GoalOrder, CorridorHoldsExactlyTheCellsWithinReachWithTheirMovesBetweenThem
       std::vector<int> starts;
       for (int c : start_cells) starts.push_back(model.node(c));
       CorridorReport report;
-      const auto order = MakeCorridorOrder(g, model.node(goal), starts, rc, margin, &report);
+      const auto order =
+          MakeCorridorOrder(g, model.node(goal), starts, rc, CorridorReachFor(rc, margin), &report);
       const double alpha = 1.0 - Theta() / (tau * 2.0);
       const std::vector<double> dg = Distances(moves, tau, goal, false, -1);
       std::vector<double> slack(m.num_cells(), kInf);
@@ -188,7 +189,8 @@ TEST(GoalOrder, CorridorSolveIsWithinTheMarginOfTheWholeMap) {
       for (double& x : tw) x *= tau;
       double kappa;
       const std::vector<double> rc = model.solver().RowCosts(tw, &kappa, tau * 2.0);
-      const auto order = MakeCorridorOrder(g, model.node(goal), {model.node(start)}, rc, margin);
+      const auto order = MakeCorridorOrder(g, model.node(goal), {model.node(start)}, rc,
+                                           CorridorReachFor(rc, margin));
       std::vector<char> keep(m.num_cells(), 0);
       for (int node : order->node_of_pos) keep[g.cell_of_node[node]] = 1;
       const double full = test::DenseLogZ(m, w, 2.0, goal, tau)[start];
@@ -207,6 +209,49 @@ TEST(GoalOrder, CorridorSolveIsWithinTheMarginOfTheWholeMap) {
     }
 }
 
+TEST(GoalOrder, CorridorOfOtherCostsHoldsAVectorWithinItsReach) {
+  // A vector swept in the corridor of other row costs (another tau of the same terrain, or
+  // another ranking altogether) with CorridorReachFor's reach: the dense ln Z of the vector on
+  // that corridor is within e^-m of the whole map's.
+  Rng rng(6);
+  const FeatureMap m = test::CharMap(test::BlockTerrain(18, 0.1, rng));
+  const RobotModel model(m, SolverOptions{});
+  const MotionGraph& g = model.graph();
+  int start = m.index(2, 15), goal = m.index(15, 1);
+  while (m.is_obstacle(start)) ++start;
+  while (m.is_obstacle(goal)) ++goal;
+  struct Case {
+    std::vector<double> w;
+    double tau;
+    std::vector<double> order_w;
+    double order_tau;
+  };
+  const std::vector<Case> cases = {{{-1, -2, 0.5}, 8.0, {-1, -2, 0.5}, 4.0},
+                                   {{-1, -2, 0.5}, 6.0, {0, -1, 0}, 6.0},
+                                   {{0, -2, -1}, 5.0, {-1, -2, 0.5}, 3.0}};
+  for (const Case& c : cases)
+    for (double margin : {0.25, 3.0}) {
+      double kappa;
+      std::vector<double> tw = c.w, ow = c.order_w;
+      for (double& x : tw) x *= c.tau;
+      for (double& x : ow) x *= c.order_tau;
+      const std::vector<double> cost = model.solver().RowCosts(tw, &kappa, c.tau * 2.0);
+      const std::vector<double> order_cost = model.solver().RowCosts(ow, &kappa, c.order_tau * 2.0);
+      const CorridorReach reach = CorridorReachFor(cost, margin, order_cost);
+      EXPECT_GE(reach.stretch, CorridorStretch(cost) * (1 - 1e-12));
+      const auto order =
+          MakeCorridorOrder(g, model.node(goal), {model.node(start)}, order_cost, reach);
+      std::vector<char> keep(m.num_cells(), 0);
+      for (int node : order->node_of_pos) keep[g.cell_of_node[node]] = 1;
+      const double full = test::DenseLogZ(m, c.w, 2.0, goal, c.tau)[start];
+      const double part = test::DenseLogZ(m, c.w, 2.0, goal, c.tau, keep)[start];
+      const std::string what = "tau " + std::to_string(c.tau) + " in the corridor of tau " +
+                               std::to_string(c.order_tau) + ", margin " + std::to_string(margin);
+      EXPECT_GE(full - part, -1e-12) << what;
+      EXPECT_LE(full - part, std::exp(-margin)) << what;
+    }
+}
+
 TEST(GoalOrder, CorridorRefusesCostsWithoutABound) {
   // The cheapest cell must cost more than theta* = 1.7627 per unit length (alpha > 0).
   Rng rng(1);
@@ -215,7 +260,9 @@ TEST(GoalOrder, CorridorRefusesCostsWithoutABound) {
   double kappa;
   const std::vector<double> rc = model.solver().RowCosts({-1, -2, 0.5}, &kappa, 1.7);
   EXPECT_FALSE(std::isfinite(CorridorStretch(rc)));
-  EXPECT_NE(test::ErrorOf([&] { MakeCorridorOrder(model.graph(), 0, {5}, rc, 30.0); }), "");
+  EXPECT_NE(test::ErrorOf(
+                [&] { MakeCorridorOrder(model.graph(), 0, {5}, rc, CorridorReachFor(rc, 30.0)); }),
+            "");
   const std::vector<double> ok = model.solver().RowCosts({-1, -2, 0.5}, &kappa, 4.0);
   EXPECT_NEAR(CorridorStretch(ok), 1.0 / (1.0 - Theta() / 4.0), 1e-9);
 }

@@ -200,8 +200,12 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goa
 // so Z = e^-V <= u everywhere; psi = e^(-alpha (D - d_s)) satisfies the same inequality
 // (d_s(y) <= d_s(x) + c(x, y)) and psi >= u >= Z outside E, so it bounds the mass of the paths
 // that leave E, Z(s) - Z_E(s) <= psi(s) = e^(-alpha D) <= e^(-m) e^(-d_g(s)) <= e^-m Z_E(s)
-// (the cheapest path lies in E). The bound holds for every vector whose costs are those of
-// `row_cost` times a positive factor (a rationality tau), with m and alpha scaled alike.
+// (the cheapest path lies in E).
+// A vector whose costs k_w differ from the order's costs k (a cluster's, or another rationality
+// of the same terrain ranking): with rho = max over rows of k / k_w and rho' = max of k_w / k,
+// d_g / rho and d_s / rho satisfy the triangle inequalities under k_w and d_w(s) <= rho' d_g(s),
+// so the reach D = rho (rho' d_g(s) + m) / alpha_w (alpha_w from k_w's cheapest row) bounds
+// that vector's error by e^-m in the corridor of k (CorridorReachFor).
 // The order of E: its cells by d_g, as MakeGoalOrder's with row_cost, moves out of E dropped.
 // Built from an A* search from each start (heuristic k_min times the octile distance to the
 // goal, continued until f = d_s + heuristic passes D, which settles every cell of E) and a
@@ -215,12 +219,22 @@ struct CorridorReport {
 // The stretch 1 / alpha of the corridor for row costs (per unit length, those the solver uses),
 // +inf where k_min <= theta* (no corridor bounds the error then).
 double CorridorStretch(const std::vector<double>& row_cost);
-// The order of the union of the starts' corridors, for row_cost and the margin m (nats, in the
-// units of row_cost); throws Error where stretch is infinite.
+// The reach D = stretch d_g(s) + slack, in the units of the order's row costs.
+struct CorridorReach {
+  double stretch = 1.0, slack = 0.0;
+};
+// The reach that holds the error of V for costs `cost` to e^-margin in a corridor of the row
+// costs `order_cost` (empty: `cost` itself): stretch rho rho' / alpha, slack rho m / alpha;
+// stretch +inf where cost's cheapest row is at most theta*.
+CorridorReach CorridorReachFor(const std::vector<double>& cost, double margin,
+                               const std::vector<double>& order_cost = {});
+// The order of the union of the starts' corridors under row_cost; throws Error where the
+// reach's stretch is infinite.
 std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& graph, int goal_node,
                                                    const std::vector<int>& start_nodes,
                                                    const std::vector<double>& row_cost,
-                                                   double margin, CorridorReport* report = nullptr);
+                                                   const CorridorReach& reach,
+                                                   CorridorReport* report = nullptr);
 
 struct SoftValues {
   std::shared_ptr<const GoalOrder> order;
