@@ -56,6 +56,7 @@ class BatchEvaluator {
     std::vector<double> row_cost;
     std::vector<std::size_t> members;
     bool corridor = false;
+    CorridorReach reach;  // corridor clusters: the largest of the members' reaches
   };
   // One goal and one cluster: the order (built once, dropped when `pending` groups are done),
   // and the positions of the goal's demonstration starts in it (start_index: per demonstration
@@ -175,8 +176,8 @@ void BatchEvaluator::FindDistinctCostFields() {
   work_ = static_cast<long>(reps_.size() * goals_.size());
 }
 
-// Representatives whose corridor is narrow enough (SolverOptions::corridor_stretch) are each
-// swept alone in it; the others share orders (ClusterShared). Likelihoods only: expected
+// Representatives whose corridor is narrow enough (SolverOptions::corridor_stretch) are swept
+// in corridors (below); the others share orders (ClusterShared). Likelihoods only: expected
 // counts need the whole map's solution, and the likelihood bounds' monotone passes cost less
 // than the corridors' searches (at 1024^2 2.2 s against 2.9 s: a pass is about one sweep).
 bool BatchEvaluator::InCorridor(std::size_t k) const {
@@ -199,11 +200,21 @@ void BatchEvaluator::ClusterByCostRanking() {
     std::vector<long long> key;
     for (double x : c) key.push_back(std::llround(x / cmin * 1e9));
     const auto [it, inserted] = by_shape.emplace(key, clusters_.size());
-    if (inserted) clusters_.push_back(Cluster{c, {}, true});
+    if (inserted) clusters_.push_back(Cluster{c, {}, true, {}});
     Cluster& cl = clusters_[it->second];
     cl.members.push_back(k);
     cluster_of_[k] = it->second;
     if (CorridorStretch(c) > CorridorStretch(cl.row_cost)) cl.row_cost = c;
+  }
+  for (Cluster& cl : clusters_) {
+    if (!cl.corridor) continue;
+    cl.reach = {0.0, 0.0};
+    for (std::size_t k : cl.members) {
+      const CorridorReach r =
+          CorridorReachFor(rep_costs_[k], model_.options().corridor_margin, cl.row_cost);
+      cl.reach.stretch = std::max(cl.reach.stretch, r.stretch);
+      cl.reach.slack = std::max(cl.reach.slack, r.slack);
+    }
   }
 }
 
@@ -292,14 +303,7 @@ BatchEvaluator::Unit& BatchEvaluator::EnsureOrder(std::size_t ui) {
     if (cluster.corridor) {
       std::vector<int> starts;
       for (int j : by_goal_[u.goal]) starts.push_back(model_.node(demos_[j].start()));
-      CorridorReach reach{0.0, 0.0};
-      for (std::size_t k : cluster.members) {
-        const CorridorReach r =
-            CorridorReachFor(rep_costs_[k], model_.options().corridor_margin, cost);
-        reach.stretch = std::max(reach.stretch, r.stretch);
-        reach.slack = std::max(reach.slack, r.slack);
-      }
-      u.order = MakeCorridorOrder(model_.graph(), goal, starts, cost, reach);
+      u.order = MakeCorridorOrder(model_.graph(), goal, starts, cost, cluster.reach);
     } else {
       u.order = cost.empty() && model_.options().keep_goal_orders
                     ? model_.Order(goals_[u.goal])

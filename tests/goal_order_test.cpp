@@ -50,11 +50,12 @@ std::vector<double> Distances(const std::vector<std::vector<test::Edge>>& moves,
   return d;
 }
 
-struct CorridorCase {
-  FeatureMap map;
-  std::vector<double> w;
-  double tau, b = 2.0;
-};
+// The first free cell at or after (col, row) in cell order.
+int FreeCell(const FeatureMap& m, int col, int row) {
+  int cell = m.index(col, row);
+  while (m.is_obstacle(cell)) ++cell;
+  return cell;
+}
 
 TEST(GoalOrder, CorridorHoldsExactlyTheCellsWithinReachWithTheirMovesBetweenThem) {
   // E = {x : min over starts j of d_j(x) + d_g(x) - D_j <= 0}, D_j = (d_g(s_j) + m) / alpha,
@@ -66,13 +67,8 @@ TEST(GoalOrder, CorridorHoldsExactlyTheCellsWithinReachWithTheirMovesBetweenThem
   const MotionGraph& g = model.graph();
   const std::vector<double> w = {-1, -2, 0.5};
   std::vector<int> start_cells;
-  for (int col : {2, 20, 37}) {
-    int cell = m.index(col, 35);
-    while (m.is_obstacle(cell)) ++cell;
-    start_cells.push_back(cell);
-  }
-  int goal = m.index(25, 3);
-  while (m.is_obstacle(goal)) ++goal;
+  for (int col : {2, 20, 37}) start_cells.push_back(FreeCell(m, col, 35));
+  const int goal = FreeCell(m, 25, 3);
   const auto moves = test::Moves(m, w, 2.0);
   for (double tau : {2.0, 8.0})
     for (double margin : {3.0, 30.0}) {
@@ -146,9 +142,7 @@ TEST(GoalOrder, PathsLeavingACorridorCarryAtMostTheBound) {
   Rng rng(4);
   const FeatureMap m = test::CharMap(test::BlockTerrain(18, 0.1, rng));
   const std::vector<double> w = {-1, -2, 0.5};
-  int start = m.index(1, 16), goal = m.index(16, 2);
-  while (m.is_obstacle(start)) ++start;
-  while (m.is_obstacle(goal)) ++goal;
+  const int start = FreeCell(m, 1, 16), goal = FreeCell(m, 16, 2);
   const auto moves = test::Moves(m, w, 2.0);
   int naive_fails = 0, visible = 0;
   for (double tau : {1.0, 2.0, 4.0}) {
@@ -180,9 +174,7 @@ TEST(GoalOrder, CorridorSolveIsWithinTheMarginOfTheWholeMap) {
   const RobotModel model(m, SolverOptions{});
   const MotionGraph& g = model.graph();
   const std::vector<double> w = {-1, -2, 0.5};
-  int start = m.index(1, 16), goal = m.index(16, 2);
-  while (m.is_obstacle(start)) ++start;
-  while (m.is_obstacle(goal)) ++goal;
+  const int start = FreeCell(m, 1, 16), goal = FreeCell(m, 16, 2);
   for (double tau : {1.0, 4.0, 8.0})
     for (double margin : {0.25, 4.0}) {
       std::vector<double> tw = w;
@@ -217,9 +209,7 @@ TEST(GoalOrder, CorridorOfOtherCostsHoldsAVectorWithinItsReach) {
   const FeatureMap m = test::CharMap(test::BlockTerrain(18, 0.1, rng));
   const RobotModel model(m, SolverOptions{});
   const MotionGraph& g = model.graph();
-  int start = m.index(2, 15), goal = m.index(15, 1);
-  while (m.is_obstacle(start)) ++start;
-  while (m.is_obstacle(goal)) ++goal;
+  const int start = FreeCell(m, 2, 15), goal = FreeCell(m, 15, 1);
   struct Case {
     std::vector<double> w;
     double tau;
