@@ -318,12 +318,13 @@ class TauQuadrature {
   }
 
   // The lower end for the classes that need it. Without a node at tau_min a class's ell is
-  // still bounded: for tau' <= tau, V(tau') <= (tau' / tau) V(tau) (Z(tau)^(1/tau) is a p-norm of
-  // exp(-C(xi)), non-increasing in p), so ell(tau') <= (tau' / tau) ell(tau), and by concavity
-  // ell lies below the chord of its two lowest nodes extended to the left. A class whose bound
-  // over the whole range, with its log prior, is prune_margin below the total's lower bound
-  // under every prior (the total over the nodes' range only: a lower bound) gets no node at
-  // tau_min and is refined no further: its share is below e^-30.
+  // still bounded on [tau_min, tau_0] (LeftPieceBound). A class whose bound over the whole range,
+  // with its log prior, is prune_margin below the total's lower bound under every prior (the
+  // total over the nodes' range only: a lower bound) gets no node there and is refined no
+  // further: its share is below e^-30. The others get LeftNode's node: the left piece is
+  // bisected toward tau_min rather than solved at tau_min at once, because the solves there are
+  // the dearest (35 sweeps at 2048^2 against 16 at the midpoint) and the left piece rarely holds
+  // the mass; RefinementNodes goes on while the piece could matter.
   TauNodes LowerEndNodes() {
     if (fixed_) return {};
     const std::size_t C = rep_.size();
@@ -332,27 +333,70 @@ class TauQuadrature {
       const auto& u = t_.curves[k].u();
       const auto& l = t_.curves[k].ell();
       if (u.empty()) continue;  // bounded away (NotBoundedAway)
-      const double t1 = std::exp(u[0]), t2 = std::exp(u[1]), t0 = std::exp(a_);
-      // [tau_min, tau_1]: the Hoelder bound and the chord of nodes 1, 2 extended.
-      const double left = std::min(l[0] * t0 / t1, l[0] + (l[1] - l[0]) / (t2 - t1) * (t0 - t1));
       // [tau_1, tau_max]: on each piece between nodes the Hoelder bound from its right node,
       // largest at the piece's left end.
       double right = -INFINITY;
       for (std::size_t q = 0; q + 1 < u.size(); ++q)
         right = std::max(right, l[q + 1] * std::exp(u[q]) / std::exp(u[q + 1]));
-      ub[k] = std::min({0.0, std::max(left, right), bound_[k]});
+      ub[k] = std::min({0.0, std::max(LeftPieceBound(t_.curves[k]), right), bound_[k]});
     }
     const std::vector<double> z_low = TotalLowerBounds();
     TauNodes nodes;
     for (std::size_t k = 0; k < C; ++k) {
       if (t_.curves[k].u().empty()) continue;
       if (NegligibleUnderEveryPrior(k, ub[k], z_low)) {
-        pruned_[k] = true;
+        pruned_[k] = settled_[k] = true;
       } else {
-        nodes.emplace_back(static_cast<long>(k), a_);
+        nodes.emplace_back(static_cast<long>(k), LeftNode(t_.curves[k]));
       }
     }
     return nodes;
+  }
+
+  // An upper bound of ell on the left piece [tau_min, tau_0] of a curve whose first node tau_0
+  // is above tau_min: Hoelder's ell(tau') <= (tau' / tau_0) ell(tau_0) for tau' <= tau_0 (for
+  // tau' <= tau, V(tau') <= (tau' / tau) V(tau): Z(tau)^(1/tau) is a p-norm of exp(-C(xi)),
+  // non-increasing in p), and concavity's chord of the two lowest nodes extended to the left.
+  // Both are lines in tau' through ell_0 at tau_0, so their minimum is one line on the piece and
+  // its largest value is at an end: ell_0, or the smaller of the two at tau_min.
+  double LeftPieceBound(const TauCurve& curve) const {
+    const auto& u = curve.u();
+    const auto& l = curve.ell();
+    const double t0 = std::exp(a_), t1 = std::exp(u[0]);
+    double at_min = l[0] * t0 / t1;
+    if (u.size() >= 2) {
+      const double t2 = std::exp(u[1]);
+      at_min = std::min(at_min, l[0] + (l[1] - l[0]) / (t2 - t1) * (t0 - t1));
+    }
+    return std::min(0.0, std::max(l[0], at_min));
+  }
+  // The next node of a left piece that could matter: its midpoint in ln tau while the piece is
+  // wider than a quarter of level 0's spacing, then tau_min itself (at most two bisections
+  // before the dearest solve, where the mass does sit near tau_min).
+  double LeftNode(const TauCurve& curve) const {
+    const double u0 = curve.u().front();
+    return u0 - a_ > 0.25 * h0_ * 1.001 ? 0.5 * (a_ + u0) : a_;
+  }
+  // Per prior, the log of an upper bound of the posterior mass the left piece of class k could
+  // hold (-inf with its node at tau_min): the averaged likelihood leaves that piece out.
+  double LeftPieceMass(std::size_t k, std::size_t p) const {
+    const TauCurve& curve = t_.curves[k];
+    if (curve.u().empty() || HasLowerEnd(curve)) return -INFINITY;
+    return lpc_[p][k] + std::min(LeftPieceBound(curve), bound_[k]) +
+           std::log((curve.u().front() - a_) / (c_ - a_));
+  }
+  // The largest share of the total that a left piece left out could hold, over the classes
+  // still refined and the priors: the marginals' error from leaving those pieces out is at most
+  // this.
+  double LeftPiecesShare() const {
+    const std::vector<double> z_low = TotalLowerBounds();
+    double share = 0.0;
+    for (std::size_t k = 0; k < rep_.size(); ++k) {
+      if (pruned_[k]) continue;
+      for (std::size_t p = 0; p < log_priors_.size(); ++p)
+        share = std::max(share, std::exp(LeftPieceMass(k, p) - z_low[p]));
+    }
+    return share;
   }
 
   // One EvaluateBatch for the nodes: weights tau w with base tau b.
@@ -436,9 +480,12 @@ class TauQuadrature {
     z_low_ = TotalLowerBounds();
     for (std::size_t p = 0; p < log_priors_.size(); ++p) {
       for (std::size_t k = 0; k < rep_.size(); ++k) {
-        if (!HasLowerEnd(t_.curves[k])) continue;  // bounded negligible without it
-        const bool negligible = lpc_[p][k] + std::min(t_.curves[k].UpperBound(), bound_[k]) <
-                                z_low_[p] - ro_.prune_margin;
+        const TauCurve& curve = t_.curves[k];
+        if (curve.u().empty()) continue;  // bounded away before any solve
+        if (settled_[k]) continue;        // bounded negligible by LowerEndNodes: refined no further
+        double ub = curve.UpperBound();
+        if (!HasLowerEnd(curve)) ub = std::max(ub, LeftPieceBound(curve));
+        const bool negligible = lpc_[p][k] + std::min(ub, bound_[k]) < z_low_[p] - ro_.prune_margin;
         pruned_[k] = (p == 0 || pruned_[k]) && negligible;
       }
     }
@@ -478,6 +525,15 @@ class TauQuadrature {
           if (q % 2) odd[k].push_back(nodes.back().second);
         }
       }
+      // The left piece of a class without its lower end, bisected while it could matter (and
+      // left out of the last halving's coarse summary, so that the change counts its mass).
+      bool left_open = false;
+      for (std::size_t p = 0; p < log_priors_.size(); ++p)
+        left_open = left_open || LeftPieceMass(k, p) > z_low_[p] + relevant;
+      if (left_open) {
+        nodes.emplace_back(static_cast<long>(k), LeftNode(t_.curves[k]));
+        odd[k].push_back(nodes.back().second);
+      }
     }
     for (auto& o : odd) std::sort(o.begin(), o.end());
     last_odd_ = std::move(odd);
@@ -485,7 +541,8 @@ class TauQuadrature {
   }
 
   // The tau-averaged likelihood over the prior's whole range: a class without its lower end
-  // (LowerEndNodes) counts its nodes' range only, a lower estimate of a negligible share.
+  // (LowerEndNodes) counts its nodes' range only, a lower estimate that leaves out a share below
+  // e^-30 (a class bounded negligible) or below the reported change (LeftPiecesShare).
   double ClassAverage(const TauCurve& curve) const {
     if (curve.u().empty()) return -INFINITY;  // bounded away: no mass
     const double v = curve.LogAverage();
@@ -556,6 +613,7 @@ class TauQuadrature {
     const std::size_t C = rep_.size();
     t_.curves.assign(C, TauCurve{});
     pruned_.assign(C, false);
+    settled_.assign(C, false);
     bound_.assign(C, 0.0);
     last_odd_.assign(C, {});
     lpc_.assign(log_priors_.size(), std::vector<double>(C, -INFINITY));
@@ -578,6 +636,7 @@ class TauQuadrature {
   std::vector<long> rep_;                 // a vector of each class
   std::vector<std::vector<double>> lpc_;  // log prior mass, per prior and class
   std::vector<bool> pruned_;
+  std::vector<bool> settled_;  // pruned by LowerEndNodes for good
   std::vector<double> bound_;  // per class: an upper bound of ell over the range (BoundClasses)
   std::vector<double> z_low_;  // per prior: a lower bound of the log total
   std::vector<std::vector<double>> last_odd_;  // per class, sorted
@@ -634,7 +693,8 @@ LikelihoodTable ComputeLikelihoodTable(
   for (int level = 0;; ++level) {
     const std::vector<double> summary = q.Summary(t.curves, &class_ll);
     if (level > 0) {
-      t.change = q.LastHalvingChange(summary);
+      // The left pieces still left out bound the marginals' error too.
+      t.change = std::max(q.LastHalvingChange(summary), q.LeftPiecesShare());
       if (t.change <= options.rationality.marginal_tolerance) break;
     }
     if (q.fixed() || level >= options.rationality.max_levels) break;

@@ -271,6 +271,9 @@ TauPosterior MakeTauPosterior(const std::vector<TauCurve>& curves,
     std::vector<double> terms;
     for (std::size_t c = 0; c < curves.size(); ++c) {
       if (log_weight[c] == -kInf || curves[c].u().empty()) continue;
+      // A curve without its lower end (the quadrature proved that piece's mass negligible)
+      // holds no mass below its first node, as in its average.
+      if (x < curves[c].u().front() - 1e-12) continue;
       terms.push_back(log_weight[c] + curves[c](x));
       m = std::max(m, terms.back());
     }

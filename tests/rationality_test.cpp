@@ -146,18 +146,13 @@ TEST(Rationality, CurveBoundsAndInterpolantOnAConcaveFunction) {
   EXPECT_LT(previous_error, 1e-5);
 }
 
-TEST(Rationality, PosteriorMatchesBruteForceOverWAndTau) {
-  const FeatureMap m = test::CharMap(kTrain);
-  const RobotModel model(m, SolverOptions{});
-  const auto demos = RoadDemos(m);
-  PosteriorOptions o;
-  o.rationality.tau_max = 16.0;
-  const RewardSpace space = MakeRewardSpace(m, o);
-  ASSERT_EQ(space.size(), 64 - 27);
-  // Brute force: ell(w, tau) on 801 points of ln tau from fresh solves at base tau b, each
-  // vector's likelihood the Simpson average of exp(ell) over the prior.
+// Brute force: ell(w, tau) = beta sum_i log P(xi_i | w, tau) (beta may count copies) on 801 points
+// of ln tau over [1, tau_max] from fresh solves at base tau b, per vector of the space.
+std::vector<std::vector<double>> BruteForceEll(const FeatureMap& m, const RewardSpace& space,
+                                               const std::vector<Demonstration>& demos, double beta,
+                                               double tau_max) {
   const int N = 800;
-  const double lo = 0.0, hi = std::log(16.0);
+  const double lo = 0.0, hi = std::log(tau_max);
   std::vector<std::vector<double>> ell(space.size(), std::vector<double>(N + 1));
   for (int q = 0; q <= N; ++q) {
     const double tau = std::exp(lo + (hi - lo) * q / N);
@@ -169,17 +164,57 @@ TEST(Rationality, PosteriorMatchesBruteForceOverWAndTau) {
       for (double& x : tw) x *= tau;
       double s = 0;
       for (const auto& d : demos) s += scaled.Evaluate(tw, d).log_likelihood;
-      ell[i][q] = 0.3 * s;
+      ell[i][q] = beta * s;
     }
   }
-  std::vector<double> brute(space.size());
-  for (long i = 0; i < space.size(); ++i) {
+  return ell;
+}
+
+// Each vector's likelihood: the Simpson average of exp(ell) over ln tau's uniform prior.
+std::vector<double> BruteForceAverage(const std::vector<std::vector<double>>& ell) {
+  std::vector<double> brute(ell.size());
+  for (std::size_t i = 0; i < ell.size(); ++i) {
+    const int N = static_cast<int>(ell[i].size()) - 1;
     double mx = -INFINITY, s = 0;
     for (double v : ell[i]) mx = std::max(mx, v);
     for (int q = 0; q <= N; ++q)
       s += (q == 0 || q == N ? 1 : (q % 2 ? 4 : 2)) * std::exp(ell[i][q] - mx);
     brute[i] = mx + std::log(s / N / 3);
   }
+  return brute;
+}
+
+// tau's posterior median by brute force: the density per unit of ln tau is the prior-weighted
+// sum of exp(ell) over the vectors, its CDF by the trapezoid rule.
+double BruteForceTauMedian(const std::vector<std::vector<double>>& ell,
+                           const std::vector<double>& log_prior, double tau_max) {
+  const int N = static_cast<int>(ell[0].size()) - 1;
+  double mx = -INFINITY;
+  for (std::size_t i = 0; i < ell.size(); ++i)
+    for (double v : ell[i]) mx = std::max(mx, v + log_prior[i]);
+  std::vector<double> dens(N + 1, 0.0);
+  for (std::size_t i = 0; i < ell.size(); ++i)
+    for (int q = 0; q <= N; ++q) dens[q] += std::exp(ell[i][q] + log_prior[i] - mx);
+  std::vector<double> cdf(N + 1, 0.0);
+  for (int q = 1; q <= N; ++q) cdf[q] = cdf[q - 1] + 0.5 * (dens[q] + dens[q - 1]);
+  const double h = std::log(tau_max) / N;
+  for (int q = 1; q <= N; ++q)
+    if (cdf[q] >= 0.5 * cdf[N]) {
+      const double f = (0.5 * cdf[N] - cdf[q - 1]) / (cdf[q] - cdf[q - 1]);
+      return std::exp((q - 1 + f) * h);
+    }
+  return tau_max;
+}
+
+TEST(Rationality, PosteriorMatchesBruteForceOverWAndTau) {
+  const FeatureMap m = test::CharMap(kTrain);
+  const RobotModel model(m, SolverOptions{});
+  const auto demos = RoadDemos(m);
+  PosteriorOptions o;
+  o.rationality.tau_max = 16.0;
+  const RewardSpace space = MakeRewardSpace(m, o);
+  ASSERT_EQ(space.size(), 64 - 27);
+  const std::vector<double> brute = BruteForceAverage(BruteForceEll(m, space, demos, 0.3, 16.0));
   for (PriorKind kind : {PriorKind::kUniform, PriorKind::kDirichlet}) {
     o.prior = kind;
     o.alpha = {2.0, 1.2, 4.0};
@@ -201,6 +236,75 @@ TEST(Rationality, PosteriorMatchesBruteForceOverWAndTau) {
     for (int k = 0; k < 3; ++k)
       for (int j = 0; j < 4; ++j)
         EXPECT_NEAR(p.uncertainty[k].marginal[j], f.uncertainty[k].marginal[j], 1e-3);
+  }
+}
+
+// The left piece [tau_min, tau_0] of a class is bisected toward tau_min and solved at tau_min
+// only where it could matter (ComputeLikelihoodTable): with careful drives (tau's mass well
+// inside the range) no class gets a node at tau_min, with careless ones (a detour through mud,
+// tau's mass near tau_min) the leading class does; both against brute force over (w, tau),
+// marginals and tau's median.
+TEST(Rationality, TheLowerEndIsSolvedOnlyWhereItCanMatter) {
+  const FeatureMap m = test::CharMap(kTrain);
+  const RobotModel model(m, SolverOptions{});
+  // Straight drives along the road (each the only shortest path), and a road drive with one that
+  // wanders through the mud and grass to its goal.
+  const std::vector<Demonstration> careful = {
+      Path(m, "r1", {{1, 1}, {2, 1}, {3, 1}, {4, 1}, {5, 1}}),
+      Path(m, "r3", {{5, 3}, {4, 3}, {3, 3}, {2, 3}, {1, 3}})};
+  const std::vector<Demonstration> careless = {
+      Path(m, "a", {{1, 1}, {2, 1}, {3, 1}, {4, 1}, {5, 1}, {5, 2}, {5, 3}}), Path(m, "w",
+                                                                                   {{1, 3},
+                                                                                    {2, 2},
+                                                                                    {3, 2},
+                                                                                    {4, 2},
+                                                                                    {4, 3},
+                                                                                    {3, 3},
+                                                                                    {2, 3},
+                                                                                    {3, 4},
+                                                                                    {4, 4},
+                                                                                    {5, 4},
+                                                                                    {5, 3}})};
+  for (const bool wander : {false, true}) {
+    const auto& drives = wander ? careless : careful;
+    // The careful drives 500 times each: below tau = 1.7 their likelihood is 40 nats below its
+    // top.
+    const int copies = wander ? 1 : 500;
+    std::vector<Demonstration> demos;
+    for (int c = 0; c < copies; ++c) demos.insert(demos.end(), drives.begin(), drives.end());
+    PosteriorOptions o;
+    o.beta = 1.0;
+    o.rationality.tau_max = 64.0;
+    const RewardSpace space = MakeRewardSpace(m, o);
+    const auto ell = BruteForceEll(m, space, drives, o.beta * copies, 64.0);
+    const auto lp = LogPrior(space, o.prior, o.alpha);
+    const Posterior b = PosteriorFromLogTerms(space, lp, BruteForceAverage(ell), o.epsilon);
+    const double median = BruteForceTauMedian(ell, lp, 64.0);
+    const Posterior p = ComputePosterior(model, demos, o);
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 4; ++j)
+        EXPECT_NEAR(p.uncertainty[k].marginal[j], b.uncertainty[k].marginal[j], 1e-3)
+            << wander << " " << k << " " << j;
+    EXPECT_EQ(p.map_vector, b.map_vector);
+    EXPECT_NEAR(p.tau.median, median, 2e-3 * median) << wander;
+    // The leading class's first node.
+    const LikelihoodTable t = ComputeLikelihoodTable(model, space, demos, o, {lp});
+    long best = 0;
+    for (long i = 0; i < space.size(); ++i)
+      if (lp[i] + p.log_likelihood[i] > lp[best] + p.log_likelihood[best]) best = i;
+    const double first = t.curves[t.class_of[best]].u().front();
+    std::printf(
+        "%s drives: tau median %.4f (brute force %.4f), leading class's first node tau = "
+        "%.4f, %ld solves\n",
+        wander ? "careless" : "careful", p.tau.median, median, std::exp(first), t.solves);
+    if (wander) {
+      EXPECT_LT(median, 1.5);
+      EXPECT_EQ(first, 0.0);  // tau_min = 1
+    } else {
+      EXPECT_GT(median, 3.0);
+      EXPECT_GT(first, 0.0);
+      for (const TauCurve& c : t.curves) EXPECT_TRUE(c.u().empty() || c.u().front() > 0.0);
+    }
   }
 }
 
