@@ -37,7 +37,9 @@ void CheckRowCosts(const MotionGraph& g, int goal_node, const std::vector<double
 // delta, and each node comes after the neighbour that reached it, which is all a sweep needs.
 // A settled node that `keep(node, dist)` refuses gets no position and is not expanded.
 // dist: one entry per node, +inf on entry; nodes given a distance are appended to `touched`
-// when it is not null.
+// when it is not null. Each position's moves are recorded as it is settled, by target node
+// (ResolveMoves turns them into positions): written in position order, so that the order's
+// arrays fill front to back.
 template <class Keep>
 void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<double>& row_cost,
                       double* dist, GoalOrder* order, Keep keep, std::vector<int>* touched) {
@@ -55,6 +57,7 @@ void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<dou
   dist[goal_node] = 0.0;
   if (touched) touched->push_back(goal_node);
   bucket[0].push_back(goal_node);
+  order->offsets.assign(1, 0);
   long queued = 1;
   for (long k = 0; queued > 0; ++k) {
     std::vector<int>& here = bucket[k % nb];
@@ -69,6 +72,8 @@ void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<dou
       const double step = row_cost.empty() ? 1.0 : row_cost[g.row_of_node[n]];
       for (int e = g.offsets[n]; e < g.offsets[n + 1]; ++e) {
         const int t = g.targets[e];
+        order->targets.push_back(t);
+        order->move_kind.push_back(2 * g.row_of_node[t] + g.diagonal[e]);
         const double nd = dist[n] + (g.diagonal[e] ? kSqrt2 : 1.0) * step;
         if (nd < dist[t] && order->pos_of_node[t] < 0) {
           if (touched && dist[t] == kInf) touched->push_back(t);
@@ -77,61 +82,52 @@ void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<dou
           ++queued;
         }
       }
+      order->offsets.push_back(static_cast<int>(order->targets.size()));
     }
     here.clear();
   }
 }
 
-// CSR over positions, each position's moves to other positions sorted by target position
-// (insertion sort of at most 8). Filled node by node in ascending node order (`nodes`, or every
-// node when null), where a node's neighbours are near it in memory, not in position order (a
-// random node per position: ~45 ms of cache misses at 512^2).
-void FillMoves(const MotionGraph& g, const std::vector<int>* nodes, GoalOrder* order) {
+// The moves SettleByCostToGo recorded, by target node in position order, become moves to
+// positions, each position's sorted by target position (insertion sort of at most 8), moves to
+// nodes without a position (outside a corridor) dropped: in place, front to back (a move is
+// written at or before where it was read), and first_later set. Reads and writes follow the
+// positions; only pos_of_node is read out of order, at nodes near the settling front. (Filling
+// the arrays node by node instead wrote every position's moves to a random place: half the
+// build of a whole-map order.)
+void ResolveMoves(GoalOrder* order) {
   const int n = order->size();
-  const int count = nodes ? static_cast<int>(nodes->size()) : g.num_nodes();
-  auto node_at = [&](int i) { return nodes ? (*nodes)[i] : i; };
   const std::vector<int>& pos = order->pos_of_node;
-  Reserve(order->offsets, n + 1);
-  order->offsets.assign(n + 1, 0);
-  for (int i = 0; i < count; ++i) {
-    const int node = node_at(i), p = pos[node];
-    if (p < 0) continue;
-    int moves = 0;
-    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e) moves += pos[g.targets[e]] >= 0;
-    order->offsets[p + 1] = moves;
-  }
-  for (int p = 0; p < n; ++p) order->offsets[p + 1] += order->offsets[p];
-  const int k = order->offsets[n];
+  std::vector<int>& offsets = order->offsets;
   Reserve(order->first_later, n);
-  Reserve(order->targets, k);
-  Reserve(order->move_kind, k);
   order->first_later.resize(n);
-  order->targets.resize(k);
-  order->move_kind.resize(k);
-  for (int i = 0; i < count; ++i) {
-    const int node = node_at(i), p = pos[node];
-    if (p < 0) continue;
-    int t_of[8], e_of[8], c = 0;
-    for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e) {
-      const int t = pos[g.targets[e]];
+  int read = 0, at = 0;
+  for (int p = 0; p < n; ++p) {
+    const int end = offsets[p + 1];
+    int t_of[8], k_of[8], c = 0;
+    for (int e = read; e < end; ++e) {
+      const int t = pos[order->targets[e]];
       if (t < 0) continue;
       int j = c++;
       for (; j > 0 && t_of[j - 1] > t; --j) {
         t_of[j] = t_of[j - 1];
-        e_of[j] = e_of[j - 1];
+        k_of[j] = k_of[j - 1];
       }
       t_of[j] = t;
-      e_of[j] = e;
+      k_of[j] = order->move_kind[e];
     }
-    int at = order->offsets[p];
+    offsets[p] = at;
     order->first_later[p] = at;
     for (int j = 0; j < c; ++j, ++at) {
-      const int e = e_of[j];
       if (t_of[j] < p) ++order->first_later[p];
       order->targets[at] = t_of[j];
-      order->move_kind[at] = 2 * g.row_of_node[g.targets[e]] + g.diagonal[e];
+      order->move_kind[at] = k_of[j];
     }
+    read = end;
   }
+  offsets[n] = at;
+  order->targets.resize(at);
+  order->move_kind.resize(at);
 }
 
 // The only owner of `recycle` may write to it: it is made non-const here.
@@ -141,6 +137,8 @@ std::shared_ptr<GoalOrder> FreshOrder(const MotionGraph& g, int goal_node,
                                                    : std::make_shared<GoalOrder>();
   recycle.reset();
   order->node_of_pos.clear();
+  order->targets.clear();
+  order->move_kind.clear();
   order->goal_node = goal_node;
   // Reserved up front and backed by huge pages: growing them cost ~12% of MakeGoalOrder, and
   // 4 KB page faults are slow on virtual machines (~40 ms of the 512^2 order's ~100 ms).
@@ -265,9 +263,12 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   Reserve(dist, g.num_nodes());
   dist.assign(g.num_nodes(), kInf);
   Reserve(order->node_of_pos, g.num_nodes());
+  Reserve(order->offsets, g.num_nodes() + 1);
+  Reserve(order->targets, g.num_edges());
+  Reserve(order->move_kind, g.num_edges());
   SettleByCostToGo(
       g, goal_node, row_cost, dist.data(), order.get(), [](int, double) { return true; }, nullptr);
-  FillMoves(g, nullptr, order.get());
+  ResolveMoves(order.get());
   return order;
 }
 
@@ -325,9 +326,7 @@ std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& g, int goa
   for (int x : touched) space.cost[x] = kInf;
   for (int x : space.touched) space.slack[x] = HUGE_VALF;
   space.touched.clear();
-  std::vector<int> nodes = order->node_of_pos;
-  std::sort(nodes.begin(), nodes.end());
-  FillMoves(g, &nodes, order.get());
+  ResolveMoves(order.get());
   return order;
 }
 
