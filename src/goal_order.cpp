@@ -317,6 +317,12 @@ std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& g, int goa
     if (reach < kInf) largest = std::max(largest, reach);
   }
   auto order = FreshOrder(g, goal_node, nullptr);
+  // Room for the moves of E's cells, which lie among the cells the searches reached: reserved
+  // once (no copies as they grow, and never more than a whole-map order's, as EstimateMemory
+  // counts; the pages beyond what E uses are never touched).
+  const std::size_t moves = std::min<std::size_t>(g.num_edges(), 8 * space.touched.size());
+  Reserve(order->targets, moves);
+  Reserve(order->move_kind, moves);
   // E: d_g + min over starts (d_s - D) <= 0, with room for the rounding of the sums.
   const double room = 1e-9 * largest;
   std::vector<int> touched;
