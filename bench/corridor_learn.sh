@@ -6,6 +6,9 @@
 # Environment: ROUNDS (default 2). The workloads are bench/learn_512.sh's map and 5
 # demonstrations at each side N (default 1024 2048), written under out/bench-corridor-N.
 set -euo pipefail
+HERE=$(dirname "$0")
+# shellcheck source=bench/common.sh
+. "$HERE/common.sh"
 BUILD=${1:-build}
 shift || true
 SIZES=${*:-1024 2048}
@@ -14,18 +17,9 @@ for n in $SIZES; do
   [ -f "$dir/demos.csv" ] || N=$n DATA_ONLY=1 bench/learn_512.sh "$BUILD" "$dir"
   for round in $(seq "${ROUNDS:-2}"); do
     for stretch in 1.2 0; do
-      /usr/bin/time -f "%e %M" -o "$dir/time" "$BUILD/rabrl" --quiet --threads 2 learn \
+      timed_learn "$n^2 round $round --corridor-stretch $stretch" "$dir/time" "$BUILD/rabrl" \
         --map "$dir/map.yaml" --demos "$dir/demos.csv" --method rabrl --prior flat \
-        --corridor-stretch "$stretch" --out "$dir/model-$stretch" > /dev/null
-      read -r secs kb < "$dir/time"
-      /usr/bin/python3 - "$dir/model-$stretch/model.json" "$n" "$round" "$stretch" "$secs" "$kb" <<'PY'
-import json, sys
-j = json.load(open(sys.argv[1]))
-n, rnd, stretch, secs, kb = sys.argv[2:]
-print(f"{n}^2 round {rnd} --corridor-stretch {stretch}: {float(secs):.1f} s, peak "
-      f"{int(kb) / 1024:.0f} MiB, {j['solves']} solves ({j['corridor_solves']} in corridors), "
-      f"{j['sweeps']} sweeps ({j['map_sweeps']:.0f} of the whole map's worth)")
-PY
+        --corridor-stretch "$stretch" --out "$dir/model-$stretch"
     done
   done
   /usr/bin/python3 - "$dir" <<'PY'

@@ -9,6 +9,9 @@
 # worktree); "" times BUILD alone. Environment: ROUNDS (default 2). Workloads are written under
 # out/bench-corridor-N (shared with bench/corridor_learn.sh).
 set -euo pipefail
+HERE=$(dirname "$0")
+# shellcheck source=bench/common.sh
+. "$HERE/common.sh"
 BUILD=${1:-build}
 BASE=${2:-}
 shift 2 || shift $# || true
@@ -20,19 +23,9 @@ for n in $SIZES; do
   [ -f "$dir/demos.csv" ] || N=$n DATA_ONLY=1 bench/learn_512.sh "$BUILD" "$dir"
   for round in $(seq "${ROUNDS:-2}"); do
     for i in "${!bins[@]}"; do
-      /usr/bin/time -f "%e %M" -o "$dir/time-$i" "${bins[$i]}" --quiet --threads 2 learn \
+      timed_learn "$n^2 round $round ${bins[$i]}" "$dir/time-$i" "${bins[$i]}" \
         --map "$dir/map.yaml" --demos "$dir/demos.csv" --method rabrl --prior flat \
-        --out "$dir/targets-$i" > /dev/null
-      read -r secs kb < "$dir/time-$i"
-      /usr/bin/python3 - "$dir/targets-$i/model.json" "$n" "$round" "${bins[$i]}" "$secs" "$kb" <<'PY'
-import json, sys
-j = json.load(open(sys.argv[1]))
-n, rnd, binary, secs, kb = sys.argv[2:]
-print(f"{n}^2 round {rnd} {binary}: {float(secs):.1f} s, peak {int(kb) / 1024:.0f} MiB, "
-      f"{j['solves']} solves ({j.get('corridor_solves', 0)} in corridors), {j['sweeps']} sweeps "
-      f"({j.get('map_sweeps', float('nan')):.0f} of the whole map's worth), "
-      f"{j['sweeps'] / j['solves']:.2f} per solve")
-PY
+        --out "$dir/targets-$i"
     done
   done
   if [ ${#bins[@]} -eq 2 ]; then
