@@ -323,7 +323,7 @@ class TauQuadrature {
   // total over the nodes' range only: a lower bound) gets no node there and is refined no
   // further: its share is below e^-30. The others get LeftNode's node: the left piece is
   // bisected toward tau_min rather than solved at tau_min at once, because the solves there are
-  // the dearest (35 sweeps at 2048^2 against 16 at the midpoint) and the left piece rarely holds
+  // the dearest (35 sweeps at 2048^2 against 17 at the midpoint) and the left piece rarely holds
   // the mass; RefinementNodes goes on while the piece could matter.
   TauNodes LowerEndNodes() {
     if (fixed_) return {};
