@@ -46,9 +46,11 @@ void AddLearn(CLI::App& root) {
   static double beta = 0.3, epsilon = 0.01, base = 2.0, max_vectors = 1e6, l2 = 0.0;
   static double tau_min = 1.0, tau_max = 64.0, tau_fixed = 0.0;
   static std::string gauge = "auto";
-  // Cost orders by default: the tau quadrature's batches at 512^2 took 8.0-8.4 s against
-  // 13.1-14.1 s in the geometric order (docs/benchmarks.md).
-  static std::string sweep_order = "cost";
+  // auto: cost orders for the posterior (its batches at 512^2 took 8.0-8.4 s against 13.1-14.1
+  // s in the geometric order; soft orders take fewer sweeps there but cost more to build than
+  // they save), soft orders for MaxEnt IRL (3.5-3.6 s against 4.7 s at 512^2; docs/benchmarks.md).
+  static std::string sweep_order = "auto";
+  static int max_orders = SolverOptions{}.max_orders;
   static double corridor_stretch = SolverOptions{}.corridor_stretch;
   static int iterations = 200;
   app->add_option("--map", map_path, "Training map")->required();
@@ -78,12 +80,19 @@ void AddLearn(CLI::App& root) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   app->add_option("--sweep-order", sweep_order,
-                  "Position order of the solves: geometric (one per goal) or cost (the "
+                  "Position order of the solves: geometric (one per goal), cost (the "
                   "posterior's vectors clustered by how their costs rank the classes, an order "
-                  "each; MaxEnt IRL's iterates each in their own; fewer sweeps, more orders to "
-                  "build: docs/scale.md)")
+                  "each by cost-to-go; MaxEnt IRL's iterates each in their own), soft (as "
+                  "cost, each order by the soft cost-to-go of its costs: the fewest sweeps) or "
+                  "auto (cost for rabrl, soft for maxent; docs/scale.md)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"geometric", "cost"}));
+      ->check(CLI::IsMember({"geometric", "cost", "soft", "auto"}));
+  app->add_option("--max-orders", max_orders,
+                  "The posterior's most sweep orders per goal and batch with --sweep-order "
+                  "cost or soft: more orders fit the vectors better (fewer sweeps) but each "
+                  "costs a pass over the map to build")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   app->add_option("--corridor-stretch", corridor_stretch,
                   "The posterior solves a vector whose corridor's stretch 1 / alpha is at most "
                   "this (high rationalities) in that corridor alone, the cells its likelihood "
@@ -140,7 +149,11 @@ void AddLearn(CLI::App& root) {
          // its batches where they fit, and otherwise builds each per batch and drops it.
          const int goals = DistinctGoals(demos);
          const MotionGraphSize size = MotionGraph::SizeOf(map);
-         StringToSweepOrder(sweep_order, &so.sweep_order);
+         if (sweep_order == "auto")
+           so.sweep_order = method == "maxent" ? SweepOrder::kSoft : SweepOrder::kCost;
+         else
+           StringToSweepOrder(sweep_order, &so.sweep_order);
+         so.max_orders = max_orders;
          so.corridor_stretch = corridor_stretch;
          // Without --threads, a job that does not fit on every core runs on fewer.
          if (method == "maxent") {
@@ -149,7 +162,7 @@ void AddLearn(CLI::App& root) {
                "learn --method maxent");
          } else {
            const bool full = likelihood == "paper";
-           if (so.sweep_order == SweepOrder::kCost) {
+           if (so.sweep_order != SweepOrder::kGeometric) {
              // An order per (goal, cluster), built per batch and dropped after its last group.
              CheckMemoryOrFewerThreads(
                  [&](int t) {

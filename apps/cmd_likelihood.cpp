@@ -17,7 +17,7 @@ void AddLikelihood(CLI::App& root) {
   static double beta = 1.0, base = 2.0, tau = 1.0;
   // The vector's own cost order by default: at 1024^2 3.7 s against 9.4 s in the goal's
   // geometric order (docs/benchmarks.md), the same numbers within the solver's tolerance.
-  static std::string sweep_order = "cost";
+  static std::string sweep_order = "soft";
   app->add_option("--map", map_path, "Map file")->required();
   app->add_option("--demos", demos_path, "Demonstrations CSV")->required();
   app->add_option("--weights", weights, "Weights name=value,...")->required();
@@ -32,10 +32,11 @@ void AddLikelihood(CLI::App& root) {
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app->add_option("--sweep-order", sweep_order,
-                  "Position order of each solve: geometric (the goal's, by distance) or cost (by "
-                  "the cost-to-go under the weights: fewer sweeps; docs/scale.md)")
+                  "Position order of each solve: geometric (the goal's, by distance), cost (by "
+                  "the cost-to-go under the weights: fewer sweeps) or soft (by the soft "
+                  "cost-to-go: the fewest; docs/scale.md)")
       ->capture_default_str()
-      ->check(CLI::IsMember({"geometric", "cost"}));
+      ->check(CLI::IsMember({"geometric", "cost", "soft"}));
   commands().push_back(
       {app, [] {
          const FeatureMap map = io::ReadMap(map_path);

@@ -91,6 +91,7 @@ class BatchEvaluator {
   void FindDistinctCostFields();
   void ClusterByCostRanking();
   void ClusterShared(const std::vector<std::size_t>& reps);
+  void SplitByShape(std::vector<std::vector<std::size_t>>* groups, std::size_t max_orders) const;
   bool InCorridor(std::size_t k) const;
   void MakeUnits();
   Unit& EnsureOrder(std::size_t u);
@@ -261,24 +262,100 @@ void BatchEvaluator::ClusterShared(const std::vector<std::size_t>& reps) {
                                     groups[g].end());
     groups.resize(max_orders);
   }
+  // kSoft only: a soft order fits costs near its own (kCost keeps the rankings' clusters:
+  // splitting them by shape cut the sweeps by a fifth but cost more in orders than it saved,
+  // docs/benchmarks.md); not for the likelihood bounds, whose monotone passes cost about one
+  // sweep each, less than an order.
+  if (model_.options().sweep_order == SweepOrder::kSoft && !bound_)
+    SplitByShape(&groups, max_orders);
   // Clusters in order of their first member, members ascending: independent of std::map's
   // key order and of the thread count.
   for (auto& g : groups) std::sort(g.begin(), g.end());
   std::sort(groups.begin(), groups.end(),
             [](const auto& a, const auto& b) { return a.front() < b.front(); });
+  const bool soft = model_.options().sweep_order == SweepOrder::kSoft;
   for (auto& g : groups) {
     Cluster c;
     c.row_cost.assign(rows, 0.0);
     for (std::size_t k : g) {
+      // kSoft: the geometric mean of the costs themselves (a soft order depends on their scale).
       double mean = 0.0;
       for (double x : rep_costs_[k]) mean += x;
       mean /= static_cast<double>(rows);
-      for (std::size_t r = 0; r < rows; ++r) c.row_cost[r] += rep_costs_[k][r] / mean;
+      for (std::size_t r = 0; r < rows; ++r)
+        c.row_cost[r] += soft ? std::log(rep_costs_[k][r]) : rep_costs_[k][r] / mean;
       cluster_of_[k] = clusters_.size();
     }
     for (double& x : c.row_cost) x /= static_cast<double>(g.size());
+    if (soft)
+      for (double& x : c.row_cost) x = std::exp(x);
     c.members = std::move(g);
     clusters_.push_back(std::move(c));
+  }
+}
+
+// Where the rankings leave fewer than max_orders clusters, the orders left are spent on the
+// vectors whose cost shape (ln of each row's cost over the mean row cost; kSoft: ln of the
+// cost, since a soft order depends on the costs' scale, the rationality, too) is farthest from
+// their cluster's centre: vectors that rank the terrain alike can still weigh it so unlike
+// that one's soft-optimal paths run long stretches against the other's order (at 2048^2, tau
+// = 4.76: 5-7 sweeps for (0, -1, 1), 22-39 for (-1, -2, 1) in the same order). Each split
+// seeds a new cluster with the farthest vector and moves to it the members nearer to it;
+// nothing is split below kMinShapeDistance.
+void BatchEvaluator::SplitByShape(std::vector<std::vector<std::size_t>>* groups,
+                                  std::size_t max_orders) const {
+  constexpr double kMinShapeDistance = 0.05;
+  const bool soft = model_.options().sweep_order == SweepOrder::kSoft;
+  auto shape = [&](std::size_t k) {
+    const auto& c = rep_costs_[k];
+    double mean = 0.0;
+    for (double x : c) mean += x;
+    mean = soft ? 1.0 : mean / static_cast<double>(c.size());
+    std::vector<double> s;
+    for (double x : c) s.push_back(std::log(x / mean));
+    return s;
+  };
+  auto distance = [](const std::vector<double>& a, const std::vector<double>& b) {
+    double d = 0.0;
+    for (std::size_t r = 0; r < a.size(); ++r) d = std::max(d, std::abs(a[r] - b[r]));
+    return d;
+  };
+  auto centre = [&](const std::vector<std::size_t>& g) {
+    std::vector<double> m = shape(g[0]);
+    for (std::size_t q = 1; q < g.size(); ++q) {
+      const std::vector<double> s = shape(g[q]);
+      for (std::size_t r = 0; r < m.size(); ++r) m[r] += s[r];
+    }
+    for (double& x : m) x /= static_cast<double>(g.size());
+    return m;
+  };
+  while (groups->size() < max_orders) {
+    double worst = kMinShapeDistance;
+    std::size_t wg = 0, wq = 0;
+    bool found = false;
+    for (std::size_t g = 0; g < groups->size(); ++g) {
+      const std::vector<double> m = centre((*groups)[g]);
+      for (std::size_t q = 0; q < (*groups)[g].size(); ++q) {
+        const double d = distance(shape((*groups)[g][q]), m);
+        if ((*groups)[g].size() > 1 && d > worst) {
+          worst = d;
+          wg = g;
+          wq = q;
+          found = true;
+        }
+      }
+    }
+    if (!found) break;
+    std::vector<std::size_t>& from = (*groups)[wg];
+    const std::vector<double> seed = shape(from[wq]);
+    const std::vector<double> rest = centre(from);
+    std::vector<std::size_t> kept, moved;
+    for (std::size_t k : from)
+      (distance(shape(k), seed) < distance(shape(k), rest) || k == from[wq] ? moved : kept)
+          .push_back(k);
+    if (kept.empty()) break;
+    from = std::move(kept);
+    groups->push_back(std::move(moved));
   }
 }
 
@@ -305,9 +382,12 @@ BatchEvaluator::Unit& BatchEvaluator::EnsureOrder(std::size_t ui) {
       for (int j : by_goal_[u.goal]) starts.push_back(model_.node(demos_[j].start()));
       u.order = MakeCorridorOrder(model_.graph(), goal, starts, cost, cluster.reach);
     } else {
-      u.order = cost.empty() && model_.options().keep_goal_orders
-                    ? model_.Order(goals_[u.goal])
-                    : MakeGoalOrder(model_.graph(), goal, cost);
+      if (cost.empty() && model_.options().keep_goal_orders)
+        u.order = model_.Order(goals_[u.goal]);
+      else if (!cost.empty() && model_.options().sweep_order == SweepOrder::kSoft)
+        u.order = MakeSoftGoalOrder(model_.graph(), goal, cost);
+      else
+        u.order = MakeGoalOrder(model_.graph(), goal, cost);
     }
     if (!expected_counts_)
       for (int j : by_goal_[u.goal]) {

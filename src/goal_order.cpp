@@ -40,7 +40,13 @@ void CheckRowCosts(const MotionGraph& g, int goal_node, const std::vector<double
 // when it is not null. Each position's moves are recorded as it is settled, by target node
 // (ResolveMoves turns them into positions): written in position order, so that the order's
 // arrays fill front to back.
-template <class Keep>
+//
+// kSoft: dist is the soft cost-to-go over the settled neighbours instead of the cheapest, the
+// monotone pass's V0 computed as the order is built (MakeSoftGoalOrder). A move's
+// contribution lowers the key by at most ln 2 below the cheaper of the two, so a key can fall
+// below its bucket's start; such a node goes into the bucket being settled, and a node is
+// settled from its first entry taken out of a bucket (its lowest: keys only fall).
+template <bool kSoft, class Keep>
 void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<double>& row_cost,
                       double* dist, GoalOrder* order, Keep keep, std::vector<int>* touched) {
   double cmin = 1.0, cmax = 1.0;
@@ -48,7 +54,10 @@ void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<dou
     cmin = *std::min_element(row_cost.begin(), row_cost.end());
     cmax = *std::max_element(row_cost.begin(), row_cost.end());
   }
-  const double delta = cmin;
+  // Soft keys: buckets of an eighth of the cheapest move, so that neighbours whose keys are
+  // close still settle in key order (at 2048^2, tau = 2.83: 3 sweeps for a full solve, 4-5
+  // with a half, 19-21 with the whole cheapest move).
+  const double delta = kSoft ? cmin / 8 : cmin;
   const long nb = static_cast<long>(std::ceil(kSqrt2 * cmax / delta)) + 2;
   if (nb > (1L << 24))
     throw Error("goal order: row costs span more than 2^24 (cheapest to dearest move)");
@@ -65,7 +74,8 @@ void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<dou
     for (std::size_t i = 0; i < here.size(); ++i) {
       const int n = here[i];
       --queued;
-      if (order->pos_of_node[n] >= 0 || bucket_of(dist[n]) != k) continue;  // settled or stale
+      if (order->pos_of_node[n] >= 0) continue;         // settled
+      if (!kSoft && bucket_of(dist[n]) != k) continue;  // stale
       if (!keep(n, dist[n])) continue;
       order->pos_of_node[n] = order->size();
       order->node_of_pos.push_back(n);
@@ -74,11 +84,24 @@ void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<dou
         const int t = g.targets[e];
         order->targets.push_back(t);
         order->move_kind.push_back(2 * g.row_of_node[t] + g.diagonal[e]);
-        const double nd = dist[n] + (g.diagonal[e] ? kSqrt2 : 1.0) * step;
-        if (nd < dist[t] && order->pos_of_node[t] < 0) {
-          if (touched && dist[t] == kInf) touched->push_back(t);
+        const double c = dist[n] + (g.diagonal[e] ? kSqrt2 : 1.0) * step;
+        if (order->pos_of_node[t] >= 0) continue;
+        if constexpr (kSoft) {
+          // -log(e^-dist[t] + e^-c); a new bucket entry only when the key's bucket falls.
+          const double old = dist[t];
+          const double nd =
+              old == kInf ? c : std::min(old, c) - std::log1p(std::exp(-std::abs(old - c)));
           dist[t] = nd;
-          bucket[bucket_of(nd) % nb].push_back(t);
+          const long b = std::max(k, bucket_of(nd));
+          if (old == kInf || b < std::max(k, bucket_of(old))) {
+            if (touched && old == kInf) touched->push_back(t);
+            bucket[b % nb].push_back(t);
+            ++queued;
+          }
+        } else if (c < dist[t]) {
+          if (touched && dist[t] == kInf) touched->push_back(t);
+          dist[t] = c;
+          bucket[bucket_of(c) % nb].push_back(t);
           ++queued;
         }
       }
@@ -266,7 +289,26 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   Reserve(order->offsets, g.num_nodes() + 1);
   Reserve(order->targets, g.num_edges());
   Reserve(order->move_kind, g.num_edges());
-  SettleByCostToGo(
+  SettleByCostToGo<false>(
+      g, goal_node, row_cost, dist.data(), order.get(), [](int, double) { return true; }, nullptr);
+  ResolveMoves(order.get());
+  return order;
+}
+
+std::shared_ptr<const GoalOrder> MakeSoftGoalOrder(const MotionGraph& g, int goal_node,
+                                                   const std::vector<double>& row_cost,
+                                                   std::shared_ptr<const GoalOrder> recycle) {
+  if (row_cost.empty()) throw Error("soft goal order: row costs expected");
+  CheckRowCosts(g, goal_node, row_cost);
+  auto order = FreshOrder(g, goal_node, std::move(recycle));
+  std::vector<double> dist;
+  Reserve(dist, g.num_nodes());
+  dist.assign(g.num_nodes(), kInf);
+  Reserve(order->node_of_pos, g.num_nodes());
+  Reserve(order->offsets, g.num_nodes() + 1);
+  Reserve(order->targets, g.num_edges());
+  Reserve(order->move_kind, g.num_edges());
+  SettleByCostToGo<true>(
       g, goal_node, row_cost, dist.data(), order.get(), [](int, double) { return true; }, nullptr);
   ResolveMoves(order.get());
   return order;
@@ -326,7 +368,7 @@ std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& g, int goa
   // E: d_g + min over starts (d_s - D) <= 0, with room for the rounding of the sums.
   const double room = 1e-9 * largest;
   std::vector<int> touched;
-  SettleByCostToGo(
+  SettleByCostToGo<false>(
       g, goal_node, row_cost, space.cost.data(), order.get(),
       [&](int n, double d) { return n == goal_node || d + space.slack[n] <= room; }, &touched);
   for (int x : touched) space.cost[x] = kInf;

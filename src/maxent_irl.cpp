@@ -58,19 +58,22 @@ struct MaxEntOrders {
   static constexpr double kReuse = 0.05;
   struct Entry {
     std::shared_ptr<const GoalOrder> order;
-    std::vector<double> ratios;  // row costs / their minimum, when it was built
+    std::vector<double> ratios;  // row costs (kCost: / their minimum), when it was built
   };
   std::map<int, Entry> by_goal;  // goal cell -> entry; every goal present before the solves
 };
 
 std::shared_ptr<const GoalOrder> OrderOf(const RobotModel& model, const std::vector<double>& ws,
                                          double base, int goal, MaxEntOrders* cache) {
-  if (!cache || model.options().sweep_order != SweepOrder::kCost)
+  if (!cache || model.options().sweep_order == SweepOrder::kGeometric)
     return model.OrderFor(ws, goal, base);
   double kappa;
   std::vector<double> cost = model.solver().RowCosts(ws, &kappa, base);
-  const double cmin = *std::min_element(cost.begin(), cost.end());
-  for (double& c : cost) c /= cmin;
+  // A cost order depends on the costs' ratios only, a soft order on the costs themselves.
+  if (model.options().sweep_order == SweepOrder::kCost) {
+    const double cmin = *std::min_element(cost.begin(), cost.end());
+    for (double& c : cost) c /= cmin;
+  }
   MaxEntOrders::Entry& e = cache->by_goal.at(goal);
   bool close = e.order && e.ratios.size() == cost.size();
   for (std::size_t k = 0; close && k < cost.size(); ++k)

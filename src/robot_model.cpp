@@ -43,10 +43,12 @@ std::shared_ptr<const GoalOrder> RobotModel::Order(int goal_cell) const {
 std::shared_ptr<const GoalOrder> RobotModel::OrderFor(
     const std::vector<double>& w, int goal_cell, double base_cost,
     std::shared_ptr<const GoalOrder> recycle) const {
-  if (options().sweep_order != SweepOrder::kCost) return Order(goal_cell);
+  if (options().sweep_order == SweepOrder::kGeometric) return Order(goal_cell);
   double kappa;
-  return MakeGoalOrder(graph_, node(goal_cell), solver_.RowCosts(w, &kappa, base_cost),
-                       std::move(recycle));
+  const std::vector<double> cost = solver_.RowCosts(w, &kappa, base_cost);
+  if (options().sweep_order == SweepOrder::kSoft)
+    return MakeSoftGoalOrder(graph_, node(goal_cell), cost, std::move(recycle));
+  return MakeGoalOrder(graph_, node(goal_cell), cost, std::move(recycle));
 }
 
 SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const {

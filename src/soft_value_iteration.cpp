@@ -81,12 +81,14 @@ const char* SweepOrderToString(SweepOrder o) {
       return "geometric";
     case SweepOrder::kCost:
       return "cost";
+    case SweepOrder::kSoft:
+      return "soft";
   }
   return "?";
 }
 
 bool StringToSweepOrder(const std::string& text, SweepOrder* o) {
-  for (auto v : {SweepOrder::kGeometric, SweepOrder::kCost})
+  for (auto v : {SweepOrder::kGeometric, SweepOrder::kCost, SweepOrder::kSoft})
     if (text == SweepOrderToString(v)) {
       *o = v;
       return true;

@@ -75,34 +75,39 @@ TEST(RobotModel, ExpectedCountsAreTheDerivativeOfLogZ) {
   }
 }
 
-// Single solves in the vector's own cost order (SolverOptions::sweep_order = kCost, the order
-// of `likelihood` and MaxEnt IRL): V against the dense linear solve at every cell, and the
-// expected counts against the finite differences of log Z (each w +- h with its own order).
+// Single solves in the vector's own cost order and its own soft order (SolverOptions::sweep_order
+// = kCost, kSoft: the orders of `likelihood` and MaxEnt IRL): V against the dense linear solve at
+// every cell, and the expected counts against the finite differences of log Z (each w +- h with
+// its own order).
 TEST(RobotModel, OwnCostOrderSolvesMatchTheDenseSolveAndTheDerivative) {
-  const FeatureMap m = test::CharMap(kRows);
-  SolverOptions o = Tight();
-  o.sweep_order = SweepOrder::kCost;
-  const RobotModel model(m, o);
-  const int start = m.index(0, 4), goal = m.index(5, 0);
-  for (const std::vector<double>& w :
-       {std::vector<double>{-0.6, -1.1, 0.4}, std::vector<double>{0.8, -0.2, -1.5}}) {
-    const SoftValues sv = model.Solve(w, goal);
-    EXPECT_NE(sv.order, model.Order(goal));  // its own order, not the geometric one
-    const auto oracle = test::DenseLogZ(m, w, o.base_cost, goal);
-    for (int c = 0; c < m.num_cells(); ++c) {
-      if (m.is_obstacle(c) || !std::isfinite(oracle[c])) continue;
-      EXPECT_NEAR(-sv.ValueAtNode(model.graph().node_of_cell[c]), oracle[c],
-                  1e-9 * std::max(1.0, std::abs(oracle[c])))
-          << c;
-    }
-    const Visitation vis = model.ExpectedVisits(sv, start);
-    int argmax = 0;
-    for (int k = 0; k < 3; ++k) argmax = w[k] > w[argmax] ? k : argmax;
-    for (int k = 0; k < 3; ++k) {
-      const double fd = CentralDifference(
-          [&](const std::vector<double>& v) { return LogZ(model, v, start, goal); }, w, k);
-      const double analytic = vis.expected_features[k] - (k == argmax ? vis.expected_length : 0.0);
-      EXPECT_NEAR(fd, analytic, 1e-6 * std::max(1.0, std::abs(analytic))) << k;
+  for (SweepOrder order : {SweepOrder::kCost, SweepOrder::kSoft}) {
+    SCOPED_TRACE(SweepOrderToString(order));
+    const FeatureMap m = test::CharMap(kRows);
+    SolverOptions o = Tight();
+    o.sweep_order = order;
+    const RobotModel model(m, o);
+    const int start = m.index(0, 4), goal = m.index(5, 0);
+    for (const std::vector<double>& w :
+         {std::vector<double>{-0.6, -1.1, 0.4}, std::vector<double>{0.8, -0.2, -1.5}}) {
+      const SoftValues sv = model.Solve(w, goal);
+      EXPECT_NE(sv.order, model.Order(goal));  // its own order, not the geometric one
+      const auto oracle = test::DenseLogZ(m, w, o.base_cost, goal);
+      for (int c = 0; c < m.num_cells(); ++c) {
+        if (m.is_obstacle(c) || !std::isfinite(oracle[c])) continue;
+        EXPECT_NEAR(-sv.ValueAtNode(model.graph().node_of_cell[c]), oracle[c],
+                    1e-9 * std::max(1.0, std::abs(oracle[c])))
+            << c;
+      }
+      const Visitation vis = model.ExpectedVisits(sv, start);
+      int argmax = 0;
+      for (int k = 0; k < 3; ++k) argmax = w[k] > w[argmax] ? k : argmax;
+      for (int k = 0; k < 3; ++k) {
+        const double fd = CentralDifference(
+            [&](const std::vector<double>& v) { return LogZ(model, v, start, goal); }, w, k);
+        const double analytic =
+            vis.expected_features[k] - (k == argmax ? vis.expected_length : 0.0);
+        EXPECT_NEAR(fd, analytic, 1e-6 * std::max(1.0, std::abs(analytic))) << k;
+      }
     }
   }
 }
@@ -314,53 +319,57 @@ TEST(RobotModel, CorridorSolvesAgreeWithWholeMapSolves) {
 
 TEST(RobotModel, CostOrderedBatchesAgreeWithTheGeometricOrder) {
   // SweepOrder::kCost sweeps each cluster of vectors (by the ranking of their row costs) in its
-  // own order: the fixed point is the same, so the log-likelihoods agree with full single solves
-  // (geometric order) to the solver's guarantee; the clusters and their orders do not depend on
-  // the thread count, so neither do the bits.
-  const int n = 80;
-  Rng rng(5);
-  const FeatureMap m = test::CharMap(test::BlockTerrain(n, 0.15, rng));
-  SolverOptions cost;
-  cost.sweep_order = SweepOrder::kCost;
-  const RobotModel model(m, cost), geometric(m, SolverOptions{});
-  const std::vector<Demonstration> demos = SampledDemos(geometric, 3, rng);
-  std::vector<std::vector<double>> ws;
-  for (double g : {-2.0, -1.0, 0.0, 1.0})
-    for (double md : {-2.0, 0.0, 1.0})
-      for (double a : {-1.0, 1.0}) ws.push_back({g, md, a});
-  // Orders built per batch and dropped give the bits of the cached ones.
-  SolverOptions streamed;
-  streamed.keep_goal_orders = false;
-  const RobotModel dropping(m, streamed);
-  const BatchEvaluation kept =
-      EvaluateBatch(geometric, ws, demos, BatchQuantity::kLogLikelihood, 2);
-  EXPECT_EQ(EvaluateBatch(dropping, ws, demos, BatchQuantity::kLogLikelihood, 2).log_likelihood,
-            kept.log_likelihood);
-  EXPECT_EQ(
-      EvaluateBatch(dropping, ws, demos, BatchQuantity::kExpectedCounts, 2).expected_features,
-      EvaluateBatch(geometric, ws, demos, BatchQuantity::kExpectedCounts, 2).expected_features);
-  const BatchEvaluation one = EvaluateBatch(model, ws, demos, BatchQuantity::kLogLikelihood, 1);
-  const BatchEvaluation two = EvaluateBatch(model, ws, demos, BatchQuantity::kLogLikelihood, 2);
-  EXPECT_EQ(one.log_likelihood, two.log_likelihood);
-  EXPECT_EQ(one.orders, 3 * cost.max_orders);  // 3 goals, as many clusters as allowed
-  EXPECT_EQ(kept.orders, 3);
-  for (std::size_t i = 0; i < ws.size(); ++i)
-    for (std::size_t j = 0; j < demos.size(); ++j) {
-      const SoftValues sv = geometric.Solve(ws[i], demos[j].goal());
-      const double v = std::abs(sv.ValueAtNode(geometric.node(demos[j].start())));
-      EXPECT_NEAR(one.log_likelihood[i][j], geometric.LogLikelihood(sv, demos[j]),
-                  std::max(1e-6, 1e-6 * v) + 1e-6)
-          << i << " " << j;
-    }
-  // Expected counts (full solves) in the cost orders: the same counts to the tolerance.
-  const BatchEvaluation full = EvaluateBatch(model, ws, demos, BatchQuantity::kExpectedCounts, 2);
-  for (std::size_t i = 0; i < ws.size(); i += 5)
-    for (std::size_t j = 0; j < demos.size(); ++j) {
-      const DemoEvaluation ev = geometric.Evaluate(ws[i], demos[j]);
-      for (int k = 0; k < 3; ++k)
-        EXPECT_NEAR(full.expected_features[i][j][k], ev.expected_feature_counts[k],
-                    1e-5 * (1 + std::abs(ev.expected_feature_counts[k])));
-    }
+  // own order, kSoft each cluster of near costs in its soft order: the fixed point is the same,
+  // so the log-likelihoods agree with full single solves (geometric order) to the solver's
+  // guarantee; the clusters and their orders do not depend on the thread count, so neither do
+  // the bits.
+  for (SweepOrder order : {SweepOrder::kCost, SweepOrder::kSoft}) {
+    SCOPED_TRACE(SweepOrderToString(order));
+    const int n = 80;
+    Rng rng(5);
+    const FeatureMap m = test::CharMap(test::BlockTerrain(n, 0.15, rng));
+    SolverOptions cost;
+    cost.sweep_order = order;
+    const RobotModel model(m, cost), geometric(m, SolverOptions{});
+    const std::vector<Demonstration> demos = SampledDemos(geometric, 3, rng);
+    std::vector<std::vector<double>> ws;
+    for (double g : {-2.0, -1.0, 0.0, 1.0})
+      for (double md : {-2.0, 0.0, 1.0})
+        for (double a : {-1.0, 1.0}) ws.push_back({g, md, a});
+    // Orders built per batch and dropped give the bits of the cached ones.
+    SolverOptions streamed;
+    streamed.keep_goal_orders = false;
+    const RobotModel dropping(m, streamed);
+    const BatchEvaluation kept =
+        EvaluateBatch(geometric, ws, demos, BatchQuantity::kLogLikelihood, 2);
+    EXPECT_EQ(EvaluateBatch(dropping, ws, demos, BatchQuantity::kLogLikelihood, 2).log_likelihood,
+              kept.log_likelihood);
+    EXPECT_EQ(
+        EvaluateBatch(dropping, ws, demos, BatchQuantity::kExpectedCounts, 2).expected_features,
+        EvaluateBatch(geometric, ws, demos, BatchQuantity::kExpectedCounts, 2).expected_features);
+    const BatchEvaluation one = EvaluateBatch(model, ws, demos, BatchQuantity::kLogLikelihood, 1);
+    const BatchEvaluation two = EvaluateBatch(model, ws, demos, BatchQuantity::kLogLikelihood, 2);
+    EXPECT_EQ(one.log_likelihood, two.log_likelihood);
+    EXPECT_EQ(one.orders, 3 * cost.max_orders);  // 3 goals, as many clusters as allowed
+    EXPECT_EQ(kept.orders, 3);
+    for (std::size_t i = 0; i < ws.size(); ++i)
+      for (std::size_t j = 0; j < demos.size(); ++j) {
+        const SoftValues sv = geometric.Solve(ws[i], demos[j].goal());
+        const double v = std::abs(sv.ValueAtNode(geometric.node(demos[j].start())));
+        EXPECT_NEAR(one.log_likelihood[i][j], geometric.LogLikelihood(sv, demos[j]),
+                    std::max(1e-6, 1e-6 * v) + 1e-6)
+            << i << " " << j;
+      }
+    // Expected counts (full solves) in the cost orders: the same counts to the tolerance.
+    const BatchEvaluation full = EvaluateBatch(model, ws, demos, BatchQuantity::kExpectedCounts, 2);
+    for (std::size_t i = 0; i < ws.size(); i += 5)
+      for (std::size_t j = 0; j < demos.size(); ++j) {
+        const DemoEvaluation ev = geometric.Evaluate(ws[i], demos[j]);
+        for (int k = 0; k < 3; ++k)
+          EXPECT_NEAR(full.expected_features[i][j][k], ev.expected_feature_counts[k],
+                      1e-5 * (1 + std::abs(ev.expected_feature_counts[k])));
+      }
+  }
 }
 
 TEST(RobotModel, LikelihoodOnlyBatchesNameAnInvalidDemonstration) {

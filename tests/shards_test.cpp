@@ -157,7 +157,7 @@ Posterior Sharded(const RobotModel& model, const std::vector<Demonstration>& dem
 
 TEST(Shards, PosteriorOnTwoAndThreeRanksIsTheSingleProcessBitForBit) {
   const Problem p = MakeProblem();
-  for (SweepOrder order : {SweepOrder::kCost, SweepOrder::kGeometric}) {
+  for (SweepOrder order : {SweepOrder::kCost, SweepOrder::kSoft, SweepOrder::kGeometric}) {
     SolverOptions so;
     so.sweep_order = order;
     const RobotModel model(p.map, so);

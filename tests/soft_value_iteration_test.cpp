@@ -806,3 +806,103 @@ TEST(SoftValueIteration, ARecycledGoalOrderEqualsAFreshOne) {
 }
 }  // namespace
 }  // namespace rabrl
+
+namespace rabrl {
+namespace {
+// V0 in an order: the soft value over each position's earlier neighbours only, by the
+// definition (the monotone pass), in long double.
+std::vector<long double> MonotoneKeys(const MotionGraph& g, const GoalOrder& o,
+                                      const std::vector<double>& cost) {
+  std::vector<long double> k(o.size(), 0.0L);
+  for (int p = 1; p < o.size(); ++p) {
+    long double z = 0.0L;
+    for (int e = o.offsets[p]; e < o.first_later[p]; ++e) {
+      const int t = o.targets[e];
+      const long double len = o.diagonal(e) ? std::sqrt(2.0L) : 1.0L;
+      z += std::exp(-len * cost[g.row_of_node[o.node_of_pos[t]]] - k[t]);
+    }
+    k[p] = -std::log(z);
+  }
+  return k;
+}
+
+TEST(SoftValueIteration, SoftOrdersFollowTheSoftCostToGo) {
+  // MakeSoftGoalOrder settles nodes by the soft value over their settled neighbours: along the
+  // order, V0 (computed here from the order by its definition) never falls more than a bucket,
+  // an eighth of the cheapest move, below an earlier position's (costs above ln 8, so that no
+  // key falls below the bucket being settled); every position > 0 has an earlier neighbour;
+  // moves are sorted by target position. The cost order of the same costs breaks the first
+  // property by far (it sorts by the cheapest path, not by V0).
+  const RowCostCase rc;
+  const MotionGraph& g = rc.model.graph();
+  const int goal = rc.model.node(rc.m.index(0, 0));
+  std::vector<double> cost = rc.cost;
+  for (double& c : cost) c += 1.5;  // cheapest 2.5 > ln 8
+  const double delta = 2.5 / 8;
+  auto worst_fall = [&](const GoalOrder& o) {
+    const std::vector<long double> k = MonotoneKeys(g, o, cost);
+    long double running = 0.0L, fall = 0.0L;
+    for (int p = 0; p < o.size(); ++p) {
+      fall = std::max(fall, running - k[p]);
+      running = std::max(running, k[p]);
+    }
+    return static_cast<double>(fall);
+  };
+  const auto soft = MakeSoftGoalOrder(g, goal, cost);
+  ASSERT_EQ(soft->size(), MakeGoalOrder(g, goal, cost)->size());  // the reachable nodes
+  std::vector<int> seen(g.num_nodes(), 0);
+  for (int p = 0; p < soft->size(); ++p) {
+    ++seen[soft->node_of_pos[p]];
+    EXPECT_EQ(soft->pos_of_node[soft->node_of_pos[p]], p);
+    for (int e = soft->offsets[p] + 1; e < soft->offsets[p + 1]; ++e)
+      EXPECT_LT(soft->targets[e - 1], soft->targets[e]);
+    if (p > 0) {
+      EXPECT_GT(soft->first_later[p], soft->offsets[p]) << p;
+    }
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), soft->size());
+  EXPECT_LE(worst_fall(*soft), delta + 1e-9);
+  EXPECT_GT(worst_fall(*MakeGoalOrder(g, goal, cost)), 4 * delta);
+  EXPECT_NE(test::ErrorOf([&] { MakeSoftGoalOrder(g, goal, {}); }).find("row costs"),
+            std::string::npos);
+}
+
+TEST(SoftValueIteration, SoftOrderSolvesMatchTheGeometricOrderInFewerSweeps) {
+  // The fixed point does not depend on the order: V in the soft order equals V in the goal's
+  // geometric order to the tolerance, at every cell. On 128 x 128 terrain of 8 x 8 blocks
+  // (grass, mud, asphalt; 20% obstacles) at tau = 3 (weights 3 w, base 3 b), whose
+  // soft-optimal paths leave the cheapest paths' order, the soft order's full solve takes at
+  // most half the cost order's sweeps.
+  Rng rng(5);
+  std::vector<std::string> rows = test::BlockTerrain(128, 0.2, rng);
+  for (int r = 63; r <= 65; ++r) rows[r].replace(63, 3, "...");  // the goal's neighbourhood
+  const FeatureMap m = test::CharMap(rows);
+  const RobotModel model(m, SolverOptions{});
+  const std::vector<double> w = {-3.0, -6.0, 0.0};
+  const int goal_cell = m.index(64, 64);
+  double kappa;
+  const std::vector<double> cost = model.solver().RowCosts(w, &kappa, 6.0);
+  const std::vector<double> base = {6.0};
+  auto solve = [&](const std::shared_ptr<const GoalOrder>& o) {
+    std::vector<SoftValues> out;
+    model.solver().SolveBatch(o, {w}, &out, nullptr, &base);
+    return out[0];
+  };
+  const SoftValues geo = solve(model.Order(goal_cell));
+  const SoftValues by_cost = solve(MakeGoalOrder(model.graph(), model.node(goal_cell), cost));
+  const SoftValues soft = solve(MakeSoftGoalOrder(model.graph(), model.node(goal_cell), cost));
+  int reachable = 0;
+  for (int n = 0; n < model.graph().num_nodes(); ++n) {
+    if (std::isinf(geo.ValueAtNode(n))) {
+      EXPECT_TRUE(std::isinf(soft.ValueAtNode(n))) << n;
+      continue;
+    }
+    ++reachable;
+    EXPECT_NEAR(soft.ValueAtNode(n), geo.ValueAtNode(n), 2e-6) << n;
+  }
+  EXPECT_GT(reachable, 128 * 128 / 2);
+  EXPECT_LE(2 * soft.summary.sweeps, by_cost.summary.sweeps)
+      << soft.summary.sweeps << " against " << by_cost.summary.sweeps;
+}
+}  // namespace
+}  // namespace rabrl

@@ -60,7 +60,11 @@ bool StringToSweepSchedule(const std::string& text, SweepSchedule* s);
 // kGeometric: one order per goal, by geometric distance. kCost: the reward vectors are grouped
 // by how their costs rank the map's feature rows, and each group is swept in the order of the
 // cost-to-go under its mean normalised costs, built, used and dropped per (goal, group).
-enum class SweepOrder { kGeometric, kCost };
+// kSoft: as kCost, but groups are split by the costs themselves (not only their shape), and
+// each is swept in the order of its soft cost-to-go (MakeSoftGoalOrder), which follows the
+// soft-optimal paths where the cheapest path's order does not: at 2048^2 a full solve at tau
+// = 2.83 takes 3 sweeps against 28-32 (docs/scale.md "Sweep order").
+enum class SweepOrder { kGeometric, kCost, kSoft };
 const char* SweepOrderToString(SweepOrder o);
 bool StringToSweepOrder(const std::string& text, SweepOrder* o);
 
@@ -102,11 +106,12 @@ struct SolverOptions {
     return std::max(1, std::min(ranges > 0 ? ranges : threads, (positions - 1) / 16384));
   }
   int TeamFor(int positions) const { return std::max(1, std::min(threads, RangesFor(positions))); }
-  // EvaluateBatch's orders (SweepOrder), and with kCost the most groups per goal: each is one
-  // order to build (~0.35 s at 1024^2, a solve's worth of sweeps of 8 lanes). Single solves
-  // (RobotModel::Solve, OrderFor, MaxEnt IRL) with kCost sweep in the vector's own cost order,
-  // built per solve (at 1024^2 `rabrl likelihood` took 3.7 s against 9.4 s in the goal's
-  // geometric order: the flow converges faster too), with kGeometric in the cached geometric one.
+  // EvaluateBatch's orders (SweepOrder), and with kCost or kSoft the most groups per goal: each
+  // is one order to build (~0.35 s at 1024^2, a solve's worth of sweeps of 8 lanes). Single
+  // solves (RobotModel::Solve, OrderFor, MaxEnt IRL) with kCost sweep in the vector's own cost
+  // order, built per solve (at 1024^2 `rabrl likelihood` took 3.7 s against 9.4 s in the goal's
+  // geometric order: the flow converges faster too), with kSoft in its own soft order, with
+  // kGeometric in the cached geometric one.
   SweepOrder sweep_order = SweepOrder::kGeometric;
   int max_orders = 3;
   // EvaluateBatch's likelihood solves (V at the starts only) of a vector whose corridor
@@ -185,6 +190,16 @@ struct GoalOrder {
 std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& graph, int goal_node,
                                                const std::vector<double>& row_cost = {},
                                                std::shared_ptr<const GoalOrder> recycle = nullptr);
+// The order of the soft cost-to-go (SweepOrder::kSoft): as MakeGoalOrder with row_cost, but a
+// node's key is the soft value over its settled neighbours, -log sum exp(-len c(n) - key(n)),
+// instead of the cheapest of them, so that the order is that of V0 in the same order (the
+// solver's monotone start). The soft-optimal paths of a vector with these costs (not only
+// costs of this shape: the key depends on their scale, the rationality) then run with the
+// order almost everywhere, where a cost order leaves regions whose soft paths take a route
+// the cheapest path does not (docs/scale.md "Sweep order").
+std::shared_ptr<const GoalOrder> MakeSoftGoalOrder(
+    const MotionGraph& graph, int goal_node, const std::vector<double>& row_cost,
+    std::shared_ptr<const GoalOrder> recycle = nullptr);
 
 // Corridors (docs/model.md "Corridors"). V at a start s depends, to a bound, only on the cells a
 // path from s to the goal can cross without costing too much more than the cheapest one. With

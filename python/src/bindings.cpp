@@ -474,8 +474,12 @@ PYBIND11_MODULE(_rabrl, m) {
         const FeatureMap& map = features ? selected : full;
         SolverOptions so;
         so.base_cost = base_cost;
-        if (!StringToSweepOrder(sweep_order, &so.sweep_order))
-          throw Error("sweep_order must be geometric or cost, got '" + sweep_order + "'");
+        // "auto": as `rabrl learn` (cost orders for the posterior, soft for MaxEnt IRL).
+        if (sweep_order == "auto")
+          so.sweep_order = method == "maxent" ? SweepOrder::kSoft : SweepOrder::kCost;
+        else if (!StringToSweepOrder(sweep_order, &so.sweep_order))
+          throw Error("sweep_order must be geometric, cost, soft or auto, got '" + sweep_order +
+                      "'");
         RationalityOptions ro;
         ro.tau_min = tau ? *tau : tau_min;
         ro.tau_max = tau ? *tau : tau_max;
@@ -540,7 +544,7 @@ PYBIND11_MODULE(_rabrl, m) {
       py::arg("tau") = std::nullopt, py::arg("max_vectors") = 1e6, py::arg("base_cost") = 2.0,
       py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("init") = py::none(),
       py::arg("l2") = 0.0, py::arg("iterations") = 200, py::arg("features") = std::nullopt,
-      py::arg("sweep_order") = "cost",
+      py::arg("sweep_order") = "auto",
       "`rabrl learn`: method 'rabrl' returns a Posterior, 'maxent' a MaxEntResult. Every option "
       "of the command line (docs/cli.md); alpha and init as {feature: value}. progress(done, "
       "total) is called from the computation (with the GIL) as solves finish.");
