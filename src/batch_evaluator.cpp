@@ -37,6 +37,9 @@ class BatchEvaluator {
         demos_(demos),
         expected_counts_(quantity == BatchQuantity::kExpectedCounts),
         bound_(quantity == BatchQuantity::kLogLikelihoodBound),
+        // The likelihood bounds' monotone passes keep cost orders: a soft order costs more to
+        // build and left the same classes bounded (docs/scale.md).
+        soft_(model.options().sweep_order == SweepOrder::kSoft && !bound_),
         threads_(threads <= 0 ? omp_get_max_threads() : threads),
         progress_(progress),
         base_costs_(base_costs),
@@ -119,6 +122,7 @@ class BatchEvaluator {
   const std::vector<Demonstration>& demos_;
   const bool expected_counts_;
   const bool bound_;  // V0 at the starts instead of V (kLogLikelihoodBound)
+  const bool soft_;   // soft orders for the shared clusters (SweepOrder::kSoft)
   const int threads_;
   const std::function<void(std::size_t, std::size_t)>& progress_;
   const std::vector<double>& base_costs_;
@@ -262,18 +266,16 @@ void BatchEvaluator::ClusterShared(const std::vector<std::size_t>& reps) {
                                     groups[g].end());
     groups.resize(max_orders);
   }
-  // kSoft only: a soft order fits costs near its own (kCost keeps the rankings' clusters:
+  // Soft orders only: a soft order fits costs near its own (kCost keeps the rankings' clusters:
   // splitting them by shape cut the sweeps by a fifth but cost more in orders than it saved,
-  // docs/benchmarks.md); not for the likelihood bounds, whose monotone passes cost about one
-  // sweep each, less than an order.
-  if (model_.options().sweep_order == SweepOrder::kSoft && !bound_)
-    SplitByShape(&groups, max_orders);
+  // docs/benchmarks.md).
+  if (soft_) SplitByShape(&groups, max_orders);
   // Clusters in order of their first member, members ascending: independent of std::map's
   // key order and of the thread count.
   for (auto& g : groups) std::sort(g.begin(), g.end());
   std::sort(groups.begin(), groups.end(),
             [](const auto& a, const auto& b) { return a.front() < b.front(); });
-  const bool soft = model_.options().sweep_order == SweepOrder::kSoft;
+  const bool soft = soft_;
   for (auto& g : groups) {
     Cluster c;
     c.row_cost.assign(rows, 0.0);
@@ -305,7 +307,7 @@ void BatchEvaluator::ClusterShared(const std::vector<std::size_t>& reps) {
 void BatchEvaluator::SplitByShape(std::vector<std::vector<std::size_t>>* groups,
                                   std::size_t max_orders) const {
   constexpr double kMinShapeDistance = 0.05;
-  const bool soft = model_.options().sweep_order == SweepOrder::kSoft;
+  const bool soft = soft_;
   auto shape = [&](std::size_t k) {
     const auto& c = rep_costs_[k];
     double mean = 0.0;
@@ -384,7 +386,7 @@ BatchEvaluator::Unit& BatchEvaluator::EnsureOrder(std::size_t ui) {
     } else {
       if (cost.empty() && model_.options().keep_goal_orders)
         u.order = model_.Order(goals_[u.goal]);
-      else if (!cost.empty() && model_.options().sweep_order == SweepOrder::kSoft)
+      else if (!cost.empty() && soft_)
         u.order = MakeSoftGoalOrder(model_.graph(), goal, cost);
       else
         u.order = MakeGoalOrder(model_.graph(), goal, cost);

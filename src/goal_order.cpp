@@ -17,6 +17,23 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 const double kSqrt2 = std::sqrt(2.0);
 
+// log(1 + e^-x) for x >= 0, from a table of 16 points per unit on [0, 16) interpolated linearly
+// (0 beyond: below 1.2e-7): off by at most 1.2e-4, which moves a soft key by a thousandth of
+// its bucket (an eighth of a move of cost >= 1). The keys only order the cells; a libm log1p
+// and exp per move took a fifth of a soft order's build.
+double SoftMinGap(double x) {
+  static const std::vector<double> table = [] {
+    std::vector<double> t(16 * 16 + 1);
+    for (std::size_t i = 0; i < t.size(); ++i)
+      t[i] = std::log1p(std::exp(-static_cast<double>(i) / 16.0));
+    return t;
+  }();
+  if (!(x < 16.0)) return 0.0;
+  const double y = x * 16.0;
+  const int i = static_cast<int>(y);
+  return table[i] + (y - i) * (table[i + 1] - table[i]);
+}
+
 void CheckRowCosts(const MotionGraph& g, int goal_node, const std::vector<double>& row_cost) {
   if (goal_node < 0 || goal_node >= g.num_nodes()) throw Error("goal is not a free cell");
   const int D = g.num_features;
@@ -89,8 +106,7 @@ void SettleByCostToGo(const MotionGraph& g, int goal_node, const std::vector<dou
         if constexpr (kSoft) {
           // -log(e^-dist[t] + e^-c); a new bucket entry only when the key's bucket falls.
           const double old = dist[t];
-          const double nd =
-              old == kInf ? c : std::min(old, c) - std::log1p(std::exp(-std::abs(old - c)));
+          const double nd = old == kInf ? c : std::min(old, c) - SoftMinGap(std::abs(old - c));
           dist[t] = nd;
           const long b = std::max(k, bucket_of(nd));
           if (old == kInf || b < std::max(k, bucket_of(old))) {
