@@ -291,9 +291,10 @@ double SearchFromStart(const MotionGraph& g, int start, int goal,
   }
   return to_goal;
 }
-}  // namespace
 
-std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_node,
+// Every node the goal reaches, by (soft) cost-to-go: MakeGoalOrder and MakeSoftGoalOrder.
+template <bool kSoft>
+std::shared_ptr<const GoalOrder> WholeMapOrder(const MotionGraph& g, int goal_node,
                                                const std::vector<double>& row_cost,
                                                std::shared_ptr<const GoalOrder> recycle) {
   CheckRowCosts(g, goal_node, row_cost);
@@ -305,29 +306,24 @@ std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_no
   Reserve(order->offsets, g.num_nodes() + 1);
   Reserve(order->targets, g.num_edges());
   Reserve(order->move_kind, g.num_edges());
-  SettleByCostToGo<false>(
+  SettleByCostToGo<kSoft>(
       g, goal_node, row_cost, dist.data(), order.get(), [](int, double) { return true; }, nullptr);
   ResolveMoves(order.get());
   return order;
+}
+}  // namespace
+
+std::shared_ptr<const GoalOrder> MakeGoalOrder(const MotionGraph& g, int goal_node,
+                                               const std::vector<double>& row_cost,
+                                               std::shared_ptr<const GoalOrder> recycle) {
+  return WholeMapOrder<false>(g, goal_node, row_cost, std::move(recycle));
 }
 
 std::shared_ptr<const GoalOrder> MakeSoftGoalOrder(const MotionGraph& g, int goal_node,
                                                    const std::vector<double>& row_cost,
                                                    std::shared_ptr<const GoalOrder> recycle) {
   if (row_cost.empty()) throw Error("soft goal order: row costs expected");
-  CheckRowCosts(g, goal_node, row_cost);
-  auto order = FreshOrder(g, goal_node, std::move(recycle));
-  std::vector<double> dist;
-  Reserve(dist, g.num_nodes());
-  dist.assign(g.num_nodes(), kInf);
-  Reserve(order->node_of_pos, g.num_nodes());
-  Reserve(order->offsets, g.num_nodes() + 1);
-  Reserve(order->targets, g.num_edges());
-  Reserve(order->move_kind, g.num_edges());
-  SettleByCostToGo<true>(
-      g, goal_node, row_cost, dist.data(), order.get(), [](int, double) { return true; }, nullptr);
-  ResolveMoves(order.get());
-  return order;
+  return WholeMapOrder<true>(g, goal_node, row_cost, std::move(recycle));
 }
 
 double CorridorStretch(const std::vector<double>& row_cost) {
