@@ -662,3 +662,41 @@ TEST(Cli, ErrorsAreOneLineAndLeaveNoPartialOutput) {
 }
 
 }  // namespace rabrl
+
+namespace rabrl {
+namespace {
+TEST(Cli, SweepOrdersGiveTheSameModels) {
+  // --sweep-order changes how fast the solves converge, not what they converge to: the
+  // posterior's marginals and tau's median in soft orders (5 per goal and batch) agree with the
+  // cost orders' within the quadrature's tolerance (1e-3), MaxEnt IRL's weights (auto: soft)
+  // with the geometric order's within the optimizer's; --max-orders out of range is refused.
+  const std::string dir = test::TempDir("cli_orders");
+  std::string out;
+  const std::string learn = "learn --quiet --prior flat --map " + kMap + " --demos " + kDemos;
+  ASSERT_EQ(Rabrl(learn + " --sweep-order cost --out " + dir + "/cost", &out), 0) << out;
+  ASSERT_EQ(Rabrl(learn + " --sweep-order soft --max-orders 5 --out " + dir + "/soft", &out), 0)
+      << out;
+  const auto a = nlohmann::json::parse(std::ifstream(dir + "/cost/model.json"));
+  const auto b = nlohmann::json::parse(std::ifstream(dir + "/soft/model.json"));
+  for (const auto& f : a["features"]) {
+    const auto& ma = a["per_feature"][f.get<std::string>()]["marginal"];
+    const auto& mb = b["per_feature"][f.get<std::string>()]["marginal"];
+    ASSERT_EQ(ma.size(), mb.size());
+    for (std::size_t k = 0; k < ma.size(); ++k)
+      EXPECT_NEAR(ma[k].get<double>(), mb[k].get<double>(), 1e-3) << f << " " << k;
+  }
+  EXPECT_NEAR(a["tau"]["median"].get<double>(), b["tau"]["median"].get<double>(),
+              1e-3 * a["tau"]["median"].get<double>());
+  const std::string maxent = "learn --quiet --method maxent --map " + kMap + " --demos " + kDemos;
+  ASSERT_EQ(Rabrl(maxent + " --out " + dir + "/auto", &out), 0) << out;
+  ASSERT_EQ(Rabrl(maxent + " --sweep-order geometric --out " + dir + "/geo", &out), 0) << out;
+  const auto c = nlohmann::json::parse(std::ifstream(dir + "/auto/model.json"));
+  const auto d = nlohmann::json::parse(std::ifstream(dir + "/geo/model.json"));
+  for (std::size_t k = 0; k < c["weights"].size(); ++k)
+    EXPECT_NEAR(c["weights"][k].get<double>(), d["weights"][k].get<double>(), 1e-4) << k;
+  EXPECT_NE(Rabrl(learn + " --max-orders 0 --out " + dir + "/bad", &out), 0);
+  EXPECT_NE(out.find("--max-orders"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad"));
+}
+}  // namespace
+}  // namespace rabrl
