@@ -742,15 +742,18 @@ bool LaneSolver<L>::Converged(int l, double res, double umax, double target_chan
   } else if (sweep >= 3) {
     const double q = std::sqrt(res / r2_[l]);
     sl.contraction = q;
-    // Trust the geometric estimate only once the updates are small (linear regime).
-    if (q < 1.0 && res < 1e-3) {
+    // Trust the geometric estimate only once the updates are small (linear regime), both the
+    // last one and the one q compares it with: a q measured from an early sweep, whose
+    // residual falls by orders of magnitude per sweep, is far too small (docs/model.md).
+    const bool linear = r2_[l] < 1.0;
+    if (q < 1.0 && res < 1e-3 && linear) {
       sl.error_bound = res * q / (1.0 - q);
       done = sl.error_bound <= options_.tolerance;
     }
     // Target cells only: their own last change, with the map-wide q (which carries the
-    // slowest mode), once the map-wide residual is below 1 nat. The 10x margin: without
+    // slowest mode), once the map-wide residuals are below 1 nat. The 10x margin: without
     // it the bound was seen exceeded up to 2.5x (docs/benchmarks.md).
-    if (!done && nt_ > 0 && q < 1.0 && res < 1.0) {
+    if (!done && nt_ > 0 && q < 1.0 && res < 1.0 && linear) {
       sl.target_error_bound = target_change * q / (1.0 - q);
       if (sl.target_error_bound <=
           0.1 * std::max(options_.tolerance, options_.relative_tolerance * target_v)) {

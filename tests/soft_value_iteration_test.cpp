@@ -906,3 +906,55 @@ TEST(SoftValueIteration, SoftOrderSolvesMatchTheGeometricOrderInFewerSweeps) {
 }
 }  // namespace
 }  // namespace rabrl
+
+namespace rabrl {
+namespace {
+TEST(SoftValueIteration, TheRateIsTrustedOnlyFromSweepsInTheLinearRegime) {
+  // 512 x 512 blocks, 20% obstacles, tau = 2.83 (weights 2.83 (-1, -1, 1), base 5.66), in the
+  // vector's cost order: V0 is tens of nats above V in regions whose soft paths take another
+  // route, the first sweeps' residuals fall by orders of magnitude each, and a rate q measured
+  // across them is far too small. Trusted only when both residuals it compares are below 1
+  // nat, the solves for V at 6 cells and the full solves (cost and soft orders) are within
+  // max(tolerance, relative_tolerance |V|) of a solve converged to 1e-12 at every one of them
+  // (a rate trusted from the last residual alone stopped these solves after 3 sweeps, up to
+  // 288x their tolerance off).
+  const int n = 512;
+  Rng rng(7);
+  std::vector<std::string> rows = test::BlockTerrain(n, 0.2, rng);
+  for (int r = n / 2 - 1; r <= n / 2 + 1; ++r) rows[r].replace(n / 2 - 1, 3, "...");
+  const FeatureMap m = test::CharMap(rows);
+  SolverOptions tight;
+  tight.tolerance = 1e-12;
+  const RobotModel model(m, SolverOptions{}), reference(m, tight);
+  const int goal = model.node(m.index(n / 2, n / 2));
+  const std::vector<double> w = {-2.82843, -2.82843, 2.82843}, base = {5.65685};
+  double kappa;
+  const std::vector<double> cost = model.solver().RowCosts(w, &kappa, base[0]);
+  const auto order = MakeGoalOrder(model.graph(), goal, cost);
+  Rng pick(107);
+  std::vector<int> targets;
+  while (targets.size() < 6) {
+    const int cell = m.index(static_cast<int>(pick.below(n)), static_cast<int>(pick.below(n)));
+    if (m.is_obstacle(cell)) continue;
+    const int p = order->pos_of_node[model.graph().node_of_cell[cell]];
+    if (p > 0) targets.push_back(p);
+  }
+  std::vector<TargetValues> at;
+  model.solver().SolveBatchAtTargets(order, {w}, targets, &at, &base);
+  std::vector<SoftValues> exact, full, soft;
+  reference.solver().SolveBatch(order, {w}, &exact, nullptr, &base);
+  model.solver().SolveBatch(order, {w}, &full, nullptr, &base);
+  model.solver().SolveBatch(MakeSoftGoalOrder(model.graph(), goal, cost), {w}, &soft, nullptr,
+                            &base);
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    const int node = order->node_of_pos[targets[k]];
+    const double v = exact[0].ValueAtNode(node);
+    const double tol =
+        std::max(model.options().tolerance, model.options().relative_tolerance * std::abs(v));
+    EXPECT_NEAR(at[0].values[k], v, tol) << k << " after " << at[0].summary.sweeps;
+    EXPECT_NEAR(full[0].ValueAtNode(node), v, model.options().tolerance) << k;
+    EXPECT_NEAR(soft[0].ValueAtNode(node), v, model.options().tolerance) << k;
+  }
+}
+}  // namespace
+}  // namespace rabrl

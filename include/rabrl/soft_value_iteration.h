@@ -32,7 +32,8 @@
 // Stopping rule. After each sweep the residual r_k = max_s |Delta V(s)| and the contraction
 // estimate q = sqrt(r_k/r_{k-2}) bound the remaining error by r_k q / (1 - q); the solve stops when
 // that bound is below `tolerance` (default 1e-6 nats, far inside the 1e-4 absolute guarantee that
-// docs/model.md states). Divergence (an infinite partition function, spectral radius of M >= 1)
+// docs/model.md states), q trusted only once r_k < 1e-3 and r_{k-2} < 1 (a q measured from an
+// early sweep, while the residual falls by orders of magnitude per sweep, is far too small). Divergence (an infinite partition function, spectral radius of M >= 1)
 // shows as q >= 1: a stall of the over-relaxed sweep first falls back to plain Gauss-Seidel, and
 // divergence is reported only where the row-sum bound does not already prove Z finite; it and a
 // solve that does not converge in `max_sweeps` throw Error naming w.
@@ -42,7 +43,8 @@
 // cells stops when, at each of them, the last change d satisfies d q / (1 - q) <= tol / 10,
 // tol = max(tolerance, relative_tolerance |V|) (the accuracy docs/model.md promises),
 // q being the map-wide estimate above (which carries the slowest mode), trusted once the
-// map-wide residual is below 1 nat: the same geometric-tail argument applied per cell.
+// map-wide residuals r_k and r_{k-2} are below 1 nat: the same geometric-tail argument applied
+// per cell.
 #include <algorithm>
 #include <memory>
 #include <string>
