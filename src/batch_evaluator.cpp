@@ -275,7 +275,6 @@ void BatchEvaluator::ClusterShared(const std::vector<std::size_t>& reps) {
   for (auto& g : groups) std::sort(g.begin(), g.end());
   std::sort(groups.begin(), groups.end(),
             [](const auto& a, const auto& b) { return a.front() < b.front(); });
-  const bool soft = soft_;
   for (auto& g : groups) {
     Cluster c;
     c.row_cost.assign(rows, 0.0);
@@ -285,36 +284,31 @@ void BatchEvaluator::ClusterShared(const std::vector<std::size_t>& reps) {
       for (double x : rep_costs_[k]) mean += x;
       mean /= static_cast<double>(rows);
       for (std::size_t r = 0; r < rows; ++r)
-        c.row_cost[r] += soft ? std::log(rep_costs_[k][r]) : rep_costs_[k][r] / mean;
+        c.row_cost[r] += soft_ ? std::log(rep_costs_[k][r]) : rep_costs_[k][r] / mean;
       cluster_of_[k] = clusters_.size();
     }
     for (double& x : c.row_cost) x /= static_cast<double>(g.size());
-    if (soft)
+    if (soft_)
       for (double& x : c.row_cost) x = std::exp(x);
     c.members = std::move(g);
     clusters_.push_back(std::move(c));
   }
 }
 
-// Where the rankings leave fewer than max_orders clusters, the orders left are spent on the
-// vectors whose cost shape (ln of each row's cost over the mean row cost; kSoft: ln of the
-// cost, since a soft order depends on the costs' scale, the rationality, too) is farthest from
-// their cluster's centre: vectors that rank the terrain alike can still weigh it so unlike
-// that one's soft-optimal paths run long stretches against the other's order (at 2048^2, tau
-// = 4.76: 5-7 sweeps for (0, -1, 1), 22-39 for (-1, -2, 1) in the same order). Each split
-// seeds a new cluster with the farthest vector and moves to it the members nearer to it;
-// nothing is split below kMinShapeDistance.
+// Soft orders: where the rankings leave fewer than max_orders clusters, the orders left are
+// spent on the vectors whose costs (ln of each row's cost: a soft order depends on the costs'
+// scale, the rationality, not only their ratios) are farthest from their cluster's centre.
+// Vectors that rank the terrain alike can still weigh it so unlike that one's soft-optimal
+// paths run long stretches against the other's order (at 2048^2, tau = 4.76: 5-7 sweeps for
+// (0, -1, 1), 22-39 for (-1, -2, 1) in one cost order). Each split seeds a new cluster with the
+// farthest vector and moves to it the members nearer to it; nothing is split below
+// kMinShapeDistance.
 void BatchEvaluator::SplitByShape(std::vector<std::vector<std::size_t>>* groups,
                                   std::size_t max_orders) const {
   constexpr double kMinShapeDistance = 0.05;
-  const bool soft = soft_;
   auto shape = [&](std::size_t k) {
-    const auto& c = rep_costs_[k];
-    double mean = 0.0;
-    for (double x : c) mean += x;
-    mean = soft ? 1.0 : mean / static_cast<double>(c.size());
     std::vector<double> s;
-    for (double x : c) s.push_back(std::log(x / mean));
+    for (double x : rep_costs_[k]) s.push_back(std::log(x));
     return s;
   };
   auto distance = [](const std::vector<double>& a, const std::vector<double>& b) {
