@@ -48,7 +48,8 @@ void AddLearn(CLI::App& root) {
   static std::string gauge = "auto";
   // auto: cost orders for the posterior (its batches at 512^2 took 8.0-8.4 s against 13.1-14.1
   // s in the geometric order; soft orders take fewer sweeps there but cost more to build than
-  // they save), soft orders for MaxEnt IRL (3.5-3.6 s against 4.7 s at 512^2; docs/benchmarks.md).
+  // they save), soft orders for MaxEnt IRL (3.2-3.3 s against 4.5-4.6 s at 512^2;
+  // docs/benchmarks.md "Soft orders").
   static std::string sweep_order = "auto";
   static int max_orders = SolverOptions{}.max_orders;
   static double corridor_stretch = SolverOptions{}.corridor_stretch;
@@ -149,10 +150,7 @@ void AddLearn(CLI::App& root) {
          // its batches where they fit, and otherwise builds each per batch and drops it.
          const int goals = DistinctGoals(demos);
          const MotionGraphSize size = MotionGraph::SizeOf(map);
-         if (sweep_order == "auto")
-           so.sweep_order = method == "maxent" ? SweepOrder::kSoft : SweepOrder::kCost;
-         else
-           StringToSweepOrder(sweep_order, &so.sweep_order);
+         StringToSweepOrder(sweep_order, method == "maxent", &so.sweep_order);
          so.max_orders = max_orders;
          so.corridor_stretch = corridor_stretch;
          // Without --threads, a job that does not fit on every core runs on fewer.

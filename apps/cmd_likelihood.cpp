@@ -15,8 +15,9 @@ void AddLikelihood(CLI::App& root) {
       "likelihood", "Log-likelihood of demonstrations under weights (JSON on stdout)");
   static std::string map_path, demos_path, weights;
   static double beta = 1.0, base = 2.0, tau = 1.0;
-  // The vector's own cost order by default: at 1024^2 3.7 s against 9.4 s in the goal's
-  // geometric order (docs/benchmarks.md), the same numbers within the solver's tolerance.
+  // The vector's own soft order by default: at 1024^2 2.0-2.1 s against 2.5-2.6 s in its cost
+  // order and 9.4 s in the goal's geometric order (docs/benchmarks.md), the same numbers within
+  // the solver's tolerance.
   static std::string sweep_order = "soft";
   app->add_option("--map", map_path, "Map file")->required();
   app->add_option("--demos", demos_path, "Demonstrations CSV")->required();

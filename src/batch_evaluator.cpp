@@ -279,12 +279,16 @@ void BatchEvaluator::ClusterShared(const std::vector<std::size_t>& reps) {
     Cluster c;
     c.row_cost.assign(rows, 0.0);
     for (std::size_t k : g) {
-      // kSoft: the geometric mean of the costs themselves (a soft order depends on their scale).
-      double mean = 0.0;
-      for (double x : rep_costs_[k]) mean += x;
-      mean /= static_cast<double>(rows);
-      for (std::size_t r = 0; r < rows; ++r)
-        c.row_cost[r] += soft_ ? std::log(rep_costs_[k][r]) : rep_costs_[k][r] / mean;
+      const std::vector<double>& cost = rep_costs_[k];
+      if (soft_) {
+        // The geometric mean of the costs themselves: a soft order depends on their scale.
+        for (std::size_t r = 0; r < rows; ++r) c.row_cost[r] += std::log(cost[r]);
+      } else {
+        double mean = 0.0;
+        for (double x : cost) mean += x;
+        mean /= static_cast<double>(rows);
+        for (std::size_t r = 0; r < rows; ++r) c.row_cost[r] += cost[r] / mean;
+      }
       cluster_of_[k] = clusters_.size();
     }
     for (double& x : c.row_cost) x /= static_cast<double>(g.size());
@@ -306,20 +310,19 @@ void BatchEvaluator::ClusterShared(const std::vector<std::size_t>& reps) {
 void BatchEvaluator::SplitByShape(std::vector<std::vector<std::size_t>>* groups,
                                   std::size_t max_orders) const {
   constexpr double kMinShapeDistance = 0.05;
-  auto shape = [&](std::size_t k) {
-    std::vector<double> s;
-    for (double x : rep_costs_[k]) s.push_back(std::log(x));
-    return s;
-  };
+  std::vector<std::vector<double>> log_cost(rep_costs_.size());  // per representative, once
+  for (const auto& g : *groups)
+    for (std::size_t k : g)
+      for (double x : rep_costs_[k]) log_cost[k].push_back(std::log(x));
   auto distance = [](const std::vector<double>& a, const std::vector<double>& b) {
     double d = 0.0;
     for (std::size_t r = 0; r < a.size(); ++r) d = std::max(d, std::abs(a[r] - b[r]));
     return d;
   };
   auto centre = [&](const std::vector<std::size_t>& g) {
-    std::vector<double> m = shape(g[0]);
+    std::vector<double> m = log_cost[g[0]];
     for (std::size_t q = 1; q < g.size(); ++q) {
-      const std::vector<double> s = shape(g[q]);
+      const std::vector<double>& s = log_cost[g[q]];
       for (std::size_t r = 0; r < m.size(); ++r) m[r] += s[r];
     }
     for (double& x : m) x /= static_cast<double>(g.size());
@@ -332,7 +335,7 @@ void BatchEvaluator::SplitByShape(std::vector<std::vector<std::size_t>>* groups,
     for (std::size_t g = 0; g < groups->size(); ++g) {
       const std::vector<double> m = centre((*groups)[g]);
       for (std::size_t q = 0; q < (*groups)[g].size(); ++q) {
-        const double d = distance(shape((*groups)[g][q]), m);
+        const double d = distance(log_cost[(*groups)[g][q]], m);
         if ((*groups)[g].size() > 1 && d > worst) {
           worst = d;
           wg = g;
@@ -343,11 +346,11 @@ void BatchEvaluator::SplitByShape(std::vector<std::vector<std::size_t>>* groups,
     }
     if (!found) break;
     std::vector<std::size_t>& from = (*groups)[wg];
-    const std::vector<double> seed = shape(from[wq]);
+    const std::vector<double>& seed = log_cost[from[wq]];
     const std::vector<double> rest = centre(from);
     std::vector<std::size_t> kept, moved;
     for (std::size_t k : from)
-      (distance(shape(k), seed) < distance(shape(k), rest) || k == from[wq] ? moved : kept)
+      (distance(log_cost[k], seed) < distance(log_cost[k], rest) || k == from[wq] ? moved : kept)
           .push_back(k);
     if (kept.empty()) break;
     from = std::move(kept);

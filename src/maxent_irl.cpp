@@ -58,7 +58,7 @@ struct MaxEntOrders {
   static constexpr double kReuse = 0.05;
   struct Entry {
     std::shared_ptr<const GoalOrder> order;
-    std::vector<double> ratios;  // row costs (kCost: / their minimum), when it was built
+    std::vector<double> key;  // row costs (kCost: / their minimum), when it was built
   };
   std::map<int, Entry> by_goal;  // goal cell -> entry; every goal present before the solves
 };
@@ -75,12 +75,12 @@ std::shared_ptr<const GoalOrder> OrderOf(const RobotModel& model, const std::vec
     for (double& c : cost) c /= cmin;
   }
   MaxEntOrders::Entry& e = cache->by_goal.at(goal);
-  bool close = e.order && e.ratios.size() == cost.size();
+  bool close = e.order && e.key.size() == cost.size();
   for (std::size_t k = 0; close && k < cost.size(); ++k)
-    close = std::abs(cost[k] / e.ratios[k] - 1.0) <= MaxEntOrders::kReuse;
+    close = std::abs(cost[k] / e.key[k] - 1.0) <= MaxEntOrders::kReuse;
   if (!close) {
     e.order = model.OrderFor(ws, goal, base, std::move(e.order));  // in the old one's memory
-    e.ratios = std::move(cost);
+    e.key = std::move(cost);
   }
   return e.order;
 }

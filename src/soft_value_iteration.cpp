@@ -96,6 +96,12 @@ bool StringToSweepOrder(const std::string& text, SweepOrder* o) {
   return false;
 }
 
+bool StringToSweepOrder(const std::string& text, bool maxent, SweepOrder* o) {
+  if (text != "auto") return StringToSweepOrder(text, o);
+  *o = maxent ? SweepOrder::kSoft : SweepOrder::kCost;
+  return true;
+}
+
 bool SolverOptions::Validate(std::string* error) const {
   auto fail = [&](const char* m) {
     if (error) *error = m;

@@ -506,6 +506,21 @@ TEST(SoftValueIteration, OptionsValidate) {
   EXPECT_EQ(s, SweepSchedule::kJacobi);
   EXPECT_STREQ(SweepScheduleToString(s), "jacobi");
   EXPECT_FALSE(StringToSweepSchedule("nope", &s));
+  // Sweep orders round-trip through their names; "auto" is soft for MaxEnt IRL, cost else.
+  for (SweepOrder order : {SweepOrder::kGeometric, SweepOrder::kCost, SweepOrder::kSoft}) {
+    SweepOrder back = SweepOrder::kGeometric;
+    EXPECT_TRUE(StringToSweepOrder(SweepOrderToString(order), &back));
+    EXPECT_EQ(back, order);
+    EXPECT_TRUE(StringToSweepOrder(SweepOrderToString(order), true, &back));
+    EXPECT_EQ(back, order);
+  }
+  SweepOrder o2 = SweepOrder::kGeometric;
+  EXPECT_TRUE(StringToSweepOrder("auto", true, &o2));
+  EXPECT_EQ(o2, SweepOrder::kSoft);
+  EXPECT_TRUE(StringToSweepOrder("auto", false, &o2));
+  EXPECT_EQ(o2, SweepOrder::kCost);
+  EXPECT_FALSE(StringToSweepOrder("auto", &o2));  // only `learn`'s names know it
+  EXPECT_FALSE(StringToSweepOrder("nope", false, &o2));
 }
 
 TEST(SoftValueIteration, ANonFiniteWeightIsRefusedNotSolved) {

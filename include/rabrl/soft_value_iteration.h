@@ -33,10 +33,11 @@
 // estimate q = sqrt(r_k/r_{k-2}) bound the remaining error by r_k q / (1 - q); the solve stops when
 // that bound is below `tolerance` (default 1e-6 nats, far inside the 1e-4 absolute guarantee that
 // docs/model.md states), q trusted only once r_k < 1e-3 and r_{k-2} < 1 (a q measured from an
-// early sweep, while the residual falls by orders of magnitude per sweep, is far too small). Divergence (an infinite partition function, spectral radius of M >= 1)
-// shows as q >= 1: a stall of the over-relaxed sweep first falls back to plain Gauss-Seidel, and
-// divergence is reported only where the row-sum bound does not already prove Z finite; it and a
-// solve that does not converge in `max_sweeps` throw Error naming w.
+// early sweep, while the residual falls by orders of magnitude per sweep, is far too small).
+// Divergence (an infinite partition function, spectral radius of M >= 1) shows as q >= 1: a stall
+// of the over-relaxed sweep first falls back to plain Gauss-Seidel, and divergence is reported only
+// where the row-sum bound does not already prove Z finite; it and a solve that does not converge in
+// `max_sweeps` throw Error naming w.
 //
 // Target cells. Most cells converge long before the slowest (cheap pockets enclosed by costly
 // terrain, where MaxEnt paths loop). When only V at some cells is needed, a solve given those
@@ -69,6 +70,10 @@ bool StringToSweepSchedule(const std::string& text, SweepSchedule* s);
 enum class SweepOrder { kGeometric, kCost, kSoft };
 const char* SweepOrderToString(SweepOrder o);
 bool StringToSweepOrder(const std::string& text, SweepOrder* o);
+// `learn`'s names: those above, or "auto": kSoft for MaxEnt IRL (`maxent`), whose single solves
+// each build their own order, kCost for the posterior, whose batches share orders and lanes
+// (docs/scale.md "Sweep order"). False for any other text.
+bool StringToSweepOrder(const std::string& text, bool maxent, SweepOrder* o);
 
 struct SolverOptions {
   double base_cost = 2.0;   // b: the most preferred terrain costs b per cell length

@@ -474,10 +474,7 @@ PYBIND11_MODULE(_rabrl, m) {
         const FeatureMap& map = features ? selected : full;
         SolverOptions so;
         so.base_cost = base_cost;
-        // "auto": as `rabrl learn` (cost orders for the posterior, soft for MaxEnt IRL).
-        if (sweep_order == "auto")
-          so.sweep_order = method == "maxent" ? SweepOrder::kSoft : SweepOrder::kCost;
-        else if (!StringToSweepOrder(sweep_order, &so.sweep_order))
+        if (!StringToSweepOrder(sweep_order, method == "maxent", &so.sweep_order))
           throw Error("sweep_order must be geometric, cost, soft or auto, got '" + sweep_order +
                       "'");
         RationalityOptions ro;
