@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -58,41 +59,76 @@ SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const 
 }
 
 namespace {
-// The flow's inflow table: for an active position p (below), 8 slots (a cell has at most 8
-// moves), slot k holding a neighbour t and pi(t -> p), 0 where the slot is empty (its t is then
-// the goal, whose D is 0) or t is the goal (which absorbs). Slots are in the order of t, so the
-// first `earlier[p]` have t < p. Why a fixed width: a variable-length loop over the moves, with
-// its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8 slots with
-// a tree sum and table masks 9.8-12.9 ns (docs/benchmarks.md). Filled when p becomes active,
-// at p's index among the active positions (in the order they became active): the table holds
-// the corridor only, contiguous, and a flow pays only for the positions it reaches.
-struct InflowTable {
+// The flow's state over the active positions (below), each under its activation number k, the
+// order in which it became active; k = 0 is a sentinel whose D stays 0. Per k: 8 slots (a cell
+// has at most 8 moves, slots in the order of its moves), slot j holding the activation number
+// of the j-th neighbour t (0 while t is inactive, where t is the goal, or the slot is empty)
+// and pi(t -> p) (0 where t is the goal, which absorbs, or the slot is empty); `earlier`, the
+// first slots whose t < p; `frontier`, a bit per slot whose t is inactive (and not the goal);
+// the position and D. All of it is the corridor's size, contiguous, and read in the sweep; a
+// flow never touches a map-sized array but `index` (its neighbours' activation numbers are in
+// the slots). Why: indexed by position (D and the activation test), a 1024^2 flow took 76-122
+// ns per update in cache misses (docs/benchmarks.md "Expected visits by activation number").
+// Why a fixed width: a variable-length loop over the moves, with its mispredicted exits, took
+// 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8 slots with a tree sum and table masks
+// 9.8-12.9 ns.
+struct FlowState {
   static constexpr int kSlots = 8;
-  std::vector<int> neighbour;
+  std::vector<int> source;
   std::vector<double> probability;
-  std::vector<std::uint8_t> earlier;
+  std::vector<std::uint8_t> earlier, frontier;
+  std::vector<int> position;
+  std::vector<double> d;
+
+  void Reserve(int k) {  // grows by doubling, kept per thread
+    if (static_cast<std::size_t>(k) < d.size()) return;
+    const std::size_t size = std::max<std::size_t>(2 * d.size(), 1 << 13);
+    source.resize(size * kSlots);
+    probability.resize(size * kSlots);
+    earlier.resize(size);
+    frontier.resize(size);
+    position.resize(size);
+    d.resize(size);
+  }
 };
 
-void FillInflow(const SoftValues& sv, int p, int index, InflowTable& in) {
+// Makes position p active as number k: its slots, and its number in the slots of its active
+// neighbours (whose frontier bit for p it clears). The slot of p among t's moves is that of
+// t's move back to p.
+void Activate(const SoftValues& sv, int p, int k, std::vector<int>& index, FlowState& f) {
   const GoalOrder& o = *sv.order;
-  const std::size_t at = static_cast<std::size_t>(index) * InflowTable::kSlots;
-  if (in.neighbour.size() < at + InflowTable::kSlots) {  // grows by doubling, kept per thread
-    const std::size_t size = std::max<std::size_t>(2 * in.neighbour.size(), 1 << 16);
-    in.neighbour.resize(size);
-    in.probability.resize(size);
-    in.earlier.resize(size / InflowTable::kSlots);
-  }
-  int k = 0;
-  for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e, ++k) {
+  f.Reserve(k);
+  index[p] = k;
+  f.position[k] = p;
+  f.d[k] = 0.0;
+  const std::size_t at = static_cast<std::size_t>(k) * FlowState::kSlots;
+  std::uint8_t frontier = 0;
+  int j = 0;
+  for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e, ++j) {
     const int t = o.targets[e];
-    in.neighbour[at + k] = t;  // the goal (t = 0) absorbs: probability 0
-    in.probability[at + k] = t == 0 ? 0.0 : sv.policy(t, o.Reverse(p, e));
+    f.source[at + j] = 0;
+    if (t == 0) {
+      f.probability[at + j] = 0.0;
+      continue;
+    }
+    const int r = o.Reverse(p, e);
+    f.probability[at + j] = sv.policy(t, r);
+    const int kt = index[t];
+    if (kt < 0) {
+      frontier |= static_cast<std::uint8_t>(1u << j);
+    } else {
+      const int back = r - o.offsets[t];
+      f.source[at + j] = kt;
+      f.source[static_cast<std::size_t>(kt) * FlowState::kSlots + back] = k;
+      f.frontier[kt] &= static_cast<std::uint8_t>(~(1u << back));
+    }
   }
-  for (; k < InflowTable::kSlots; ++k) {
-    in.neighbour[at + k] = 0;
-    in.probability[at + k] = 0.0;
+  for (; j < FlowState::kSlots; ++j) {
+    f.source[at + j] = 0;
+    f.probability[at + j] = 0.0;
   }
-  in.earlier[index] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
+  f.earlier[k] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
+  f.frontier[k] = frontier;
 }
 
 double SlotSum(const double* v) {
@@ -102,8 +138,8 @@ double SlotSum(const double* v) {
 // kEarlierMask[e][k]: 1 for the slots k < e, else 0. A multiply, not a branch per slot: the
 // number of earlier slots varies from cell to cell, and the branches mispredicted.
 constexpr auto kEarlierMask = [] {
-  std::array<std::array<double, InflowTable::kSlots>, InflowTable::kSlots + 1> m{};
-  for (int e = 0; e <= InflowTable::kSlots; ++e)
+  std::array<std::array<double, FlowState::kSlots>, FlowState::kSlots + 1> m{};
+  for (int e = 0; e <= FlowState::kSlots; ++e)
     for (int k = 0; k < e; ++k) m[e][k] = 1.0;
   return m;
 }();
@@ -114,25 +150,27 @@ constexpr auto kEarlierMask = [] {
 // against a flow of 1 from the start: far inside the flow's 1e-11 relative tolerance.
 constexpr double kFlowFloor = 1e-20;
 
-// The flow's update of position p (over-relaxed Gauss-Seidel, backward): with
+// The start is the first position made active.
+constexpr int kStartNumber = 1;
+
+// The flow's update of active number k (over-relaxed Gauss-Seidel, backward): with
 // SolverOptions::adaptive_relaxation the value sweep's over-relaxation (its math at SweepRange
 // in soft_value_iteration.cpp: x is the share of the cell's sum from cells not yet updated in
 // this sweep, the earlier ones); without it (scale 0) plain Gauss-Seidel. Branch-free.
-inline double FlowUpdate(const InflowTable& in, int p, int index, int start, double scale,
-                         const double* d) {
-  const std::size_t at = static_cast<std::size_t>(index) * InflowTable::kSlots;
-  const double* mask = kEarlierMask[in.earlier[index]].data();
-  double v[InflowTable::kSlots], not_updated[InflowTable::kSlots];
-  for (int k = 0; k < InflowTable::kSlots; ++k) {
-    v[k] = d[in.neighbour[at + k]] * in.probability[at + k];
-    not_updated[k] = v[k] * mask[k];  // read only where scale > 0
+inline double FlowUpdate(const FlowState& f, int k, double scale) {
+  const std::size_t at = static_cast<std::size_t>(k) * FlowState::kSlots;
+  const double* mask = kEarlierMask[f.earlier[k]].data();
+  double v[FlowState::kSlots], not_updated[FlowState::kSlots];
+  for (int j = 0; j < FlowState::kSlots; ++j) {
+    v[j] = f.d[f.source[at + j]] * f.probability[at + j];
+    not_updated[j] = v[j] * mask[j];  // read only where scale > 0
   }
-  const double s = (p == start ? 1.0 : 0.0) + SlotSum(v);
-  const double old = d[p];
+  const double s = (k == kStartNumber ? 1.0 : 0.0) + SlotSum(v);
+  const double old = f.d[k];
   // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
   const double x = SlotSum(not_updated) / std::max(old, 1e-300);
-  const double f = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
-  return std::max(0.5 * s, s + f * (s - old));
+  const double r = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
+  return std::max(0.5 * s, s + r * (s - old));
 }
 }  // namespace
 
@@ -154,26 +192,26 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   if (sp < 0)
     throw Error("goal " + CellText(map_, graph_.cell_of_node[o.goal_node]) +
                 " is unreachable from " + CellText(map_, start_cell));
-  // This thread's buffers, kept: the table grows to the largest corridor it has held.
-  thread_local InflowTable in;
-  thread_local std::vector<int> index;  // per position: its index among the active, -1 if none
+  // This thread's buffers, kept: they grow to the largest corridor they have held.
+  thread_local FlowState f;
+  thread_local std::vector<int> index;  // per position: its activation number, -1 if none
   index.assign(n, -1);
-  int num_active = 0;
-  Visitation vis;
-  auto& d = vis.visits;
-  d.assign(n, 0.0);
-  std::vector<int> list;    // the active positions, descending
-  std::vector<int> later;   // activated above the sweep's current position: from the next sweep
-  std::vector<int> joined;  // activated below it: swept in this sweep (a max-heap)
-  std::vector<int> swept;   // this sweep's positions, in sweep order (descending)
+  f.Reserve(0);
+  f.d[0] = 0.0;  // the sentinel
+  int num_active = 1;
+  using Entry = std::pair<int, int>;  // (position, activation number)
+  std::vector<Entry> list;            // the active positions, descending
+  std::vector<Entry> later;   // activated above the sweep's current position: from the next sweep
+  std::vector<Entry> joined;  // activated below it: swept in this sweep (a max-heap)
+  std::vector<Entry> swept;   // this sweep's positions, in sweep order (descending)
   auto activate = [&](int p, int current) {
-    index[p] = num_active++;
-    FillInflow(sv, p, index[p], in);
+    const int k = num_active++;
+    Activate(sv, p, k, index, f);
     if (p < current) {
-      joined.push_back(p);
+      joined.emplace_back(p, k);
       std::push_heap(joined.begin(), joined.end());
     } else {
-      later.push_back(p);
+      later.emplace_back(p, k);
     }
   };
   activate(sp, n);  // swept first, in the first sweep
@@ -181,6 +219,7 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   const SolverOptions& so = solver_.options();
   const int max_sweeps = so.max_sweeps;
   bool converged = false;
+  Visitation vis;
   // With adaptive relaxation (the default) 238 -> 71 sweeps for a 512^2 start-to-centre flow,
   // 1.8x faster (BM_ExpectedVisits), and the paper likelihood's expected counts agree within
   // 7e-12 relative. Without it, plain backward Gauss-Seidel.
@@ -191,29 +230,31 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
     swept.clear();
     std::size_t i = 0;
     while (i < list.size() || !joined.empty()) {
-      int p;
-      if (!joined.empty() && (i == list.size() || joined.front() > list[i])) {
-        p = joined.front();
+      Entry en;
+      if (!joined.empty() && (i == list.size() || joined.front().first > list[i].first)) {
+        en = joined.front();
         std::pop_heap(joined.begin(), joined.end());
         joined.pop_back();
       } else {
-        p = list[i++];
+        en = list[i++];
       }
-      swept.push_back(p);
-      const double s = FlowUpdate(in, p, index[p], sp, scale, d.data());
-      res = std::max(res, std::abs(s - d[p]));
+      swept.push_back(en);
+      const auto [p, k] = en;
+      const double s = FlowUpdate(f, k, scale);
+      res = std::max(res, std::abs(s - f.d[k]));
       dmax = std::max(dmax, s);
-      d[p] = s;
-      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-        const int t = o.targets[e];
-        if (t != 0 && index[t] < 0 && s * sv.policy(p, e) >= kFlowFloor) activate(t, p);
+      f.d[k] = s;
+      // Activate the inactive neighbours this flow reaches (Activate clears their bits here).
+      for (unsigned bits = f.frontier[k]; bits != 0; bits &= bits - 1) {
+        const int e = o.offsets[p] + std::countr_zero(bits);
+        if (s * sv.policy(p, e) >= kFlowFloor) activate(o.targets[e], p);
       }
     }
     // The next sweep's list: this one's, and the positions activated above it.
-    std::sort(later.begin(), later.end(), std::greater<int>());
+    std::sort(later.begin(), later.end(), std::greater<Entry>());
     list.resize(swept.size() + later.size());
     std::merge(swept.begin(), swept.end(), later.begin(), later.end(), list.begin(),
-               std::greater<int>());
+               std::greater<Entry>());
     const bool grew = !later.empty();
     later.clear();
     vis.sweeps = sweep;
@@ -235,13 +276,16 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
     }
   }
   if (!converged) throw Error("expected visitation did not converge");
+  auto& d = vis.visits;
+  d.assign(n, 0.0);
+  for (const auto& [p, k] : list) d[p] = f.d[k];
   const int D = graph_.num_features;
   for (int e = o.offsets[0]; e < o.offsets[1]; ++e)
     vis.arrival += d[o.targets[e]] * sv.policy(o.targets[e], o.Reverse(0, e));
   // mu and E[L], over the active positions in increasing order (the others have D = 0).
   std::vector<double> sum(D + 1, 0.0);
   for (auto it = list.rbegin(); it != list.rend(); ++it) {
-    const int p = *it;
+    const int p = it->first;
     if (d[p] == 0.0) continue;
     for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
       const double flow = d[p] * sv.policy(p, e) * (o.diagonal(e) ? kSqrt2 : 1.0);
@@ -381,7 +425,7 @@ MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size
   if (full_solves) {
     // A thread's group: up to 64 vectors (EvaluateBatch), its share of them.
     const double g = std::min<double>(64, std::ceil(static_cast<double>(vectors) / t));
-    m.values = t * g * (24 * N + 8 * E) + t * 105 * N;
+    m.values = t * g * (24 * N + 8 * E) + t * 122 * N;
   }
   return m;
 }

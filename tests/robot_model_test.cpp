@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <thread>
 
 #include "rabrl/error.h"
 #include "rabrl/random.h"
@@ -504,6 +505,34 @@ TEST(RobotModel, FlowKeepsToItsCorridorAndMatchesTheFullFlow) {
   EXPECT_EQ(vis.expected_features, other.expected_features);
 }
 
+TEST(RobotModel, FlowBuffersKeptPerThreadLeaveNoTrace) {
+  // ExpectedVisits keeps its per-thread state (slots, frontier bits, D by activation number)
+  // from one flow to the next. A small flow after a larger one on another map, and the same
+  // flow again, must have the bits of that flow in a thread that has run nothing else.
+  Rng rng(11);
+  const FeatureMap big = test::CharMap(test::BlockTerrain(120, 0.15, rng));
+  const FeatureMap small = test::CharMap(test::BlockTerrain(40, 0.1, rng));
+  const std::vector<double> w = {-1, -2, 0.5};
+  const RobotModel big_model(big, SolverOptions{}), model(small, SolverOptions{});
+  auto free_cell = [](const FeatureMap& m, int x, int y) {
+    while (m.is_obstacle(m.index(x, y))) ++x;
+    return m.index(x, y);
+  };
+  const SoftValues big_sv = big_model.Solve(w, free_cell(big, 110, 110));
+  const SoftValues sv = model.Solve(w, free_cell(small, 35, 3));
+  const int start = free_cell(small, 2, 36);
+  Visitation fresh;
+  std::thread([&] { fresh = model.ExpectedVisits(sv, start); }).join();
+  const Visitation large = big_model.ExpectedVisits(big_sv, free_cell(big, 3, 5));
+  ASSERT_GT(large.visits.size(), fresh.visits.size());
+  for (int round = 0; round < 2; ++round) {
+    const Visitation again = model.ExpectedVisits(sv, start);
+    EXPECT_EQ(again.visits, fresh.visits);
+    EXPECT_EQ(again.expected_features, fresh.expected_features);
+    EXPECT_EQ(again.sweeps, fresh.sweeps);
+  }
+}
+
 }  // namespace rabrl
 
 namespace rabrl {
@@ -557,8 +586,10 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
   EXPECT_EQ(batch.solver, 2 * one.solver);
   EXPECT_EQ(maxent.solver, 2 * 24 * N);  // one lane
   // Full solves keep per vector V0, u, the policy's normaliser (8 N each) and the move weights
-  // (8 E), and per thread the visitation's inflow table and visits (105 N).
-  EXPECT_EQ(maxent.values, 2 * (24 * N + 8 * E) + 2 * 105 * N);
+  // (8 E), and per thread the visitation's state, a corridor being at most the map: per active
+  // position 8 slots (source 4 B, probability 8 B), earlier and frontier (1 B each), position
+  // (4 B) and D (8 B); per position the activation number (4 B) and the visits (8 B).
+  EXPECT_EQ(maxent.values, 2 * (24 * N + 8 * E) + 2 * (8 * 12 + 1 + 1 + 4 + 8 + 4 + 8) * N);
   EXPECT_GT(batch.total(), one.total());
   EXPECT_NE(maxent.Report().find("goal orders"), std::string::npos);
 }
