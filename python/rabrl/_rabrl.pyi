@@ -118,7 +118,8 @@ def learn(map: FeatureMap, demos: Sequence[Demonstration], method: str = "rabrl"
           progress: Optional[Callable[[int, int], None]] = None, init: Optional[Weights] = None,
           l2: float = 0.0, iterations: int = 200,
           features: Optional[Sequence[str]] = None,
-          sweep_order: str = "auto") -> Union[Posterior, MaxEntResult]: ...
+          sweep_order: str = "auto", max_orders: int = 3,
+          corridor_stretch: float = 1.2) -> Union[Posterior, MaxEntResult]: ...
 def costmap(map: FeatureMap, weights: Weights, base_cost: float = 2.0,
             uncertain: Sequence[str] = (), policy: str = "lowest",
             footprint_radius: float = 0.0) -> npt.NDArray[np.float64]: ...

@@ -468,7 +468,7 @@ PYBIND11_MODULE(_rabrl, m) {
          double tau_min, double tau_max, std::optional<double> tau, double max_vectors,
          double base_cost, int threads, py::object progress, py::object init, double l2,
          int iterations, std::optional<std::vector<std::string>> features,
-         const std::string& sweep_order) -> py::object {
+         const std::string& sweep_order, int max_orders, double corridor_stretch) -> py::object {
         // features: select and order the map's features (`rabrl learn --features`).
         const FeatureMap selected = features ? SelectFeatures(full, *features) : FeatureMap{};
         const FeatureMap& map = features ? selected : full;
@@ -477,10 +477,16 @@ PYBIND11_MODULE(_rabrl, m) {
         if (!StringToSweepOrder(sweep_order, method == "maxent", &so.sweep_order))
           throw Error("sweep_order must be geometric, cost, soft or auto, got '" + sweep_order +
                       "'");
+        // The command line's ranges (`--max-orders` 1-64, `--corridor-stretch` 0 or >= 1).
+        if (max_orders < 1 || max_orders > 64)
+          throw Error("max_orders must be in [1, 64], got " + std::to_string(max_orders));
+        so.max_orders = max_orders;
+        so.corridor_stretch = corridor_stretch;
+        std::string err;
+        if (!so.Validate(&err)) throw Error(err);
         RationalityOptions ro;
         ro.tau_min = tau ? *tau : tau_min;
         ro.tau_max = tau ? *tau : tau_max;
-        std::string err;
         if (!ro.Validate(base_cost, &err)) throw Error("tau_min/tau_max/tau: " + err);
         if (method == "maxent") {
           MaxEntIrlOptions mo;
@@ -541,7 +547,8 @@ PYBIND11_MODULE(_rabrl, m) {
       py::arg("tau") = std::nullopt, py::arg("max_vectors") = 1e6, py::arg("base_cost") = 2.0,
       py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("init") = py::none(),
       py::arg("l2") = 0.0, py::arg("iterations") = 200, py::arg("features") = std::nullopt,
-      py::arg("sweep_order") = "auto",
+      py::arg("sweep_order") = "auto", py::arg("max_orders") = SolverOptions{}.max_orders,
+      py::arg("corridor_stretch") = SolverOptions{}.corridor_stretch,
       "`rabrl learn`: method 'rabrl' returns a Posterior, 'maxent' a MaxEntResult. Every option "
       "of the command line (docs/cli.md); alpha and init as {feature: value}. progress(done, "
       "total) is called from the computation (with the GIL) as solves finish.");

@@ -134,6 +134,26 @@ def test_learn_gives_what_the_command_line_writes(tmp_path):
     assert abs(p.posterior.sum() - 1.0) < 1e-12
 
 
+def test_learn_takes_the_command_lines_solver_options(tmp_path):
+    # sweep_order, max_orders and corridor_stretch are `learn --sweep-order --max-orders
+    # --corridor-stretch`: the same options give the same posterior, bit for bit.
+    m = rabrl.read_map(SMALL_MAP)
+    demos = rabrl.read_demonstrations(SMALL_DEMOS, m)
+    p = rabrl.learn(m, demos, threads=2, sweep_order="soft", max_orders=5, corridor_stretch=0)
+    subprocess.run([RABRL, "--quiet", "--threads", "2", "learn", "--map", SMALL_MAP, "--demos",
+                    SMALL_DEMOS, "--sweep-order", "soft", "--max-orders", "5",
+                    "--corridor-stretch", "0", "--out", str(tmp_path / "m")], check=True)
+    model = json.load(open(tmp_path / "m" / "model.json"))
+    for k, name in enumerate(p.features):
+        assert list(p.marginals[k]) == model["per_feature"][name]["marginal"]
+    assert p.corridor_solves == 0  # corridors off
+    assert rabrl.learn(m, demos, threads=2).corridor_solves > 0
+    with pytest.raises(ValueError, match="max_orders must be in"):
+        rabrl.learn(m, demos, max_orders=0)
+    with pytest.raises(ValueError, match="corridor_stretch"):
+        rabrl.learn(m, demos, corridor_stretch=0.5)
+
+
 def test_learn_on_selected_features_is_the_command_lines(tmp_path):
     m = rabrl.read_map(SMALL_MAP)
     demos = rabrl.read_demonstrations(SMALL_DEMOS, m)
