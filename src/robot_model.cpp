@@ -65,13 +65,13 @@ namespace {
 // of the j-th neighbour t (0 while t is inactive, where t is the goal, or the slot is empty)
 // and pi(t -> p) (0 where t is the goal, which absorbs, or the slot is empty); `earlier`, the
 // first slots whose t < p; `frontier`, a bit per slot whose t is inactive (and not the goal);
-// the position and D. All of it is the corridor's size, contiguous, and read in the sweep; a
-// flow never touches a map-sized array but `index` (its neighbours' activation numbers are in
-// the slots). Why: indexed by position (D and the activation test), a 1024^2 flow took 76-122
-// ns per update in cache misses (docs/benchmarks.md "Expected visits by activation number").
-// Why a fixed width: a variable-length loop over the moves, with its mispredicted exits, took
-// 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8 slots with a tree sum and table masks
-// 9.8-12.9 ns.
+// the position, D and `reach`. All of it is the corridor's size and contiguous; the sweep reads
+// no map-sized array (a neighbour's activation number is in the slot, and the solution's
+// arrays are read only where `reach` says a neighbour may become active). Why: indexed by position
+// (D and the activation test), a 1024^2 flow took 76-122 ns per update in cache misses
+// (docs/benchmarks.md "Expected visits by activation number"). Why a fixed width: a variable-length
+// loop over the moves, with its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2,
+// the fixed 8 slots with a tree sum and table masks 9.8-12.9 ns.
 struct FlowState {
   static constexpr int kSlots = 8;
   std::vector<int> source;
@@ -79,6 +79,10 @@ struct FlowState {
   std::vector<std::uint8_t> earlier, frontier;
   std::vector<int> position;
   std::vector<double> d;
+  // The least D at which the flow along some frontier slot could reach kFlowFloor (+inf when
+  // none): below it the frontier is not looked at, so that the corridor's rim, whose
+  // neighbours never reach the floor, costs no reads of the solution's map-sized arrays.
+  std::vector<double> reach;
 
   void Reserve(int k) {  // grows by doubling, kept per thread
     if (static_cast<std::size_t>(k) < d.size()) return;
@@ -89,8 +93,25 @@ struct FlowState {
     frontier.resize(size);
     position.resize(size);
     d.resize(size);
+    reach.resize(size);
   }
 };
+
+// A flow below this many expected visits into a position is not followed there (the position
+// stays inactive, D = 0). Every inactive position's inflow is then below 8 x kFlowFloor, and
+// the flow left out is at most 8 kFlowFloor per position (7e-14 visits in all on a 1024^2 map),
+// against a flow of 1 from the start: far inside the flow's 1e-11 relative tolerance.
+constexpr double kFlowFloor = 1e-20;
+
+// FlowState::reach of position p with these frontier bits: kFlowFloor over the largest
+// pi(p -> t) among them, lowered by 1e-9 so that rounding never hides a slot whose test
+// D pi >= kFlowFloor would pass.
+double Reach(const SoftValues& sv, int p, unsigned bits) {
+  double most = 0.0;
+  for (; bits != 0; bits &= bits - 1)
+    most = std::max(most, sv.policy(p, sv.order->offsets[p] + std::countr_zero(bits)));
+  return most > 0.0 ? kFlowFloor / most * (1.0 - 1e-9) : std::numeric_limits<double>::infinity();
+}
 
 // Makes position p active as number k: its slots, and its number in the slots of its active
 // neighbours (whose frontier bit for p it clears). The slot of p among t's moves is that of
@@ -129,6 +150,7 @@ void Activate(const SoftValues& sv, int p, int k, std::vector<int>& index, FlowS
   }
   f.earlier[k] = static_cast<std::uint8_t>(o.first_later[p] - o.offsets[p]);
   f.frontier[k] = frontier;
+  f.reach[k] = Reach(sv, p, frontier);
 }
 
 double SlotSum(const double* v) {
@@ -143,12 +165,6 @@ constexpr auto kEarlierMask = [] {
     for (int k = 0; k < e; ++k) m[e][k] = 1.0;
   return m;
 }();
-
-// A flow below this many expected visits into a position is not followed there (the position
-// stays inactive, D = 0). Every inactive position's inflow is then below 8 x kFlowFloor, and
-// the flow left out is at most 8 kFlowFloor per position (7e-14 visits in all on a 1024^2 map),
-// against a flow of 1 from the start: far inside the flow's 1e-11 relative tolerance.
-constexpr double kFlowFloor = 1e-20;
 
 // The start is the first position made active.
 constexpr int kStartNumber = 1;
@@ -245,9 +261,12 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
       dmax = std::max(dmax, s);
       f.d[k] = s;
       // Activate the inactive neighbours this flow reaches (Activate clears their bits here).
-      for (unsigned bits = f.frontier[k]; bits != 0; bits &= bits - 1) {
-        const int e = o.offsets[p] + std::countr_zero(bits);
-        if (s * sv.policy(p, e) >= kFlowFloor) activate(o.targets[e], p);
+      if (s >= f.reach[k]) {
+        for (unsigned bits = f.frontier[k]; bits != 0; bits &= bits - 1) {
+          const int e = o.offsets[p] + std::countr_zero(bits);
+          if (s * sv.policy(p, e) >= kFlowFloor) activate(o.targets[e], p);
+        }
+        f.reach[k] = Reach(sv, p, f.frontier[k]);
       }
     }
     // The next sweep's list: this one's, and the positions activated above it.
@@ -425,7 +444,7 @@ MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size
   if (full_solves) {
     // A thread's group: up to 64 vectors (EvaluateBatch), its share of them.
     const double g = std::min<double>(64, std::ceil(static_cast<double>(vectors) / t));
-    m.values = t * g * (24 * N + 8 * E) + t * 122 * N;
+    m.values = t * g * (24 * N + 8 * E) + t * 130 * N;
   }
   return m;
 }
