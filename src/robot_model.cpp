@@ -97,6 +97,70 @@ struct FlowState {
   }
 };
 
+// Renumbers the active positions 1, 2, ... in the order of `list` (the sweep's), so that a sweep
+// reads their rows front to back rather than in the order they became active. In place: each
+// cycle of the permutation moves its rows along once (one pass, as costly as about a sweep),
+// then every slot's source takes its neighbour's new number. `renumbered` is scratch.
+void Renumber(std::vector<std::pair<int, int>>& list, std::vector<int>& index, FlowState& f,
+              std::vector<int>& renumbered) {
+  constexpr int S = FlowState::kSlots;
+  const int count = static_cast<int>(list.size()) + 1;  // and the sentinel, 0 -> 0
+  renumbered.assign(count, 0);
+  for (int i = 0; i < count - 1; ++i) renumbered[list[i].second] = i + 1;
+  struct Row {
+    int source[S];
+    double probability[S];
+    std::uint8_t earlier, frontier;
+    int position;
+    double d, reach;
+  };
+  auto load = [&](int k) {
+    Row r;
+    std::copy_n(&f.source[static_cast<std::size_t>(k) * S], S, r.source);
+    std::copy_n(&f.probability[static_cast<std::size_t>(k) * S], S, r.probability);
+    r.earlier = f.earlier[k];
+    r.frontier = f.frontier[k];
+    r.position = f.position[k];
+    r.d = f.d[k];
+    r.reach = f.reach[k];
+    return r;
+  };
+  auto store = [&](int k, const Row& r) {
+    std::copy_n(r.source, S, &f.source[static_cast<std::size_t>(k) * S]);
+    std::copy_n(r.probability, S, &f.probability[static_cast<std::size_t>(k) * S]);
+    f.earlier[k] = r.earlier;
+    f.frontier[k] = r.frontier;
+    f.position[k] = r.position;
+    f.d[k] = r.d;
+    f.reach[k] = r.reach;
+  };
+  // New number j takes the row of old number list[j - 1].second; a cycle ends where it began.
+  std::vector<char> done(count, 0);
+  for (int first = 1; first < count; ++first) {
+    if (done[first]) continue;
+    const Row saved = load(first);
+    int j = first;
+    for (;;) {
+      done[j] = 1;
+      const int from = list[j - 1].second;
+      if (from == first) {
+        store(j, saved);
+        break;
+      }
+      store(j, load(from));
+      j = from;
+    }
+  }
+  for (int k = 1; k < count; ++k) {
+    for (int j = 0; j < S; ++j) {
+      int& src = f.source[static_cast<std::size_t>(k) * S + j];
+      src = renumbered[src];
+    }
+    index[f.position[k]] = k;
+  }
+  for (int i = 0; i < count - 1; ++i) list[i].second = i + 1;
+}
+
 // A flow below this many expected visits into a position is not followed there (the position
 // stays inactive, D = 0). Every inactive position's inflow is then below 8 x kFlowFloor, and
 // the flow left out is at most 8 kFlowFloor per position (7e-14 visits in all on a 1024^2 map),
@@ -166,14 +230,11 @@ constexpr auto kEarlierMask = [] {
   return m;
 }();
 
-// The start is the first position made active.
-constexpr int kStartNumber = 1;
-
 // The flow's update of active number k (over-relaxed Gauss-Seidel, backward): with
 // SolverOptions::adaptive_relaxation the value sweep's over-relaxation (its math at SweepRange
 // in soft_value_iteration.cpp: x is the share of the cell's sum from cells not yet updated in
 // this sweep, the earlier ones); without it (scale 0) plain Gauss-Seidel. Branch-free.
-inline double FlowUpdate(const FlowState& f, int k, double scale) {
+inline double FlowUpdate(const FlowState& f, int k, int start, double scale) {
   const std::size_t at = static_cast<std::size_t>(k) * FlowState::kSlots;
   const double* mask = kEarlierMask[f.earlier[k]].data();
   double v[FlowState::kSlots], not_updated[FlowState::kSlots];
@@ -181,7 +242,7 @@ inline double FlowUpdate(const FlowState& f, int k, double scale) {
     v[j] = f.d[f.source[at + j]] * f.probability[at + j];
     not_updated[j] = v[j] * mask[j];  // read only where scale > 0
   }
-  const double s = (k == kStartNumber ? 1.0 : 0.0) + SlotSum(v);
+  const double s = (k == start ? 1.0 : 0.0) + SlotSum(v);
   const double old = f.d[k];
   // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
   const double x = SlotSum(not_updated) / std::max(old, 1e-300);
@@ -211,7 +272,9 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
   // This thread's buffers, kept: they grow to the largest corridor they have held.
   thread_local FlowState f;
   thread_local std::vector<int> index;  // per position: its activation number, -1 if none
+  thread_local std::vector<int> scratch;
   index.assign(n, -1);
+  int renumbered_at = 1, start = 1;  // the start is the first made active
   f.Reserve(0);
   f.d[0] = 0.0;  // the sentinel
   int num_active = 1;
@@ -256,7 +319,7 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
       }
       swept.push_back(en);
       const auto [p, k] = en;
-      const double s = FlowUpdate(f, k, scale);
+      const double s = FlowUpdate(f, k, start, scale);
       res = std::max(res, std::abs(s - f.d[k]));
       dmax = std::max(dmax, s);
       f.d[k] = s;
@@ -276,6 +339,14 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
                std::greater<Entry>());
     const bool grew = !later.empty();
     later.clear();
+    // Sweep order in memory: when the corridor has doubled since the last renumbering, and
+    // when it has stopped growing (by more than a sixteenth since then).
+    const int count = num_active - 1;
+    if (count >= 2 * renumbered_at || (!grew && count > renumbered_at + renumbered_at / 16)) {
+      Renumber(list, index, f, scratch);
+      start = scratch[start];
+      renumbered_at = count;
+    }
     vis.sweeps = sweep;
     if (!std::isfinite(res)) throw Error("expected visitation diverged");
     if (!grew && res <= relative_tolerance * dmax * 1e-3) converged = true;
@@ -444,7 +515,7 @@ MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size
   if (full_solves) {
     // A thread's group: up to 64 vectors (EvaluateBatch), its share of them.
     const double g = std::min<double>(64, std::ceil(static_cast<double>(vectors) / t));
-    m.values = t * g * (24 * N + 8 * E) + t * 130 * N;
+    m.values = t * g * (24 * N + 8 * E) + t * 135 * N;
   }
   return m;
 }

@@ -588,8 +588,10 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
   // Full solves keep per vector V0, u, the policy's normaliser (8 N each) and the move weights
   // (8 E), and per thread the visitation's state, a corridor being at most the map: per active
   // position 8 slots (source 4 B, probability 8 B), earlier and frontier (1 B each), position
-  // (4 B), D and reach (8 B each); per position the activation number (4 B) and the visits (8 B).
-  EXPECT_EQ(maxent.values, 2 * (24 * N + 8 * E) + 2 * (8 * 12 + 1 + 1 + 4 + 8 + 8 + 4 + 8) * N);
+  // (4 B), D and reach (8 B each), the renumbering's new number and mark (4 B, 1 B); per position
+  // the activation number (4 B) and the visits (8 B).
+  EXPECT_EQ(maxent.values,
+            2 * (24 * N + 8 * E) + 2 * (8 * 12 + 1 + 1 + 4 + 8 + 8 + 4 + 1 + 4 + 8) * N);
   EXPECT_GT(batch.total(), one.total());
   EXPECT_NE(maxent.Report().find("goal orders"), std::string::npos);
 }

@@ -135,7 +135,7 @@ struct BatchEvaluation {
 //   solver   t 192 N                            8 lanes x (u, J, and the next lanes' u, J)
 //            + t (25 N + 8 E)                   the posterior's corridors: the search, and one
 //                                               lane's solver buffers (a corridor <= the map)
-//   values   t g (24 N + 8 E) + t 130 N         full solves only (expected counts, MaxEnt):
+//   values   t g (24 N + 8 E) + t 135 N         full solves only (expected counts, MaxEnt):
 //                                               each of the g vectors of a thread's group keeps
 //                                               V, its move weights and the visitation table
 // with t threads and k = min(goals, t + 1) (EvaluateBatch drops a goal's order after its last
