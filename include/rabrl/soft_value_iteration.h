@@ -126,8 +126,9 @@ struct SolverOptions {
   // alone, its own order, one lane: at 1024^2 a rationality tau of 64 leaves 0.6-4% of the map
   // (a solve ~1/50 of the whole map's), tau 8 4-21%, tau 2 18-63% (docs/scale.md). The error
   // this adds to V is below e^-corridor_margin nats. 0: no corridors. Full solves (expected
-  // counts, MaxEnt IRL) always sweep the whole map.
-  double corridor_stretch = 1.2;
+  // counts, MaxEnt IRL) always sweep the whole map. 1.5 (tau >= 2.64 at b = 2) was 20-23%
+  // faster than 1.2 at 2048^2 and as fast as 3.0 (docs/benchmarks.md).
+  double corridor_stretch = 1.5;
   double corridor_margin = 30.0;
   // EvaluateBatch's geometric orders: true, from RobotModel::Order's cache (kept for the model's
   // life and reused by its later batches: the tau quadrature runs 3-6); false, built per batch
