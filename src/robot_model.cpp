@@ -59,8 +59,9 @@ SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const 
 }
 
 namespace {
-// The flow's state over the active positions (below), each under its activation number k, the
-// order in which it became active; k = 0 is a sentinel whose D stays 0. Per k: 8 slots (a cell
+// The flow's state over the active positions (below), each under its number k: the order in
+// which it became active, and after each Renumber the sweep's; k = 0 is a sentinel whose D
+// stays 0. Per k: 8 slots (a cell
 // has at most 8 moves, slots in the order of its moves), slot j holding the activation number
 // of the j-th neighbour t (0 while t is inactive, where t is the goal, or the slot is empty)
 // and pi(t -> p) (0 where t is the goal, which absorbs, or the slot is empty); `earlier`, the
@@ -68,7 +69,7 @@ namespace {
 // the position, D and `reach`. All of it is the corridor's size and contiguous; the sweep reads
 // no map-sized array (a neighbour's activation number is in the slot, and the solution's
 // arrays are read only where `reach` says a neighbour may become active). Why: indexed by position
-// (D and the activation test), a 1024^2 flow took 76-122 ns per update in cache misses
+// (D and the activation test), a 1024^2 flow took 63-122 ns per update in cache misses
 // (docs/benchmarks.md "Expected visits by activation number"). Why a fixed width: a variable-length
 // loop over the moves, with its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2,
 // the fixed 8 slots with a tree sum and table masks 9.8-12.9 ns.
