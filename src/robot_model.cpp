@@ -69,7 +69,7 @@ namespace {
 // the position, D and `reach`. All of it is the corridor's size and contiguous; the sweep reads
 // no map-sized array (a neighbour's activation number is in the slot, and the solution's
 // arrays are read only where `reach` says a neighbour may become active). Why: indexed by position
-// (D and the activation test), a 1024^2 flow took 63-122 ns per update in cache misses
+// (D and the activation test), a 1024^2 flow took 59-122 ns per update in cache misses
 // (docs/benchmarks.md "Expected visits by activation number"). Why a fixed width: a variable-length
 // loop over the moves, with its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2,
 // the fixed 8 slots with a tree sum and table masks 9.8-12.9 ns.
