@@ -101,7 +101,8 @@ struct FlowState {
 // Renumbers the active positions 1, 2, ... in the order of `list` (the sweep's), so that a sweep
 // reads their rows front to back rather than in the order they became active. In place: each
 // cycle of the permutation moves its rows along once (one pass, as costly as about a sweep),
-// then every slot's source takes its neighbour's new number. `renumbered` is scratch.
+// then every slot's source takes its neighbour's new number. `renumbered` receives each old
+// number's new one (the caller follows the start with it).
 void Renumber(std::vector<std::pair<int, int>>& list, std::vector<int>& index, FlowState& f,
               std::vector<int>& renumbered) {
   constexpr int S = FlowState::kSlots;

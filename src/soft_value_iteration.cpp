@@ -114,7 +114,7 @@ bool SolverOptions::Validate(std::string* error) const {
   if (max_sweeps < 1) return fail("max_sweeps must be >= 1");
   if (threads < 1) return fail("threads must be >= 1");
   if (ranges < 0) return fail("ranges must be >= 0");
-  if (max_orders < 1) return fail("max_orders must be >= 1");
+  if (max_orders < 1 || max_orders > 64) return fail("max_orders must be in [1, 64]");
   if (!(corridor_stretch == 0.0 || corridor_stretch >= 1.0))
     return fail("corridor_stretch must be 0 (off) or >= 1");
   if (!(corridor_margin > 0.0) || !std::isfinite(corridor_margin))

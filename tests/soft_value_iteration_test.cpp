@@ -494,7 +494,9 @@ TEST(SoftValueIteration, OptionsValidate) {
            [](SolverOptions& x) { x.relative_tolerance = NAN; },
            [](SolverOptions& x) { x.max_sweeps = 0; },
            [](SolverOptions& x) { x.rebase_threshold = 10; },
-           [](SolverOptions& x) { x.threads = 0; }, [](SolverOptions& x) { x.ranges = -1; }}) {
+           [](SolverOptions& x) { x.threads = 0; }, [](SolverOptions& x) { x.ranges = -1; },
+           [](SolverOptions& x) { x.max_orders = 0; }, [](SolverOptions& x) { x.max_orders = 65; },
+           [](SolverOptions& x) { x.corridor_stretch = 0.5; }}) {
     SolverOptions x;
     bad(x);
     err.clear();

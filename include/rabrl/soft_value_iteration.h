@@ -120,7 +120,7 @@ struct SolverOptions {
   // geometric order: the flow converges faster too), with kSoft in its own soft order, with
   // kGeometric in the cached geometric one.
   SweepOrder sweep_order = SweepOrder::kGeometric;
-  int max_orders = 3;
+  int max_orders = 3;  // 1-64 (Validate)
   // EvaluateBatch's likelihood solves (V at the starts only) of a vector whose corridor
   // (MakeCorridorOrder) has a stretch 1 / alpha of at most this are solved in that corridor
   // alone, its own order, one lane: at 1024^2 a rationality tau of 64 leaves 0.6-4% of the map

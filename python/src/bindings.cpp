@@ -477,10 +477,7 @@ PYBIND11_MODULE(_rabrl, m) {
         if (!StringToSweepOrder(sweep_order, method == "maxent", &so.sweep_order))
           throw Error("sweep_order must be geometric, cost, soft or auto, got '" + sweep_order +
                       "'");
-        // The command line's ranges (`--max-orders` 1-64, `--corridor-stretch` 0 or >= 1).
-        if (max_orders < 1 || max_orders > 64)
-          throw Error("max_orders must be in [1, 64], got " + std::to_string(max_orders));
-        so.max_orders = max_orders;
+        so.max_orders = max_orders;  // ranges as the command line's: SolverOptions::Validate
         so.corridor_stretch = corridor_stretch;
         std::string err;
         if (!so.Validate(&err)) throw Error(err);
