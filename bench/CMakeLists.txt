@@ -20,3 +20,6 @@ target_link_libraries(lattice_bench PRIVATE rabrl)
 # The posterior's batched solves against map size, geometric and cost orders.
 add_executable(sweep_order_bench sweep_order_bench.cpp)
 target_link_libraries(sweep_order_bench PRIVATE rabrl)
+# The target-cell stopping rule's error against solves to 1e-12 (docs/benchmarks.md).
+add_executable(stopping_rule_study stopping_rule_study.cpp ../tests/test_util.cpp)
+target_link_libraries(stopping_rule_study PRIVATE rabrl Eigen3::Eigen)

@@ -377,10 +377,12 @@ std::shared_ptr<const GoalOrder> MakeCorridorOrder(const MotionGraph& g, int goa
   const std::size_t moves = std::min<std::size_t>(g.num_edges(), 8 * space.touched.size());
   Reserve(order->targets, moves);
   Reserve(order->move_kind, moves);
-  // E: d_g + min over starts (d_s - D) <= 0, with room for the rounding of the sums.
+  // E: d_g + min over starts (d_s - D) <= 0, with room for the rounding of the sums; tested
+  // with the soft key k <= d_g in d_g's place, which keeps E and some cells beside it (the
+  // header's "The order of E").
   const double room = 1e-9 * largest;
   std::vector<int> touched;
-  SettleByCostToGo<false>(
+  SettleByCostToGo<true>(
       g, goal_node, row_cost, space.cost.data(), order.get(),
       [&](int n, double d) { return n == goal_node || d + space.slack[n] <= room; }, &touched);
   for (int x : touched) space.cost[x] = kInf;

@@ -746,12 +746,16 @@ bool LaneSolver<L>::Converged(int l, double res, double umax, double target_chan
     sl.error_bound = 0.0;
     done = true;
   } else if (sweep >= 3) {
-    const double q = std::sqrt(res / r2_[l]);
-    sl.contraction = q;
     // Trust the geometric estimate only once the updates are small (linear regime), both the
     // last one and the one q compares it with: a q measured from an early sweep, whose
-    // residual falls by orders of magnitude per sweep, is far too small (docs/model.md).
-    const bool linear = r2_[l] < 1.0;
+    // residual falls by orders of magnitude per sweep, is far too small (docs/model.md). The
+    // rate over the last two sweeps where the sweep two before was small, else over the last
+    // one where the sweep before was (the first sweep's residual grows with the map: V0 is
+    // far off somewhere in a large one).
+    const bool two_small = r2_[l] < 1.0, last_small = r1_[l] < 1.0;
+    const bool linear = two_small || last_small;
+    const double q = !two_small && last_small ? res / r1_[l] : std::sqrt(res / r2_[l]);
+    sl.contraction = q;
     if (q < 1.0 && res < 1e-3 && linear) {
       sl.error_bound = res * q / (1.0 - q);
       done = sl.error_bound <= options_.tolerance;

@@ -57,10 +57,14 @@ int FreeCell(const FeatureMap& m, int col, int row) {
   return cell;
 }
 
-TEST(GoalOrder, CorridorHoldsExactlyTheCellsWithinReachWithTheirMovesBetweenThem) {
+TEST(GoalOrder, CorridorHoldsTheCellsWithinReachInTheSoftOrder) {
   // E = {x : min over starts j of d_j(x) + d_g(x) - D_j <= 0}, D_j = (d_g(s_j) + m) / alpha,
-  // alpha = 1 - theta* / (tau b): every such cell and no other, ordered by d_g, each position's
-  // moves those of the motion graph into E, sorted, with an earlier neighbour for every p > 0.
+  // alpha = 1 - theta* / (tau b): every such cell, and no cell whose soft key k (recomputed
+  // here from the order: k(x) = -log sum over x's moves to earlier positions y of
+  // e^-(c(x, y) + k(y)), at most d_g) has k(x) + min_j (d_j(x) - D_j) above 0; the positions
+  // sorted by k to within a bucket (an eighth of the cheapest move) and the ln 2 a key can fall
+  // below it; each position's moves those of the motion graph into the corridor, sorted, with
+  // an earlier neighbour for every p > 0.
   Rng rng(21);
   const FeatureMap m = test::CharMap(test::BlockTerrain(40, 0.15, rng));
   const RobotModel model(m, SolverOptions{});
@@ -92,14 +96,38 @@ TEST(GoalOrder, CorridorHoldsExactlyTheCellsWithinReachWithTheirMovesBetweenThem
         for (int c = 0; c < m.num_cells(); ++c)
           slack[c] = std::min(slack[c], ds[c] + dg[c] - reach);
       }
-      int inside = 0;
+      // The soft keys in the order's own sequence (exact logs; the order's keys use a table of
+      // log(1 + e^-x) good to 1.2e-4 per term, hence the tolerance).
+      const double tol = 0.05;
+      std::vector<double> key(m.num_cells(), kInf);
+      key[goal] = 0.0;
+      for (int p = 1; p < order->size(); ++p) {
+        const int c = g.cell_of_node[order->node_of_pos[p]];
+        double lowest = kInf, sum = 0.0;
+        for (const test::Edge& e : moves[c])
+          if (order->pos_of_node[model.node(e.to)] >= 0 && order->pos_of_node[model.node(e.to)] < p)
+            lowest = std::min(lowest, tau * e.cost + key[e.to]);
+        for (const test::Edge& e : moves[c])
+          if (order->pos_of_node[model.node(e.to)] >= 0 && order->pos_of_node[model.node(e.to)] < p)
+            sum += std::exp(lowest - tau * e.cost - key[e.to]);
+        key[c] = lowest - std::log(sum);
+      }
+      int inside = 0, beside = 0;
       for (int c = 0; c < m.num_cells(); ++c) {
-        if (m.is_obstacle(c) || std::abs(slack[c]) < 1e-6) continue;  // on the edge: rounding
+        if (m.is_obstacle(c)) continue;
         const bool in = order->pos_of_node[model.node(c)] >= 0;
-        EXPECT_EQ(in, slack[c] < 0 || c == goal) << "tau " << tau << " cell " << c;
+        if (slack[c] < -1e-6) {
+          EXPECT_TRUE(in) << "tau " << tau << " cell " << c;  // every cell of E
+        }
+        if (in && c != goal) {
+          EXPECT_LE(key[c], dg[c] + tol) << c;
+          EXPECT_LE(key[c] - dg[c] + slack[c], tol) << "tau " << tau << " cell " << c;
+        }
         inside += in;
+        beside += in && slack[c] > 1e-6;
       }
       EXPECT_GT(inside, 0);
+      EXPECT_LT(beside, inside / 2);
       if (tau == 8.0) {
         EXPECT_LT(order->size(), g.num_nodes()) << "margin " << margin;
       }
@@ -108,9 +136,9 @@ TEST(GoalOrder, CorridorHoldsExactlyTheCellsWithinReachWithTheirMovesBetweenThem
       for (int p = 0; p < order->size(); ++p) {
         const int node = order->node_of_pos[p];
         ASSERT_EQ(order->pos_of_node[node], p);
-        const double d = dg[g.cell_of_node[node]];
-        EXPECT_GE(d, last - tau * 2.0 * (1 + 1e-12));  // by distance to within the cheapest move
-        last = std::max(last, d);
+        const double k = key[g.cell_of_node[node]];
+        EXPECT_GE(k, last - tau * 2.0 / 8 - std::log(2.0) - tol) << p;
+        last = std::max(last, k);
         std::set<int> expected;
         for (int e = g.offsets[node]; e < g.offsets[node + 1]; ++e)
           if (order->pos_of_node[g.targets[e]] >= 0)

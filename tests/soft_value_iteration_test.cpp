@@ -973,5 +973,49 @@ TEST(SoftValueIteration, TheRateIsTrustedOnlyFromSweepsInTheLinearRegime) {
     EXPECT_NEAR(soft[0].ValueAtNode(node), v, model.options().tolerance) << k;
   }
 }
+
+TEST(SoftValueIteration, TheRateOfTheLastSweepServesWhereOnlyTheFirstWasLarge) {
+  // tau = 8 (weights 8 (-1, -1, 1), base 16) in the vector's cost order: V0 is far above V
+  // in a few cells, so the first sweep's residual is above 1 nat, and the rate over two
+  // sweeps cannot be trusted at sweep 3; the second sweep's is below 1, so the rate of the
+  // last sweep (r_3 / r_2) is. On 6 maps the solves for V at 6 cells then stop after 3
+  // sweeps (4 of them took 4 with the two-sweep rate alone), each within max(tolerance,
+  // relative_tolerance |V|) of a solve converged to 1e-12.
+  const int n = 256;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    Rng rng(seed);
+    std::vector<std::string> rows = test::BlockTerrain(n, 0.2, rng);
+    for (int r = n / 2 - 1; r <= n / 2 + 1; ++r) rows[r].replace(n / 2 - 1, 3, "...");
+    const FeatureMap m = test::CharMap(rows);
+    SolverOptions tight;
+    tight.tolerance = 1e-12;
+    const RobotModel model(m, SolverOptions{}), reference(m, tight);
+    const int goal = model.node(m.index(n / 2, n / 2));
+    const std::vector<double> w = {-8, -8, 8}, base = {16};
+    double kappa;
+    const auto order =
+        MakeGoalOrder(model.graph(), goal, model.solver().RowCosts(w, &kappa, base[0]));
+    Rng pick(100 + seed);
+    std::vector<int> targets;
+    while (targets.size() < 6) {
+      const int cell = m.index(static_cast<int>(pick.below(n)), static_cast<int>(pick.below(n)));
+      if (m.is_obstacle(cell)) continue;
+      const int p = order->pos_of_node[model.graph().node_of_cell[cell]];
+      if (p > 0) targets.push_back(p);
+    }
+    std::vector<TargetValues> at;
+    std::vector<SoftValues> exact;
+    model.solver().SolveBatchAtTargets(order, {w}, targets, &at, &base);
+    reference.solver().SolveBatch(order, {w}, &exact, nullptr, &base);
+    EXPECT_TRUE(at[0].summary.targets_only) << seed;
+    EXPECT_EQ(at[0].summary.sweeps, 3) << seed;
+    for (std::size_t k = 0; k < targets.size(); ++k) {
+      const double v = exact[0].ValueAtNode(order->node_of_pos[targets[k]]);
+      const double tol =
+          std::max(model.options().tolerance, model.options().relative_tolerance * std::abs(v));
+      EXPECT_NEAR(at[0].values[k], v, tol) << seed << " " << k;
+    }
+  }
+}
 }  // namespace
 }  // namespace rabrl

@@ -33,7 +33,9 @@
 // estimate q = sqrt(r_k/r_{k-2}) bound the remaining error by r_k q / (1 - q); the solve stops when
 // that bound is below `tolerance` (default 1e-6 nats, far inside the 1e-4 absolute guarantee that
 // docs/model.md states), q trusted only once r_k < 1e-3 and r_{k-2} < 1 (a q measured from an
-// early sweep, while the residual falls by orders of magnitude per sweep, is far too small).
+// early sweep, while the residual falls by orders of magnitude per sweep, is far too small), or
+// q = r_k / r_{k-1} where r_{k-2} is above 1 but r_{k-1} below (at 2048^2 the first sweep's
+// residual is often above 1 somewhere far from the cells that matter).
 // Divergence (an infinite partition function, spectral radius of M >= 1) shows as q >= 1: a stall
 // of the over-relaxed sweep first falls back to plain Gauss-Seidel, and divergence is reported only
 // where the row-sum bound does not already prove Z finite; it and a solve that does not converge in
@@ -44,8 +46,8 @@
 // cells stops when, at each of them, the last change d satisfies d q / (1 - q) <= tol / 10,
 // tol = max(tolerance, relative_tolerance |V|) (the accuracy docs/model.md promises),
 // q being the map-wide estimate above (which carries the slowest mode), trusted once the
-// map-wide residuals r_k and r_{k-2} are below 1 nat: the same geometric-tail argument applied
-// per cell.
+// map-wide residuals it compares are below 1 nat: the same geometric-tail argument applied per
+// cell.
 #include <algorithm>
 #include <memory>
 #include <string>
@@ -229,11 +231,18 @@ std::shared_ptr<const GoalOrder> MakeSoftGoalOrder(
 // d_g / rho and d_s / rho satisfy the triangle inequalities under k_w and d_w(s) <= rho' d_g(s),
 // so the reach D = rho (rho' d_g(s) + m) / alpha_w (alpha_w from k_w's cheapest row) bounds
 // that vector's error by e^-m in the corridor of k (CorridorReachFor).
-// The order of E: its cells by d_g, as MakeGoalOrder's with row_cost, moves out of E dropped.
+// The order of E: the soft cost-to-go's, as MakeSoftGoalOrder's with row_cost, over the cells
+// x with k(x) + min over starts (d_s(x) - D) <= 0, k(x) the soft key, moves out of them dropped.
+// Since k <= d_g those hold E, and a solve over a superset of E is within the same bound. (k is
+// a soft minimum over settled neighbours, at most their minimum; a cell of E settles with k <=
+// d_g: its cheapest path's next cell y, d_g(y) <= d_g(x) - k_min, is settled a whole move of
+// buckets earlier and gives k(x) <= d_g(x), or x is settled before y with k(x) below y's
+// bucket's end, still below d_g(x).) In a soft order the posterior's corridor solves take 3
+// sweeps where the cost order left 6-31 at tau = 2.83 (docs/scale.md "Sweep order").
 // Built from an A* search from each start (heuristic k_min times the octile distance to the
 // goal, continued until f = d_s + heuristic passes D, which settles every cell of E) and a
-// Dijkstra search from the goal that expands cells of E only (each one's cheapest path to the
-// goal lies in E).
+// search from the goal that expands those cells only (each cell of E has its cheapest path to
+// the goal in E).
 struct CorridorReport {
   long searched = 0;               // cells settled by the starts' searches
   std::vector<double> start_cost;  // per start, d_g(s) (inf when s cannot reach the goal)
