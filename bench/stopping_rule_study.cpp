@@ -42,9 +42,7 @@ int main(int argc, char** argv) {
   double worst = 0.0;
   for (int seed = 1; seed <= maps; ++seed) {
     Rng rng(static_cast<std::uint64_t>(seed));
-    std::vector<std::string> rows = test::BlockTerrain(n, 0.2, rng);
-    for (int r = n / 2 - 1; r <= n / 2 + 1; ++r) rows[r].replace(n / 2 - 1, 3, "...");
-    const FeatureMap m = test::CharMap(rows);
+    const FeatureMap m = test::CentreGoalBlockMap(n, rng);
     SolverOptions tight;
     tight.tolerance = 1e-12;
     const RobotModel model(m, SolverOptions{}), reference(m, tight);

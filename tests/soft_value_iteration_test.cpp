@@ -937,9 +937,7 @@ TEST(SoftValueIteration, TheRateIsTrustedOnlyFromSweepsInTheLinearRegime) {
   // 288x their tolerance off).
   const int n = 512;
   Rng rng(7);
-  std::vector<std::string> rows = test::BlockTerrain(n, 0.2, rng);
-  for (int r = n / 2 - 1; r <= n / 2 + 1; ++r) rows[r].replace(n / 2 - 1, 3, "...");
-  const FeatureMap m = test::CharMap(rows);
+  const FeatureMap m = test::CentreGoalBlockMap(n, rng);
   SolverOptions tight;
   tight.tolerance = 1e-12;
   const RobotModel model(m, SolverOptions{}), reference(m, tight);
@@ -949,13 +947,7 @@ TEST(SoftValueIteration, TheRateIsTrustedOnlyFromSweepsInTheLinearRegime) {
   const std::vector<double> cost = model.solver().RowCosts(w, &kappa, base[0]);
   const auto order = MakeGoalOrder(model.graph(), goal, cost);
   Rng pick(107);
-  std::vector<int> targets;
-  while (targets.size() < 6) {
-    const int cell = m.index(static_cast<int>(pick.below(n)), static_cast<int>(pick.below(n)));
-    if (m.is_obstacle(cell)) continue;
-    const int p = order->pos_of_node[model.graph().node_of_cell[cell]];
-    if (p > 0) targets.push_back(p);
-  }
+  const std::vector<int> targets = test::RandomPositions(m, model.graph(), *order, pick, 6);
   std::vector<TargetValues> at;
   model.solver().SolveBatchAtTargets(order, {w}, targets, &at, &base);
   std::vector<SoftValues> exact, full, soft;
@@ -984,9 +976,7 @@ TEST(SoftValueIteration, TheRateOfTheLastSweepServesWhereOnlyTheFirstWasLarge) {
   const int n = 256;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     Rng rng(seed);
-    std::vector<std::string> rows = test::BlockTerrain(n, 0.2, rng);
-    for (int r = n / 2 - 1; r <= n / 2 + 1; ++r) rows[r].replace(n / 2 - 1, 3, "...");
-    const FeatureMap m = test::CharMap(rows);
+    const FeatureMap m = test::CentreGoalBlockMap(n, rng);
     SolverOptions tight;
     tight.tolerance = 1e-12;
     const RobotModel model(m, SolverOptions{}), reference(m, tight);
@@ -996,13 +986,7 @@ TEST(SoftValueIteration, TheRateOfTheLastSweepServesWhereOnlyTheFirstWasLarge) {
     const auto order =
         MakeGoalOrder(model.graph(), goal, model.solver().RowCosts(w, &kappa, base[0]));
     Rng pick(100 + seed);
-    std::vector<int> targets;
-    while (targets.size() < 6) {
-      const int cell = m.index(static_cast<int>(pick.below(n)), static_cast<int>(pick.below(n)));
-      if (m.is_obstacle(cell)) continue;
-      const int p = order->pos_of_node[model.graph().node_of_cell[cell]];
-      if (p > 0) targets.push_back(p);
-    }
+    const std::vector<int> targets = test::RandomPositions(m, model.graph(), *order, pick, 6);
     std::vector<TargetValues> at;
     std::vector<SoftValues> exact;
     model.solver().SolveBatchAtTargets(order, {w}, targets, &at, &base);

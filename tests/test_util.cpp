@@ -69,6 +69,25 @@ std::vector<std::string> BlockTerrain(int n, double obstacles, Rng& rng) {
   return rows;
 }
 
+FeatureMap CentreGoalBlockMap(int n, Rng& rng) {
+  std::vector<std::string> rows = BlockTerrain(n, 0.2, rng);
+  for (int r = n / 2 - 1; r <= n / 2 + 1; ++r) rows[r].replace(n / 2 - 1, 3, "...");
+  return CharMap(rows);
+}
+
+std::vector<int> RandomPositions(const FeatureMap& m, const MotionGraph& g, const GoalOrder& order,
+                                 Rng& rng, int count) {
+  const int n = m.width();
+  std::vector<int> out;
+  while (static_cast<int>(out.size()) < count) {
+    const int cell = m.index(static_cast<int>(rng.below(n)), static_cast<int>(rng.below(n)));
+    if (m.is_obstacle(cell)) continue;
+    const int p = order.pos_of_node[g.node_of_cell[cell]];
+    if (p > 0) out.push_back(p);
+  }
+  return out;
+}
+
 FeatureMap CharMap(const std::vector<std::string>& rows, double resolution) {
   std::vector<TerrainClass> classes = {{"grass", {0, 128, 0}, false, -1},
                                        {"mud", {139, 69, 19}, false, -1},

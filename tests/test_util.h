@@ -4,7 +4,9 @@
 #include <vector>
 
 #include "rabrl/feature_map.h"
+#include "rabrl/motion_graph.h"
 #include "rabrl/random.h"
+#include "rabrl/soft_value_iteration.h"
 
 namespace rabrl::test {
 
@@ -15,6 +17,13 @@ FeatureMap CharMap(const std::vector<std::string>& rows, double resolution = 1.0
 // cell an obstacle with probability `obstacles` (no draw when it is 0). Cheap asphalt pockets
 // enclosed by costlier terrain are where soft value iteration converges slowest.
 std::vector<std::string> BlockTerrain(int n, double obstacles, Rng& rng);
+// The stopping rule's maps: CharMap of BlockTerrain(n, 0.2, rng) with the 3 x 3 cells at the
+// centre made asphalt, so that the centre cell (n / 2, n / 2) is a free goal.
+FeatureMap CentreGoalBlockMap(int n, Rng& rng);
+// `count` positions > 0 of `order` at free cells of m drawn from rng (a cell the order does not
+// hold, or its goal, is drawn again): the target cells of a solve.
+std::vector<int> RandomPositions(const FeatureMap& m, const MotionGraph& g, const GoalOrder& order,
+                                 Rng& rng, int count);
 struct Edge {
   int to;
   double cost;
