@@ -49,12 +49,9 @@ int main(int argc, char** argv) {
     const int goal = model.node(m.index(n / 2, n / 2));
     const auto geometric = model.Order(m.index(n / 2, n / 2));
     Rng pick(100 + static_cast<std::uint64_t>(seed));
-    std::vector<int> cells;
-    while (cells.size() < 6) {
-      const int cell = m.index(static_cast<int>(pick.below(n)), static_cast<int>(pick.below(n)));
-      if (!m.is_obstacle(cell) && geometric->pos_of_node[model.graph().node_of_cell[cell]] > 0)
-        cells.push_back(model.graph().node_of_cell[cell]);
-    }
+    std::vector<int> cells;  // nodes: the orders below are other than the geometric one
+    for (int p : test::RandomPositions(m, model.graph(), *geometric, pick, 6))
+      cells.push_back(geometric->node_of_pos[p]);
     for (double tau : taus)
       for (int s = 0; s < static_cast<int>(shapes.size()); ++s) {
         std::vector<double> w;
