@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "mpi_shards.h"
@@ -295,6 +296,13 @@ int DistinctGoals(const std::vector<Demonstration>& demos) {
   for (const auto& d : demos)
     if (std::find(goals.begin(), goals.end(), d.goal()) == goals.end()) goals.push_back(d.goal());
   return static_cast<int>(goals.size());
+}
+
+int FlowLanes(const std::vector<Demonstration>& demos) {
+  std::map<int, int> per_goal;
+  int most = 1;
+  for (const auto& d : demos) most = std::max(most, ++per_goal[d.goal()]);
+  return std::min(most, 8);
 }
 }  // namespace rabrl::cli
 

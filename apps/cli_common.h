@@ -37,6 +37,9 @@ void CheckMemoryOrFewerThreads(const std::function<MemoryEstimate(int threads)>&
 bool FitsInMemory(const MemoryEstimate& need);
 // The number of distinct goals of the demonstrations (one goal order each).
 int DistinctGoals(const std::vector<Demonstration>& demos);
+// The lanes of the flows of drives sharing a goal (EstimateMemory's flow_lanes): the most drives
+// toward one goal, at most 8.
+int FlowLanes(const std::vector<Demonstration>& demos);
 // --threads as a count (0 there: all cores, shared by the job's ranks on this machine).
 int ThreadCount();
 

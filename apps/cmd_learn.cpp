@@ -148,7 +148,7 @@ void AddLearn(CLI::App& root) {
          // Memory, before anything large is allocated. MaxEnt IRL keeps every goal's order (the
          // model caches them) and solves in full. The posterior keeps the goals' orders across
          // its batches where they fit, and otherwise builds each per batch and drops it.
-         const int goals = DistinctGoals(demos);
+         const int goals = DistinctGoals(demos), lanes = FlowLanes(demos);
          const MotionGraphSize size = MotionGraph::SizeOf(map);
          StringToSweepOrder(sweep_order, method == "maxent", &so.sweep_order);
          so.max_orders = max_orders;
@@ -156,7 +156,7 @@ void AddLearn(CLI::App& root) {
          // Without --threads, a job that does not fit on every core runs on fewer.
          if (method == "maxent") {
            CheckMemoryOrFewerThreads(
-               [&](int t) { return EstimateMemory(map, size, 1, goals, true, true, t); },
+               [&](int t) { return EstimateMemory(map, size, 1, goals, true, true, t, lanes); },
                "learn --method maxent");
          } else {
            const bool full = likelihood == "paper";
@@ -164,13 +164,13 @@ void AddLearn(CLI::App& root) {
              // An order per (goal, cluster), built per batch and dropped after its last group.
              CheckMemoryOrFewerThreads(
                  [&](int t) {
-                   return EstimateMemory(map, size, 1L << 40, goals * so.max_orders, full, false,
-                                         t);
+                   return EstimateMemory(map, size, 1L << 40, goals * so.max_orders, full, false, t,
+                                         lanes);
                  },
                  "learn");
            } else {
              const MemoryEstimate kept =
-                 EstimateMemory(map, size, 1L << 40, goals, full, true, ThreadCount());
+                 EstimateMemory(map, size, 1L << 40, goals, full, true, ThreadCount(), lanes);
              so.keep_goal_orders = FitsInMemory(kept);
              if (!so.keep_goal_orders)
                Note("goal orders are built per batch and dropped: keeping them would need " +
@@ -180,7 +180,7 @@ void AddLearn(CLI::App& root) {
              else
                CheckMemoryOrFewerThreads(
                    [&](int t) {
-                     return EstimateMemory(map, size, 1L << 40, goals, full, false, t);
+                     return EstimateMemory(map, size, 1L << 40, goals, full, false, t, lanes);
                    },
                    "learn");
            }

@@ -49,18 +49,29 @@ void AddLikelihood(CLI::App& root) {
          const int goals = DistinctGoals(demos);
          auto need = [&](int t) {
            return EstimateMemory(map, size, 1, goals, true, true,
-                                 std::max(1, std::min<int>(t, demos.size())));
+                                 std::max(1, std::min<int>(t, goals)), FlowLanes(demos));
          };
          CheckMemoryOrFewerThreads(need, "likelihood");
-         const int threads = std::max(1, std::min<int>(ThreadCount(), demos.size()));
+         // The demonstrations by goal: one full solve per goal, its drives' flows together.
+         std::vector<std::vector<std::size_t>> by_goal;
+         for (std::size_t j = 0; j < demos.size(); ++j) {
+           auto it = std::find_if(by_goal.begin(), by_goal.end(), [&](const auto& g) {
+             return demos[g[0]].goal() == demos[j].goal();
+           });
+           if (it == by_goal.end())
+             by_goal.push_back({j});
+           else
+             it->push_back(j);
+         }
+         const int threads = std::max(1, std::min<int>(ThreadCount(), by_goal.size()));
          SolverOptions so;
          so.base_cost = tau * base;
          StringToSweepOrder(sweep_order, &so.sweep_order);
-         // One demonstration: its solve sweeps two ranges of positions (on maps of 32768 free
-         // cells or more) on two threads. Several: one range each, the demonstrations in
-         // parallel (two ranges on one thread took 10% longer at 1024^2). A rule of the job,
-         // not of the threads: the same bits on every --threads.
-         so.ranges = demos.size() == 1 ? 2 : 1;
+         // One goal: its solve sweeps two ranges of positions (on maps of 32768 free cells or
+         // more) on two threads. Several: one range each, the goals in parallel (two ranges on
+         // one thread took 10% longer at 1024^2). A rule of the job, not of the threads: the
+         // same bits on every --threads.
+         so.ranges = by_goal.size() == 1 ? 2 : 1;
          so.threads = std::max(1, ThreadCount() / threads);
          const RobotModel model(map, so);
          std::vector<double> tw = w;
@@ -72,23 +83,29 @@ void AddLikelihood(CLI::App& root) {
          out["base_cost"] = base;
          out["tau"] = tau;
          out["units"] = "nats; path_cost is tau C_w(xi), C_w in costmap units per cell length";
-         // The demonstrations in parallel, one full solve and flow each; the output in their
-         // order, and the first failing demonstration's error whatever the threads.
+         // The goals in parallel, one full solve each and the flows of its demonstrations; the
+         // output in the demonstrations' order, and the first failing goal's error (in the
+         // order of first appearance) whatever the threads.
          std::vector<DemoEvaluation> evals(demos.size());
-         std::vector<std::string> errors(demos.size());
+         std::vector<std::string> errors(by_goal.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
-         for (std::size_t j = 0; j < demos.size(); ++j) {
+         for (std::size_t gi = 0; gi < by_goal.size(); ++gi) {
            try {
              // Reused per thread: the solver trades its buffers with the result's, so a
              // thread's later solves need no fresh pages.
              thread_local SoftValues sv;
-             // The last demonstration's order is used nowhere else: the new one reuses its
-             // memory (no fresh pages).
-             auto order = model.OrderFor(tw, demos[j].goal(), 0.0, std::move(sv.order));
+             // The last goal's order is used nowhere else: the new one reuses its memory (no
+             // fresh pages).
+             auto order =
+                 model.OrderFor(tw, demos[by_goal[gi][0]].goal(), 0.0, std::move(sv.order));
              model.solver().Solve(order, tw, &sv);
-             evals[j] = model.Evaluate(sv, demos[j]);
+             std::vector<const Demonstration*> group;
+             for (std::size_t j : by_goal[gi]) group.push_back(&demos[j]);
+             std::vector<DemoEvaluation> ev = model.Evaluate(sv, group);
+             for (std::size_t c = 0; c < group.size(); ++c)
+               evals[by_goal[gi][c]] = std::move(ev[c]);
            } catch (const std::exception& e) {
-             errors[j] = e.what();
+             errors[gi] = e.what();
            }
          }
          for (const std::string& e : errors)

@@ -3,6 +3,7 @@
 // goals on 512^2) batched against vector-by-vector.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -115,6 +116,49 @@ void BM_ExpectedVisits(benchmark::State& state) {
   state.counters["sweeps"] = vis.sweeps;
 }
 BENCHMARK(BM_ExpectedVisits)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
+
+// Flows of 8 drives toward the centre goal from starts within `spread` cells of one near a
+// corner (a route driven several times): each start's flow alone (together = 0) against the
+// eight swept together in lanes (together = 1; RobotModel::ExpectedVisits from several starts).
+// Time per drive.
+void BM_ExpectedVisitsLanes(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0)), spread = static_cast<int>(state.range(1));
+  const bool together = state.range(2) != 0;
+  Fixture& f = Get(n, SweepSchedule::kForward);
+  const int goal = f.map.index(n / 2, n / 2);
+  Rng rng(3);
+  std::vector<int> starts;
+  while (starts.size() < 8) {
+    int c = f.map.index(n / 16 + static_cast<int>(rng.below(spread + 1)),
+                        n / 16 + static_cast<int>(rng.below(spread + 1)));
+    if (!f.map.is_obstacle(c) && std::find(starts.begin(), starts.end(), c) == starts.end())
+      starts.push_back(c);
+  }
+  const SoftValues sv = f.model->Solve({-1.0, -2.0, 0.5}, goal);
+  std::vector<Visitation> vis;
+  for (auto _ : state) {
+    if (together) {
+      vis = f.model->ExpectedVisits(sv, starts, 1e-11, false);
+    } else {
+      vis.clear();
+      for (int s : starts)
+        vis.push_back(f.model->ExpectedVisits(sv, std::vector<int>{s}, 1e-11, false)[0]);
+    }
+  }
+  double sweeps = 0, lanes = 0;
+  for (const auto& v : vis) {
+    sweeps += v.sweeps / 8.0;
+    lanes += v.lanes / 8.0;
+  }
+  state.counters["mean_sweeps"] = sweeps;
+  state.counters["mean_lanes"] = lanes;
+  state.counters["per_drive"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * 8),
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_ExpectedVisitsLanes)
+    ->ArgsProduct({{512, 1024}, {4, 16, 64}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_ExpKernel(benchmark::State& state) {
   std::vector<double> x(1 << 16), y(x.size());

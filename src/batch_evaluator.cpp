@@ -442,9 +442,13 @@ void BatchEvaluator::SolveGroup(const Task& task, Buffers* b) {
             b->tvs[c].weights, b->tvs[c].kappa,
             s >= 0 ? b->tvs[c].values[s] : std::numeric_limits<double>::infinity(), demos_[j]);
       }
-      if (expected_counts_)
-        out_.expected_features[i][j] =
-            model_.ExpectedVisits(b->svs[c], demos_[j].start()).expected_features;
+    }
+    if (expected_counts_) {  // the goal's starts together (their flows share the solution)
+      std::vector<int> starts;
+      for (int j : by_goal_[gi]) starts.push_back(demos_[j].start());
+      std::vector<Visitation> flows = model_.ExpectedVisits(b->svs[c], starts, 1e-11, false);
+      for (std::size_t k = 0; k < by_goal_[gi].size(); ++k)
+        out_.expected_features[i][by_goal_[gi][k]] = std::move(flows[k].expected_features);
     }
   }
   // The buffers keep their arrays for the next group, not the order.

@@ -107,15 +107,23 @@ double Objective(const RobotModel& model, const std::vector<Demonstration>& demo
       std::vector<SoftValues> sv;
       model.solver().SolveBatch(OrderOf(model, ws, base[0], goals[gi], orders), {ws}, &sv, nullptr,
                                 &base);
+      // The goal's demonstrations together: their flows share the solution (and lanes).
+      std::vector<std::size_t> which;
+      std::vector<const Demonstration*> group;
       for (std::size_t j = 0; j < demos.size(); ++j)
         if (demos[j].goal() == goals[gi]) {
-          evals[j] = model.Evaluate(sv[0], demos[j]);
-          // E[tau C_w] = E[L] tau kappa_w - tau w . mu
-          double e = evals[j].expected_length * sv[0].kappa;
-          for (std::size_t k = 0; k < w.size(); ++k)
-            e -= ws[k] * evals[j].expected_feature_counts[k];
-          expected_cost[j] = e;
+          which.push_back(j);
+          group.push_back(&demos[j]);
         }
+      std::vector<DemoEvaluation> ev = model.Evaluate(sv[0], group);
+      for (std::size_t c = 0; c < which.size(); ++c) {
+        const std::size_t j = which[c];
+        evals[j] = std::move(ev[c]);
+        // E[tau C_w] = E[L] tau kappa_w - tau w . mu
+        double e = evals[j].expected_length * sv[0].kappa;
+        for (std::size_t k = 0; k < w.size(); ++k) e -= ws[k] * evals[j].expected_feature_counts[k];
+        expected_cost[j] = e;
+      }
     } catch (const std::exception& e) {
 #pragma omp critical
       if (error.empty()) error = e.what();

@@ -61,51 +61,61 @@ SoftValues RobotModel::Solve(const std::vector<double>& w, int goal_cell) const 
 namespace {
 // The flow's state over the active positions (below), each under its number k: the order in
 // which it became active, and after each Renumber the sweep's; k = 0 is a sentinel whose D
-// stays 0. Per k: 8 slots (a cell
-// has at most 8 moves, slots in the order of its moves), slot j holding the activation number
-// of the j-th neighbour t (0 while t is inactive, where t is the goal, or the slot is empty)
-// and pi(t -> p) (0 where t is the goal, which absorbs, or the slot is empty); `earlier`, the
-// first slots whose t < p; `frontier`, a bit per slot whose t is inactive (and not the goal);
-// the position, D and `reach`. All of it is the corridor's size and contiguous; the sweep reads
-// no map-sized array (a neighbour's activation number is in the slot, and the solution's
-// arrays are read only where `reach` says a neighbour may become active). Why: indexed by position
-// (D and the activation test), a 1024^2 flow took 59-122 ns per update in cache misses
-// (docs/benchmarks.md "Expected visits by activation number"). Why a fixed width: a variable-length
-// loop over the moves, with its mispredicted exits, took 16.4-18.4 ns per cell and sweep at 256^2,
-// the fixed 8 slots with a tree sum and table masks 9.8-12.9 ns.
+// stays 0. Per k: 8 slots (a cell has at most 8 moves, slots in the order of its moves), slot j
+// holding the activation number of the j-th neighbour t (0 while t is inactive, where t is the
+// goal, or the slot is empty) and pi(t -> p) (0 where t is the goal, which absorbs, or the slot
+// is empty); `earlier`, the first slots whose t < p; `frontier`, a bit per slot whose t is
+// inactive (and not the goal); the position, `reach`, and D of each of the flow's `lanes`
+// (starts sharing the solution, hence the slots: ExpectedVisits). All of it is the corridor's
+// size and contiguous; the sweep reads no map-sized array (a neighbour's activation number is
+// in the slot, and the solution's arrays are read only where `reach` says a neighbour may
+// become active). Why: indexed by position (D and the activation test), a 1024^2 flow took
+// 59-122 ns per update in cache misses (docs/benchmarks.md "Expected visits by activation
+// number"). Why a fixed width: a variable-length loop over the moves, with its mispredicted
+// exits, took 16.4-18.4 ns per cell and sweep at 256^2, the fixed 8 slots with a tree sum and
+// table masks 9.8-12.9 ns.
 struct FlowState {
   static constexpr int kSlots = 8;
+  int lanes = 1;
   std::vector<int> source;
   std::vector<double> probability;
   std::vector<std::uint8_t> earlier, frontier;
   std::vector<int> position;
-  std::vector<double> d;
-  // The least D at which the flow along some frontier slot could reach kFlowFloor (+inf when
-  // none): below it the frontier is not looked at, so that the corridor's rim, whose
-  // neighbours never reach the floor, costs no reads of the solution's map-sized arrays.
+  std::vector<double> d;  // lanes per number
+  // The least D (of the largest lane) at which the flow along some frontier slot could reach
+  // kFlowFloor (+inf when none): below it the frontier is not looked at, so that the corridor's
+  // rim, whose neighbours never reach the floor, costs no reads of the solution's map-sized
+  // arrays.
   std::vector<double> reach;
 
+  void Reset(int lane_count) {
+    lanes = lane_count;
+    if (d.size() < position.size() * lanes) d.resize(position.size() * lanes);
+  }
   void Reserve(int k) {  // grows by doubling, kept per thread
-    if (static_cast<std::size_t>(k) < d.size()) return;
-    const std::size_t size = std::max<std::size_t>(2 * d.size(), 1 << 13);
+    if (static_cast<std::size_t>(k) < position.size()) return;
+    const std::size_t size = std::max<std::size_t>(2 * position.size(), 1 << 13);
     source.resize(size * kSlots);
     probability.resize(size * kSlots);
     earlier.resize(size);
     frontier.resize(size);
     position.resize(size);
-    d.resize(size);
+    d.resize(size * lanes);
     reach.resize(size);
   }
+  double* lane_d(int k) { return &d[static_cast<std::size_t>(k) * lanes]; }
+  const double* lane_d(int k) const { return &d[static_cast<std::size_t>(k) * lanes]; }
 };
 
 // Renumbers the active positions 1, 2, ... in the order of `list` (the sweep's), so that a sweep
 // reads their rows front to back rather than in the order they became active. In place: each
 // cycle of the permutation moves its rows along once (one pass, as costly as about a sweep),
 // then every slot's source takes its neighbour's new number. `renumbered` receives each old
-// number's new one (the caller follows the start with it).
+// number's new one (the caller follows the starts with it).
 void Renumber(std::vector<std::pair<int, int>>& list, std::vector<int>& index, FlowState& f,
               std::vector<int>& renumbered) {
   constexpr int S = FlowState::kSlots;
+  const int L = f.lanes;
   const int count = static_cast<int>(list.size()) + 1;  // and the sentinel, 0 -> 0
   renumbered.assign(count, 0);
   for (int i = 0; i < count - 1; ++i) renumbered[list[i].second] = i + 1;
@@ -114,7 +124,8 @@ void Renumber(std::vector<std::pair<int, int>>& list, std::vector<int>& index, F
     double probability[S];
     std::uint8_t earlier, frontier;
     int position;
-    double d, reach;
+    double reach;
+    double d[8];  // ExpectedVisits' lanes are at most 8
   };
   auto load = [&](int k) {
     Row r;
@@ -123,8 +134,8 @@ void Renumber(std::vector<std::pair<int, int>>& list, std::vector<int>& index, F
     r.earlier = f.earlier[k];
     r.frontier = f.frontier[k];
     r.position = f.position[k];
-    r.d = f.d[k];
     r.reach = f.reach[k];
+    std::copy_n(f.lane_d(k), L, r.d);
     return r;
   };
   auto store = [&](int k, const Row& r) {
@@ -133,8 +144,8 @@ void Renumber(std::vector<std::pair<int, int>>& list, std::vector<int>& index, F
     f.earlier[k] = r.earlier;
     f.frontier[k] = r.frontier;
     f.position[k] = r.position;
-    f.d[k] = r.d;
     f.reach[k] = r.reach;
+    std::copy_n(r.d, L, f.lane_d(k));
   };
   // New number j takes the row of old number list[j - 1].second; a cycle ends where it began.
   std::vector<char> done(count, 0);
@@ -187,7 +198,7 @@ void Activate(const SoftValues& sv, int p, int k, std::vector<int>& index, FlowS
   f.Reserve(k);
   index[p] = k;
   f.position[k] = p;
-  f.d[k] = 0.0;
+  std::fill_n(f.lane_d(k), f.lanes, 0.0);
   const std::size_t at = static_cast<std::size_t>(k) * FlowState::kSlots;
   std::uint8_t frontier = 0;
   int j = 0;
@@ -219,10 +230,6 @@ void Activate(const SoftValues& sv, int p, int k, std::vector<int>& index, FlowS
   f.reach[k] = Reach(sv, p, frontier);
 }
 
-double SlotSum(const double* v) {
-  return ((v[0] + v[1]) + (v[2] + v[3])) + ((v[4] + v[5]) + (v[6] + v[7]));
-}
-
 // kEarlierMask[e][k]: 1 for the slots k < e, else 0. A multiply, not a branch per slot: the
 // number of earlier slots varies from cell to cell, and the branches mispredicted.
 constexpr auto kEarlierMask = [] {
@@ -232,53 +239,90 @@ constexpr auto kEarlierMask = [] {
   return m;
 }();
 
-// The flow's update of active number k (over-relaxed Gauss-Seidel, backward): with
-// SolverOptions::adaptive_relaxation the value sweep's over-relaxation (its math at SweepRange
-// in soft_value_iteration.cpp: x is the share of the cell's sum from cells not yet updated in
-// this sweep, the earlier ones); without it (scale 0) plain Gauss-Seidel. Branch-free.
-inline double FlowUpdate(const FlowState& f, int k, int start, double scale) {
-  const std::size_t at = static_cast<std::size_t>(k) * FlowState::kSlots;
+// The flow's update of active number k in each of L lanes (over-relaxed Gauss-Seidel,
+// backward): with SolverOptions::adaptive_relaxation the value sweep's over-relaxation (its
+// math at SweepRange in soft_value_iteration.cpp: x is the share of the cell's sum from cells
+// not yet updated in this sweep, the earlier ones); without it (scale 0) plain Gauss-Seidel.
+// Lane l's start is number start[l]. The slots (neighbours, pi) are read once for all lanes;
+// each lane's arithmetic is the one-lane flow's, in the same order, so one lane's bits do not
+// depend on L. Branch-free; the lane loops vectorize.
+template <int L>
+inline void FlowUpdate(const FlowState& f, int k, const int* start, const double* scale,
+                       double* out) {
+  constexpr int S = FlowState::kSlots;
+  const std::size_t at = static_cast<std::size_t>(k) * S;
   const double* mask = kEarlierMask[f.earlier[k]].data();
-  double v[FlowState::kSlots], not_updated[FlowState::kSlots];
-  for (int j = 0; j < FlowState::kSlots; ++j) {
-    v[j] = f.d[f.source[at + j]] * f.probability[at + j];
-    not_updated[j] = v[j] * mask[j];  // read only where scale > 0
+  double v[S][L], not_updated[S][L];
+  for (int j = 0; j < S; ++j) {
+    const double* dt = f.lane_d(f.source[at + j]);
+    const double pi = f.probability[at + j];
+    for (int l = 0; l < L; ++l) {
+      v[j][l] = dt[l] * pi;
+      not_updated[j][l] = v[j][l] * mask[j];  // read only where scale > 0
+    }
   }
-  const double s = (k == start ? 1.0 : 0.0) + SlotSum(v);
-  const double old = f.d[k];
-  // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
-  const double x = SlotSum(not_updated) / std::max(old, 1e-300);
-  const double r = scale * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
-  return std::max(0.5 * s, s + r * (s - old));
+  const double* old = f.lane_d(k);
+  for (int l = 0; l < L; ++l) {
+    const double sum =
+        ((v[0][l] + v[1][l]) + (v[2][l] + v[3][l])) + ((v[4][l] + v[5][l]) + (v[6][l] + v[7][l]));
+    const double later =
+        ((not_updated[0][l] + not_updated[1][l]) + (not_updated[2][l] + not_updated[3][l])) +
+        ((not_updated[4][l] + not_updated[5][l]) + (not_updated[6][l] + not_updated[7][l]));
+    const double s = (k == start[l] ? 1.0 : 0.0) + sum;
+    // x is huge where old is 0 (or below 1e-300), which gives f = 0: no relaxation there.
+    const double x = later / std::max(old[l], 1e-300);
+    const double r = scale[l] * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
+    out[l] = std::max(0.5 * s, s + r * (s - old[l]));
+  }
 }
-}  // namespace
 
-// The flow D(p) = [p = s] + sum_t D(t) pi(t -> p), solved by backward sweeps (toward the goal,
-// toward lower positions) over the active positions only: the start, and every position into
-// which some active position sends at least kFlowFloor. A soft-optimal flow keeps to a corridor
-// between start and goal (at 1024^2 on the benchmark terrain, 1-6% of the positions carry more
-// than 1e-18 visits), so the sweeps skip the rest of the map. A position made active during a
-// sweep joins it at once when it lies below the current one (downhill flow crosses the map in
-// one sweep), else from the next sweep (the flow climbs one move per sweep, as in a full sweep).
-// One thread; the bits do not depend on SolverOptions::ranges or threads.
-Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
-                                      double relative_tolerance) const {
-  if (sv.summary.targets_only)
-    throw Error("expected visits need a full solve (this one stopped at its target cells)");
+// One lane's stopping rule and stall cut (the value solver's): its residual's history.
+struct LaneRule {
+  double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
+  double scale = 0.0, best = std::numeric_limits<double>::infinity();
+  int since_best = 0;
+  bool converged = false;
+
+  void After(int sweep, double res, double dmax, bool grew, double tol) {
+    if (!grew && res <= tol * dmax * 1e-3) converged = true;
+    if (!grew && sweep >= 3) {
+      const double q = std::sqrt(res / r2);
+      if (q < 1.0 && res * q / (1.0 - q) <= tol * dmax) converged = true;
+    }
+    r2 = r1;
+    r1 = res;
+    if (res < 0.5 * best) {
+      best = res;
+      since_best = 0;
+    } else if (++since_best >= 15 && scale > 0.0) {
+      scale = scale * 0.7 < 0.2 ? 0.0 : scale * 0.7;  // the value solver's stall cut
+      best = res;
+      since_best = 0;
+    }
+  }
+};
+
+// The flows from L distinct start positions under one solution (ExpectedVisits' math), swept
+// together: the union of their corridors is active, every lane updated at every active position.
+// Fills each lane's Visitation (visits only with keep_visits).
+template <int L>
+void LaneFlows(const SoftValues& sv, const MotionGraph& graph, const std::vector<int>& starts,
+               double relative_tolerance, const SolverOptions& so, bool keep_visits,
+               Visitation* out) {
   const GoalOrder& o = *sv.order;
   const int n = o.size();
-  const int sp = o.pos_of_node[node(start_cell)];
-  if (sp < 0)
-    throw Error("goal " + CellText(map_, graph_.cell_of_node[o.goal_node]) +
-                " is unreachable from " + CellText(map_, start_cell));
+  const int lanes = static_cast<int>(starts.size());  // <= L; lanes past it have no start
   // This thread's buffers, kept: they grow to the largest corridor they have held.
   thread_local FlowState f;
   thread_local std::vector<int> index;  // per position: its activation number, -1 if none
   thread_local std::vector<int> scratch;
   index.assign(n, -1);
-  int renumbered_at = 1, start = 1;  // the start is the first made active
+  f.Reset(L);
+  int renumbered_at = 1;
+  int start[L];
+  std::fill_n(start, L, -1);  // no number: the lane's source term is 0
   f.Reserve(0);
-  f.d[0] = 0.0;  // the sentinel
+  std::fill_n(f.lane_d(0), L, 0.0);  // the sentinel
   int num_active = 1;
   using Entry = std::pair<int, int>;  // (position, activation number)
   std::vector<Entry> list;            // the active positions, descending
@@ -295,19 +339,27 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
       later.emplace_back(p, k);
     }
   };
-  activate(sp, n);  // swept first, in the first sweep
-  double r1 = std::numeric_limits<double>::infinity(), r2 = r1;
-  const SolverOptions& so = solver_.options();
-  const int max_sweeps = so.max_sweeps;
-  bool converged = false;
-  Visitation vis;
+  for (int l = 0; l < lanes; ++l) {  // swept first, in the first sweep
+    start[l] = num_active;
+    activate(starts[l], n);
+  }
   // With adaptive relaxation (the default) 238 -> 71 sweeps for a 512^2 start-to-centre flow,
   // 1.8x faster (BM_ExpectedVisits), and the paper likelihood's expected counts agree within
   // 7e-12 relative. Without it, plain backward Gauss-Seidel.
-  double scale = so.adaptive_relaxation ? 1.0 : 0.0, best = std::numeric_limits<double>::infinity();
-  int since_best = 0;
-  for (int sweep = 1; sweep <= max_sweeps && !converged; ++sweep) {
-    double res = 0.0, dmax = 0.0;
+  LaneRule rule[L];
+  double scale[L];
+  for (int l = 0; l < L; ++l) {
+    rule[l].scale = so.adaptive_relaxation ? 1.0 : 0.0;
+    rule[l].converged = l >= lanes;
+  }
+  bool converged = false;
+  int sweeps = 0;
+  for (int sweep = 1; sweep <= so.max_sweeps && !converged; ++sweep) {
+    double res[L], dmax[L];
+    for (int l = 0; l < L; ++l) {
+      res[l] = dmax[l] = 0.0;
+      scale[l] = rule[l].scale;
+    }
     swept.clear();
     std::size_t i = 0;
     while (i < list.size() || !joined.empty()) {
@@ -321,15 +373,21 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
       }
       swept.push_back(en);
       const auto [p, k] = en;
-      const double s = FlowUpdate(f, k, start, scale);
-      res = std::max(res, std::abs(s - f.d[k]));
-      dmax = std::max(dmax, s);
-      f.d[k] = s;
-      // Activate the inactive neighbours this flow reaches (Activate clears their bits here).
-      if (s >= f.reach[k]) {
+      double s[L];
+      FlowUpdate<L>(f, k, start, scale, s);
+      double* d = f.lane_d(k);
+      double most = 0.0;
+      for (int l = 0; l < L; ++l) {
+        res[l] = std::max(res[l], std::abs(s[l] - d[l]));
+        dmax[l] = std::max(dmax[l], s[l]);
+        d[l] = s[l];
+        most = std::max(most, s[l]);
+      }
+      // Activate the inactive neighbours some lane's flow reaches (Activate clears their bits).
+      if (most >= f.reach[k]) {
         for (unsigned bits = f.frontier[k]; bits != 0; bits &= bits - 1) {
           const int e = o.offsets[p] + std::countr_zero(bits);
-          if (s * sv.policy(p, e) >= kFlowFloor) activate(o.targets[e], p);
+          if (most * sv.policy(p, e) >= kFlowFloor) activate(o.targets[e], p);
         }
         f.reach[k] = Reach(sv, p, f.frontier[k]);
       }
@@ -346,50 +404,143 @@ Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
     const int count = num_active - 1;
     if (count >= 2 * renumbered_at || (!grew && count > renumbered_at + renumbered_at / 16)) {
       Renumber(list, index, f, scratch);
-      start = scratch[start];
+      for (int l = 0; l < lanes; ++l) start[l] = scratch[start[l]];
       renumbered_at = count;
     }
-    vis.sweeps = sweep;
-    if (!std::isfinite(res)) throw Error("expected visitation diverged");
-    if (!grew && res <= relative_tolerance * dmax * 1e-3) converged = true;
-    if (!grew && sweep >= 3) {
-      const double q = std::sqrt(res / r2);
-      if (q < 1.0 && res * q / (1.0 - q) <= relative_tolerance * dmax) converged = true;
-    }
-    r2 = r1;
-    r1 = res;
-    if (res < 0.5 * best) {
-      best = res;
-      since_best = 0;
-    } else if (++since_best >= 15 && scale > 0.0) {
-      scale = scale * 0.7 < 0.2 ? 0.0 : scale * 0.7;  // the value solver's stall cut
-      best = res;
-      since_best = 0;
+    sweeps = sweep;
+    converged = true;
+    for (int l = 0; l < lanes; ++l) {
+      if (!std::isfinite(res[l])) throw Error("expected visitation diverged");
+      // A lane stays converged; sweeping it on (for its batch-mates) only refines it.
+      if (!rule[l].converged) rule[l].After(sweep, res[l], dmax[l], grew, relative_tolerance);
+      converged = converged && rule[l].converged;
     }
   }
   if (!converged) throw Error("expected visitation did not converge");
-  auto& d = vis.visits;
-  d.assign(n, 0.0);
-  for (const auto& [p, k] : list) d[p] = f.d[k];
-  const int D = graph_.num_features;
-  for (int e = o.offsets[0]; e < o.offsets[1]; ++e)
-    vis.arrival += d[o.targets[e]] * sv.policy(o.targets[e], o.Reverse(0, e));
-  // mu and E[L], over the active positions in increasing order (the others have D = 0).
-  std::vector<double> sum(D + 1, 0.0);
-  for (auto it = list.rbegin(); it != list.rend(); ++it) {
-    const int p = it->first;
-    if (d[p] == 0.0) continue;
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-      const double flow = d[p] * sv.policy(p, e) * (o.diagonal(e) ? kSqrt2 : 1.0);
-      sum[D] += flow;
-      const double* phi =
-          &graph_.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
-      for (int k = 0; k < D; ++k) sum[k] += flow * phi[k];
+  const int D = graph.num_features;
+  for (int l = 0; l < lanes; ++l) {
+    Visitation& vis = out[l];
+    vis.sweeps = sweeps;
+    vis.lanes = lanes;
+    auto lane_d = [&](int p) {
+      const int k = index[p];
+      return k < 0 ? 0.0 : f.lane_d(k)[l];
+    };
+    if (keep_visits) {
+      vis.visits.assign(n, 0.0);
+      for (const auto& [p, k] : list) vis.visits[p] = f.lane_d(k)[l];
     }
+    vis.arrival = 0.0;
+    for (int e = o.offsets[0]; e < o.offsets[1]; ++e)
+      vis.arrival += lane_d(o.targets[e]) * sv.policy(o.targets[e], o.Reverse(0, e));
+    // mu and E[L], over the active positions in increasing order (the others have D = 0).
+    std::vector<double> sum(D + 1, 0.0);
+    for (auto it = list.rbegin(); it != list.rend(); ++it) {
+      const int p = it->first;
+      const double dp = f.lane_d(it->second)[l];
+      if (dp == 0.0) continue;
+      for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+        const double flow = dp * sv.policy(p, e) * (o.diagonal(e) ? kSqrt2 : 1.0);
+        sum[D] += flow;
+        const double* phi =
+            &graph.features[static_cast<std::size_t>(o.node_of_pos[o.targets[e]]) * D];
+        for (int k = 0; k < D; ++k) sum[k] += flow * phi[k];
+      }
+    }
+    vis.expected_features.assign(sum.begin(), sum.begin() + D);
+    vis.expected_length = sum[D];
   }
-  vis.expected_features.assign(sum.begin(), sum.begin() + D);
-  vis.expected_length = sum[D];
-  return vis;
+}
+
+// Which distinct start positions sweep their flows together, in lanes of at most 8 sharing the
+// slots: a start joins the first batch whose first start lies within kFlowBatchSpan of that
+// start's straight-line distance to the goal (cells, Chebyshev), else it opens a batch. Why:
+// lanes sweep the union of their corridors, so starts whose corridors differ (far apart, or
+// near the goal on different sides) would make each lane sweep the others' corridors too.
+// The batches depend on the positions alone, so a start's flow has the same bits whatever
+// the threads or shards.
+constexpr double kFlowBatchSpan = 0.25;
+
+std::vector<std::vector<int>> FlowBatches(const FeatureMap& map, const MotionGraph& graph,
+                                          const GoalOrder& o, const std::vector<int>& positions) {
+  auto cell = [&](int p) { return map.cell(graph.cell_of_node[o.node_of_pos[p]]); };
+  auto apart = [](Cell a, Cell b) {
+    return std::max(std::abs(a.col - b.col), std::abs(a.row - b.row));
+  };
+  const Cell goal = cell(0);
+  std::vector<std::vector<int>> batches;
+  for (int i = 0; i < static_cast<int>(positions.size()); ++i) {
+    const Cell s = cell(positions[i]);
+    bool placed = false;
+    for (auto& b : batches) {
+      const Cell first = cell(positions[b[0]]);
+      if (b.size() < 8 && apart(s, first) <= kFlowBatchSpan * apart(first, goal)) {
+        b.push_back(i);
+        placed = true;
+        break;
+      }
+    }
+    if (!placed) batches.push_back({i});
+  }
+  return batches;
+}
+}  // namespace
+
+// The flow D(p) = [p = s] + sum_t D(t) pi(t -> p), solved by backward sweeps (toward the goal,
+// toward lower positions) over the active positions only: the start, and every position into
+// which some active position sends at least kFlowFloor. A soft-optimal flow keeps to a corridor
+// between start and goal (at 1024^2 on the benchmark terrain, 1-6% of the positions carry more
+// than 1e-18 visits), so the sweeps skip the rest of the map. A position made active during a
+// sweep joins it at once when it lies below the current one (downhill flow crosses the map in
+// one sweep), else from the next sweep (the flow climbs one move per sweep, as in a full sweep).
+// One thread; the bits do not depend on SolverOptions::ranges or threads.
+Visitation RobotModel::ExpectedVisits(const SoftValues& sv, int start_cell,
+                                      double relative_tolerance) const {
+  return std::move(ExpectedVisits(sv, std::vector<int>{start_cell}, relative_tolerance, true)[0]);
+}
+
+std::vector<Visitation> RobotModel::ExpectedVisits(const SoftValues& sv,
+                                                   const std::vector<int>& start_cells,
+                                                   double relative_tolerance,
+                                                   bool keep_visits) const {
+  if (sv.summary.targets_only)
+    throw Error("expected visits need a full solve (this one stopped at its target cells)");
+  const GoalOrder& o = *sv.order;
+  // Each distinct start once, in the order given.
+  std::vector<int> positions, lane_of(start_cells.size());
+  for (std::size_t j = 0; j < start_cells.size(); ++j) {
+    const int sp = o.pos_of_node[node(start_cells[j])];
+    if (sp < 0)
+      throw Error("goal " + CellText(map_, graph_.cell_of_node[o.goal_node]) +
+                  " is unreachable from " + CellText(map_, start_cells[j]));
+    const auto it = std::find(positions.begin(), positions.end(), sp);
+    lane_of[j] = static_cast<int>(it - positions.begin());
+    if (it == positions.end()) positions.push_back(sp);
+  }
+  std::vector<Visitation> flows(positions.size());
+  for (const std::vector<int>& b : FlowBatches(map_, graph_, o, positions)) {
+    std::vector<int> starts;
+    for (int i : b) starts.push_back(positions[i]);
+    std::vector<Visitation> lanes(starts.size());
+    const SolverOptions& so = solver_.options();
+    switch (starts.size() <= 1 ? 1 : starts.size() <= 2 ? 2 : starts.size() <= 4 ? 4 : 8) {
+      case 1:
+        LaneFlows<1>(sv, graph_, starts, relative_tolerance, so, keep_visits, lanes.data());
+        break;
+      case 2:
+        LaneFlows<2>(sv, graph_, starts, relative_tolerance, so, keep_visits, lanes.data());
+        break;
+      case 4:
+        LaneFlows<4>(sv, graph_, starts, relative_tolerance, so, keep_visits, lanes.data());
+        break;
+      default:
+        LaneFlows<8>(sv, graph_, starts, relative_tolerance, so, keep_visits, lanes.data());
+    }
+    for (std::size_t l = 0; l < b.size(); ++l) flows[b[l]] = std::move(lanes[l]);
+  }
+  std::vector<Visitation> out(start_cells.size());
+  for (std::size_t j = 0; j < start_cells.size(); ++j) out[j] = flows[lane_of[j]];
+  return out;
 }
 
 std::vector<double> RobotModel::FeatureCounts(const std::vector<int>& cells) const {
@@ -440,25 +591,39 @@ DemoEvaluation RobotModel::Evaluate(const std::vector<double>& w, const Demonstr
 }
 
 DemoEvaluation RobotModel::Evaluate(const SoftValues& sv, const Demonstration& demo) const {
-  DemoEvaluation ev;
-  ev.log_likelihood = LogLikelihood(sv, demo);
-  ev.log_partition = -sv.ValueAtNode(node(demo.start()));
-  ev.cost = PathCost(sv.weights, sv.kappa, demo.cells);
-  ev.feature_counts = FeatureCounts(demo.cells);
-  ev.length = PathLength(map_, demo.cells) / map_.resolution();
-  const Visitation vis = ExpectedVisits(sv, demo.start());
-  ev.expected_feature_counts = vis.expected_features;
-  ev.expected_length = vis.expected_length;
+  return std::move(Evaluate(sv, std::vector<const Demonstration*>{&demo})[0]);
+}
+
+std::vector<DemoEvaluation> RobotModel::Evaluate(
+    const SoftValues& sv, const std::vector<const Demonstration*>& demos) const {
+  std::vector<DemoEvaluation> out(demos.size());
+  std::vector<int> starts;
+  for (std::size_t j = 0; j < demos.size(); ++j) {  // the paths checked before any flow
+    const Demonstration& demo = *demos[j];
+    DemoEvaluation& ev = out[j];
+    ev.log_likelihood = LogLikelihood(sv, demo);
+    ev.log_partition = -sv.ValueAtNode(node(demo.start()));
+    ev.cost = PathCost(sv.weights, sv.kappa, demo.cells);
+    ev.feature_counts = FeatureCounts(demo.cells);
+    ev.length = PathLength(map_, demo.cells) / map_.resolution();
+    starts.push_back(demo.start());
+  }
+  const std::vector<Visitation> flows = ExpectedVisits(sv, starts, 1e-11, false);
   // s*: the first free cell of largest reward (kappa's argmax).
   const std::vector<double> r = graph_.Rewards(sv.weights);
   const int star = static_cast<int>(std::max_element(r.begin(), r.end()) - r.begin());
   const int D = graph_.num_features;
-  ev.gradient.resize(D);
-  for (int k = 0; k < D; ++k)
-    ev.gradient[k] =
-        ev.feature_counts[k] - ev.expected_feature_counts[k] -
-        (ev.length - ev.expected_length) * graph_.features[static_cast<std::size_t>(star) * D + k];
-  return ev;
+  for (std::size_t j = 0; j < demos.size(); ++j) {
+    DemoEvaluation& ev = out[j];
+    ev.expected_feature_counts = flows[j].expected_features;
+    ev.expected_length = flows[j].expected_length;
+    ev.gradient.resize(D);
+    for (int k = 0; k < D; ++k)
+      ev.gradient[k] = ev.feature_counts[k] - ev.expected_feature_counts[k] -
+                       (ev.length - ev.expected_length) *
+                           graph_.features[static_cast<std::size_t>(star) * D + k];
+  }
+  return out;
 }
 
 std::vector<int> RobotModel::SamplePath(const SoftValues& sv, int start_cell, Rng& rng) const {
@@ -500,7 +665,8 @@ std::string MemoryEstimate::Report() const {
 }
 
 MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size, long vectors,
-                              int goals, bool full_solves, bool keep_all_orders, int threads) {
+                              int goals, bool full_solves, bool keep_all_orders, int threads,
+                              int flow_lanes) {
   const double C = map.num_cells(), N = static_cast<double>(size.nodes),
                E = static_cast<double>(size.edges), D = map.num_features();
   const double t = std::max(1, threads);
@@ -517,7 +683,8 @@ MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size
   if (full_solves) {
     // A thread's group: up to 64 vectors (EvaluateBatch), its share of them.
     const double g = std::min<double>(64, std::ceil(static_cast<double>(vectors) / t));
-    m.values = t * g * (24 * N + 8 * E) + t * 135 * N;
+    const double lanes = std::clamp(flow_lanes, 1, 8);
+    m.values = t * g * (24 * N + 8 * E) + t * (119 + 8 * lanes) * N;
   }
   return m;
 }

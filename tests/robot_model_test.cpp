@@ -425,6 +425,46 @@ static void ExpectFlowsAgree(const Visitation& reference, const Visitation& othe
         << k;
 }
 
+// The flow equation D(p) = [p = s] + sum_t D(t) pi(t -> p) iterated over every position
+// (plain Gauss-Seidel, backward, to 1e-15 of the largest D): the reference of the flows that
+// keep to their corridor.
+static std::vector<double> DenseFlow(const SoftValues& sv, int sp) {
+  const GoalOrder& o = *sv.order;
+  const int n = o.size();
+  std::vector<std::vector<std::pair<int, double>>> inflow(n);  // (t, pi(t -> p))
+  for (int t = 1; t < n; ++t)
+    for (int e = o.offsets[t]; e < o.offsets[t + 1]; ++e)
+      if (o.targets[e] != 0) inflow[o.targets[e]].push_back({t, sv.policy(t, e)});
+  std::vector<double> dense(n, 0.0);
+  for (int sweep = 0;; ++sweep) {
+    if (sweep >= 100000) throw Error("DenseFlow did not converge");
+    double change = 0.0, dmax = 0.0;
+    for (int p = n - 1; p >= 1; --p) {
+      double s = p == sp ? 1.0 : 0.0;
+      for (const auto& [t, pi] : inflow[p]) s += dense[t] * pi;
+      change = std::max(change, std::abs(s - dense[p]));
+      dmax = std::max(dmax, s);
+      dense[p] = s;
+    }
+    if (change <= 1e-15 * dmax) return dense;
+  }
+}
+
+// mu from visits per position, by its definition (length-weighted features of entered cells).
+static std::vector<double> CountsOf(const RobotModel& model, const SoftValues& sv,
+                                    const std::vector<double>& d) {
+  const GoalOrder& o = *sv.order;
+  const int D = model.graph().num_features;
+  std::vector<double> mu(D, 0.0);
+  for (int p = 1; p < o.size(); ++p)
+    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
+      const double flow = d[p] * sv.policy(p, e) * (o.diagonal(e) ? std::sqrt(2.0) : 1.0);
+      for (int k = 0; k < D; ++k)
+        mu[k] += flow * model.graph().features[o.node_of_pos[o.targets[e]] * D + k];
+    }
+  return mu;
+}
+
 TEST(RobotModel, RelaxedFlowMatchesPlainGaussSeidelInFewerSweeps) {
   // 128^2 blocks of terrain, a start far from the goal: the over-relaxed backward flow sweeps
   // (the default) and plain alternating Gauss-Seidel reach the same expected visits and
@@ -464,23 +504,7 @@ TEST(RobotModel, FlowKeepsToItsCorridorAndMatchesTheFullFlow) {
   const SoftValues sv = model.Solve(w, goal);
   const GoalOrder& o = *sv.order;
   const int n = o.size(), sp = o.pos_of_node[model.graph().node_of_cell[start]];
-  std::vector<std::vector<std::pair<int, double>>> inflow(n);  // (t, pi(t -> p))
-  for (int t = 1; t < n; ++t)
-    for (int e = o.offsets[t]; e < o.offsets[t + 1]; ++e)
-      if (o.targets[e] != 0) inflow[o.targets[e]].push_back({t, sv.policy(t, e)});
-  std::vector<double> dense(n, 0.0);
-  for (int sweep = 0;; ++sweep) {
-    ASSERT_LT(sweep, 100000);
-    double change = 0.0, dmax = 0.0;
-    for (int p = n - 1; p >= 1; --p) {
-      double s = p == sp ? 1.0 : 0.0;
-      for (const auto& [t, pi] : inflow[p]) s += dense[t] * pi;
-      change = std::max(change, std::abs(s - dense[p]));
-      dmax = std::max(dmax, s);
-      dense[p] = s;
-    }
-    if (change <= 1e-15 * dmax) break;
-  }
+  const std::vector<double> dense = DenseFlow(sv, sp);
   const Visitation vis = model.ExpectedVisits(sv, start);
   double dmax = 0.0;
   int reached = 0;
@@ -489,13 +513,7 @@ TEST(RobotModel, FlowKeepsToItsCorridorAndMatchesTheFullFlow) {
     reached += vis.visits[p] != 0.0;
   }
   for (int p = 0; p < n; ++p) EXPECT_NEAR(vis.visits[p], dense[p], 1e-9 * dmax) << p;
-  std::vector<double> mu(3, 0.0);
-  for (int p = 1; p < n; ++p)
-    for (int e = o.offsets[p]; e < o.offsets[p + 1]; ++e) {
-      const double flow = dense[p] * sv.policy(p, e) * (o.diagonal(e) ? std::sqrt(2.0) : 1.0);
-      for (int k = 0; k < 3; ++k)
-        mu[k] += flow * model.graph().features[o.node_of_pos[o.targets[e]] * 3 + k];
-    }
+  const std::vector<double> mu = CountsOf(model, sv, dense);
   for (int k = 0; k < 3; ++k)
     EXPECT_NEAR(vis.expected_features[k], mu[k], 1e-10 * std::abs(mu[k])) << k;
   EXPECT_LT(2 * reached, n) << reached << " of " << n << " positions reached";
@@ -503,6 +521,63 @@ TEST(RobotModel, FlowKeepsToItsCorridorAndMatchesTheFullFlow) {
   const Visitation other = model2.ExpectedVisits(sv, start);
   EXPECT_EQ(vis.visits, other.visits);
   EXPECT_EQ(vis.expected_features, other.expected_features);
+}
+
+TEST(RobotModel, FlowsFromSeveralStartsSweptInLanesMatchTheFullFlows) {
+  // 160^2 blocks, one goal, drives from a cluster of nearby starts (one of them twice) and from
+  // two starts far from it. The cluster's flows are swept together in lanes (the union of
+  // their corridors, one read of the policy for all), the far starts each alone; every start's
+  // visits and counts agree with the dense flow equation's from that start alone, a repeated
+  // start has its twin's bits, and the lanes' bits do not depend on the solver's ranges.
+  Rng rng(13);
+  std::vector<std::string> rows = test::BlockTerrain(160, 0.15, rng);
+  const FeatureMap m = test::CharMap(rows);
+  auto free_cell = [&](int x, int y) {
+    while (m.is_obstacle(m.index(x, y))) ++x;
+    return m.index(x, y);
+  };
+  const int goal = free_cell(150, 8);
+  std::vector<int> starts;
+  for (const auto& [x, y] : std::vector<std::pair<int, int>>{
+           {6, 150}, {9, 148}, {4, 145}, {12, 152}, {6, 156}, {80, 152}, {150, 150}})
+    starts.push_back(free_cell(x, y));
+  starts.insert(starts.begin() + 2, starts[0]);  // the first start again
+  SolverOptions split;
+  split.ranges = split.threads = 2;
+  const RobotModel model(m, SolverOptions{}), model2(m, split);
+  const SoftValues sv = model.Solve({-1, -2, 0.5}, goal);
+  const GoalOrder& o = *sv.order;
+  const std::vector<Visitation> lanes = model.ExpectedVisits(sv, starts);
+  ASSERT_EQ(lanes.size(), starts.size());
+  for (std::size_t j = 0; j < starts.size(); ++j) {
+    SCOPED_TRACE(j);
+    const int sp = o.pos_of_node[model.graph().node_of_cell[starts[j]]];
+    const std::vector<double> dense = DenseFlow(sv, sp);
+    const double dmax = *std::max_element(dense.begin(), dense.end());
+    ASSERT_EQ(lanes[j].visits.size(), dense.size());
+    for (std::size_t p = 0; p < dense.size(); ++p)
+      ASSERT_NEAR(lanes[j].visits[p], dense[p], 1e-9 * dmax) << p;
+    const std::vector<double> mu = CountsOf(model, sv, dense);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(lanes[j].expected_features[k], mu[k], 1e-10 * std::abs(mu[k])) << k;
+    EXPECT_NEAR(lanes[j].arrival, 1.0, 1e-9);
+  }
+  // The six starts of the cluster (five distinct) share one batch; the far ones are alone.
+  for (int j : {0, 1, 2, 3, 4, 5}) EXPECT_EQ(lanes[j].lanes, 5) << j;
+  for (int j : {6, 7}) EXPECT_EQ(lanes[j].lanes, 1) << j;
+  EXPECT_EQ(lanes[2].visits, lanes[0].visits);
+  EXPECT_EQ(lanes[2].expected_features, lanes[0].expected_features);
+  const std::vector<Visitation> other = model2.ExpectedVisits(sv, starts);
+  for (std::size_t j = 0; j < starts.size(); ++j) {
+    EXPECT_EQ(other[j].visits, lanes[j].visits) << j;
+    EXPECT_EQ(other[j].expected_features, lanes[j].expected_features) << j;
+  }
+  // Without visits: the same counts.
+  const std::vector<Visitation> counts = model.ExpectedVisits(sv, starts, 1e-11, false);
+  for (std::size_t j = 0; j < starts.size(); ++j) {
+    EXPECT_TRUE(counts[j].visits.empty());
+    EXPECT_EQ(counts[j].expected_features, lanes[j].expected_features) << j;
+  }
 }
 
 TEST(RobotModel, FlowBuffersKeptPerThreadLeaveNoTrace) {
@@ -588,10 +663,12 @@ TEST(RobotModel, MemoryEstimateCountsTheArraysItNames) {
   // Full solves keep per vector V0, u, the policy's normaliser (8 N each) and the move weights
   // (8 E), and per thread the visitation's state, a corridor being at most the map: per active
   // position 8 slots (source 4 B, probability 8 B), earlier and frontier (1 B each), position
-  // (4 B), D and reach (8 B each), the renumbering's new number and mark (4 B, 1 B); per position
-  // the activation number (4 B) and the visits (8 B).
-  EXPECT_EQ(maxent.values,
-            2 * (24 * N + 8 * E) + 2 * (8 * 12 + 1 + 1 + 4 + 8 + 8 + 4 + 1 + 4 + 8) * N);
+  // (4 B), reach (8 B), D per lane (8 B), the renumbering's new number and mark (4 B, 1 B); per
+  // position the activation number (4 B). The jobs' flows keep no map-sized visits.
+  EXPECT_EQ(maxent.values, 2 * (24 * N + 8 * E) + 2 * (8 * 12 + 1 + 1 + 4 + 8 + 8 + 4 + 1 + 4) * N);
+  // Eight drives to one goal: their flows in 8 lanes, 7 more D per active position.
+  const MemoryEstimate lanes = EstimateMemory(map, size, 1, 10, true, true, 2, 8);
+  EXPECT_EQ(lanes.values, maxent.values + 2 * 7 * 8 * N);
   EXPECT_GT(batch.total(), one.total());
   EXPECT_NE(maxent.Report().find("goal orders"), std::string::npos);
 }

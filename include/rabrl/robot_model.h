@@ -32,6 +32,7 @@ struct Visitation {
   double expected_length = 0.0;           // E[L] in cells
   std::vector<double> expected_features;  // mu_w
   int sweeps = 0;
+  int lanes = 1;  // starts whose flows were swept together with this one, itself included
 };
 
 struct DemoEvaluation {
@@ -68,6 +69,15 @@ class RobotModel {
   // least 1e-20 visits; the rest stay 0: docs/model.md), on one thread.
   Visitation ExpectedVisits(const SoftValues& values, int start_cell,
                             double relative_tolerance = 1e-11) const;
+  // The same from several starts under one solution (drives sharing a goal), one Visitation
+  // per start in their order (visits left empty without keep_visits). Starts near each other
+  // (within a quarter of their distance to the goal) sweep their flows together, in lanes of
+  // up to 8 that read the policy once for all; a repeated start is swept once. Each start's
+  // counts are within the tolerance of its own flow's, and depend on the starts given only.
+  std::vector<Visitation> ExpectedVisits(const SoftValues& values,
+                                         const std::vector<int>& start_cells,
+                                         double relative_tolerance = 1e-11,
+                                         bool keep_visits = true) const;
 
   // f(xi), C_w(xi) and L(xi) of a cell path.
   std::vector<double> FeatureCounts(const std::vector<int>& cells) const;
@@ -77,6 +87,10 @@ class RobotModel {
   // Full evaluation of one demonstration (likelihood, counts, gradient).
   DemoEvaluation Evaluate(const std::vector<double>& w, const Demonstration& demo) const;
   DemoEvaluation Evaluate(const SoftValues& values, const Demonstration& demo) const;
+  // The same for several demonstrations toward the solution's goal, their flows swept together
+  // (ExpectedVisits from several starts).
+  std::vector<DemoEvaluation> Evaluate(const SoftValues& values,
+                                       const std::vector<const Demonstration*>& demos) const;
   // log P(xi | w) from a solution toward the demonstration's goal (no visitation needed).
   double LogLikelihood(const SoftValues& values, const Demonstration& demo) const;
   // The same from V at the demonstration's start, toward its goal, for w (kappa_w known).
@@ -135,9 +149,10 @@ struct BatchEvaluation {
 //   solver   t 192 N                            8 lanes x (u, J, and the next lanes' u, J)
 //            + t (25 N + 8 E)                   the posterior's corridors: the search, and one
 //                                               lane's solver buffers (a corridor <= the map)
-//   values   t g (24 N + 8 E) + t 135 N         full solves only (expected counts, MaxEnt):
-//                                               each of the g vectors of a thread's group keeps
-//                                               V, its move weights and the visitation table
+//   values   t g (24 N + 8 E)                   full solves only (expected counts, MaxEnt):
+//            + t (119 + 8 l) N                  each of the g vectors of a thread's group keeps
+//                                               V, its move weights; the visitation table, with
+//                                               l flow lanes (the most starts per goal, <= 8)
 // with t threads and k = min(goals, t + 1) (EvaluateBatch drops a goal's order after its last
 // group and builds the next one ahead; MaxEnt IRL keeps every goal's order: k = goals).
 struct MemoryEstimate {
@@ -150,8 +165,10 @@ struct MemoryEstimate {
 // demonstration goals; full_solves: expected counts or MaxEnt (every goal's order kept).
 // Needs the map and its graph's size only (MotionGraph::SizeOf, counted once for several
 // estimates), so it can run before the model is built.
+// flow_lanes: the most drives sharing a goal (their flows are swept together, up to 8 lanes).
 MemoryEstimate EstimateMemory(const FeatureMap& map, const MotionGraphSize& size, long vectors,
-                              int goals, bool full_solves, bool keep_all_orders, int threads);
+                              int goals, bool full_solves, bool keep_all_orders, int threads,
+                              int flow_lanes = 1);
 
 BatchEvaluation EvaluateBatch(const RobotModel& model, const std::vector<std::vector<double>>& ws,
                               const std::vector<Demonstration>& demos, BatchQuantity quantity,
