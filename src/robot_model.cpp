@@ -247,21 +247,21 @@ constexpr auto kEarlierMask = [] {
 // each lane's arithmetic is the one-lane flow's, in the same order, so one lane's bits do not
 // depend on L. Branch-free; the lane loops vectorize.
 template <int L>
-inline void FlowUpdate(const FlowState& f, int k, const int* start, const double* scale,
-                       double* out) {
+[[gnu::always_inline]] inline void FlowUpdate(const FlowState& f, int k, const int* start,
+                                              const double* scale, double* out) {
   constexpr int S = FlowState::kSlots;
   const std::size_t at = static_cast<std::size_t>(k) * S;
   const double* mask = kEarlierMask[f.earlier[k]].data();
   double v[S][L], not_updated[S][L];
   for (int j = 0; j < S; ++j) {
-    const double* dt = f.lane_d(f.source[at + j]);
+    const double* dt = &f.d[static_cast<std::size_t>(f.source[at + j]) * L];  // lanes == L
     const double pi = f.probability[at + j];
     for (int l = 0; l < L; ++l) {
       v[j][l] = dt[l] * pi;
       not_updated[j][l] = v[j][l] * mask[j];  // read only where scale > 0
     }
   }
-  const double* old = f.lane_d(k);
+  const double* old = &f.d[static_cast<std::size_t>(k) * L];
   for (int l = 0; l < L; ++l) {
     const double sum =
         ((v[0][l] + v[1][l]) + (v[2][l] + v[3][l])) + ((v[4][l] + v[5][l]) + (v[6][l] + v[7][l]));
@@ -274,6 +274,16 @@ inline void FlowUpdate(const FlowState& f, int k, const int* start, const double
     const double r = scale[l] * std::max(0.0, std::min(x * (1 + x * (1 + x)), 0.75 * (1 - x)));
     out[l] = std::max(0.5 * s, s + r * (s - old[l]));
   }
+}
+
+// The 8-lane update, compiled for AVX2 beside the baseline x86-64 and chosen at run time (GCC's
+// function multiversioning, an ifunc): the lane loops vectorize 4 wide instead of 2. AVX2
+// without FMA, so no multiply-add is fused and every CPU computes the one-lane flow's bits.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void FlowUpdate8(const FlowState& f, int k, const int* start, const double* scale, double* out) {
+  FlowUpdate<8>(f, k, start, scale, out);
 }
 
 // One lane's stopping rule and stall cut (the value solver's): its residual's history.
@@ -374,8 +384,11 @@ void LaneFlows(const SoftValues& sv, const MotionGraph& graph, const std::vector
       swept.push_back(en);
       const auto [p, k] = en;
       double s[L];
-      FlowUpdate<L>(f, k, start, scale, s);
-      double* d = f.lane_d(k);
+      if constexpr (L == 8)
+        FlowUpdate8(f, k, start, scale, s);
+      else
+        FlowUpdate<L>(f, k, start, scale, s);
+      double* d = &f.d[static_cast<std::size_t>(k) * L];
       double most = 0.0;
       for (int l = 0; l < L; ++l) {
         res[l] = std::max(res[l], std::abs(s[l] - d[l]));
