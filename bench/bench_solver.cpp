@@ -117,18 +117,19 @@ void BM_ExpectedVisits(benchmark::State& state) {
 }
 BENCHMARK(BM_ExpectedVisits)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
 
-// Flows of 8 drives toward the centre goal from starts within `spread` cells of one near a
-// corner (a route driven several times): each start's flow alone (together = 0) against the
-// eight swept together in lanes (together = 1; RobotModel::ExpectedVisits from several starts).
-// Time per drive.
+// Flows of `drives` drives toward the centre goal from starts within `spread` cells of a point
+// near a corner (a route driven several times): each start's flow alone (together = 0) against
+// all of them given at once (together = 1; RobotModel::ExpectedVisits from several starts, which
+// sweeps those whose corridors coincide in lanes). Time per drive.
 void BM_ExpectedVisitsLanes(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0)), spread = static_cast<int>(state.range(1));
-  const bool together = state.range(2) != 0;
+  const std::size_t drives = static_cast<std::size_t>(state.range(2));
+  const bool together = state.range(3) != 0;
   Fixture& f = Get(n, SweepSchedule::kForward);
   const int goal = f.map.index(n / 2, n / 2);
   Rng rng(3);
   std::vector<int> starts;
-  while (starts.size() < 8) {
+  while (starts.size() < drives) {
     int c = f.map.index(n / 16 + static_cast<int>(rng.below(spread + 1)),
                         n / 16 + static_cast<int>(rng.below(spread + 1)));
     if (!f.map.is_obstacle(c) && std::find(starts.begin(), starts.end(), c) == starts.end())
@@ -147,17 +148,18 @@ void BM_ExpectedVisitsLanes(benchmark::State& state) {
   }
   double sweeps = 0, lanes = 0;
   for (const auto& v : vis) {
-    sweeps += v.sweeps / 8.0;
-    lanes += v.lanes / 8.0;
+    sweeps += static_cast<double>(v.sweeps) / drives;
+    lanes += static_cast<double>(v.lanes) / drives;
   }
   state.counters["mean_sweeps"] = sweeps;
   state.counters["mean_lanes"] = lanes;
   state.counters["per_drive"] =
-      benchmark::Counter(static_cast<double>(state.iterations() * 8),
+      benchmark::Counter(static_cast<double>(state.iterations() * drives),
                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_ExpectedVisitsLanes)
-    ->ArgsProduct({{512, 1024}, {4, 16, 64}, {0, 1}})
+    ->ArgsProduct({{512, 1024}, {4, 16, 64, 256}, {8}, {0, 1}})
+    ->ArgsProduct({{512}, {4}, {2, 4}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 
 void BM_ExpKernel(benchmark::State& state) {

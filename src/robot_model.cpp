@@ -276,15 +276,28 @@ template <int L>
   }
 }
 
-// The 8-lane update, compiled for AVX2 beside the baseline x86-64 and chosen at run time (GCC's
-// function multiversioning, an ifunc): the lane loops vectorize 4 wide instead of 2. AVX2
-// without FMA, so no multiply-add is fused and every CPU computes the one-lane flow's bits.
+// The updates of 2, 4 and 8 lanes, compiled for AVX2 beside the baseline x86-64 and chosen at
+// run time (GCC's function multiversioning, an ifunc): the lane loops vectorize 4 wide instead
+// of 2. AVX2 without FMA, so no multiply-add is fused and every CPU computes the one-lane flow's
+// bits.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-__attribute__((target_clones("avx2", "default")))
+#define RABRL_FLOW_TARGETS __attribute__((target_clones("avx2", "default")))
+#else
+#define RABRL_FLOW_TARGETS
 #endif
-void FlowUpdate8(const FlowState& f, int k, const int* start, const double* scale, double* out) {
+RABRL_FLOW_TARGETS void FlowUpdate2(const FlowState& f, int k, const int* start,
+                                    const double* scale, double* out) {
+  FlowUpdate<2>(f, k, start, scale, out);
+}
+RABRL_FLOW_TARGETS void FlowUpdate4(const FlowState& f, int k, const int* start,
+                                    const double* scale, double* out) {
+  FlowUpdate<4>(f, k, start, scale, out);
+}
+RABRL_FLOW_TARGETS void FlowUpdate8(const FlowState& f, int k, const int* start,
+                                    const double* scale, double* out) {
   FlowUpdate<8>(f, k, start, scale, out);
 }
+#undef RABRL_FLOW_TARGETS
 
 // One lane's stopping rule and stall cut (the value solver's): its residual's history.
 struct LaneRule {
@@ -384,10 +397,14 @@ void LaneFlows(const SoftValues& sv, const MotionGraph& graph, const std::vector
       swept.push_back(en);
       const auto [p, k] = en;
       double s[L];
-      if constexpr (L == 8)
-        FlowUpdate8(f, k, start, scale, s);
+      if constexpr (L == 1)
+        FlowUpdate<1>(f, k, start, scale, s);
+      else if constexpr (L == 2)
+        FlowUpdate2(f, k, start, scale, s);
+      else if constexpr (L == 4)
+        FlowUpdate4(f, k, start, scale, s);
       else
-        FlowUpdate<L>(f, k, start, scale, s);
+        FlowUpdate8(f, k, start, scale, s);
       double* d = &f.d[static_cast<std::size_t>(k) * L];
       double most = 0.0;
       for (int l = 0; l < L; ++l) {
@@ -465,35 +482,90 @@ void LaneFlows(const SoftValues& sv, const MotionGraph& graph, const std::vector
   }
 }
 
-// Which distinct start positions sweep their flows together, in lanes of at most 8 sharing the
-// slots: a start joins the first batch whose first start lies within kFlowBatchSpan of that
-// start's straight-line distance to the goal (cells, Chebyshev), else it opens a batch. Why:
-// lanes sweep the union of their corridors, so starts whose corridors differ (far apart, or
-// near the goal on different sides) would make each lane sweep the others' corridors too.
-// The batches depend on the positions alone, so a start's flow has the same bits whatever
-// the threads or shards.
-constexpr double kFlowBatchSpan = 0.25;
+// What an update of L lanes costs against a one-lane update, L = 1 .. 8 (the 2-, 4- and 8-lane
+// kernels; BM_ExpectedVisitsLanes at 512^2 with starts 4 cells apart: 1.76, 2.45 and 2.3-3.4).
+constexpr std::array<double, 9> kLaneCost = {0, 1, 1.8, 2.5, 2.5, 3.5, 3.5, 3.5, 3.5};
 
-std::vector<std::vector<int>> FlowBatches(const FeatureMap& map, const MotionGraph& graph,
-                                          const GoalOrder& o, const std::vector<int>& positions) {
-  auto cell = [&](int p) { return map.cell(graph.cell_of_node[o.node_of_pos[p]]); };
-  auto apart = [](Cell a, Cell b) {
-    return std::max(std::abs(a.col - b.col), std::abs(a.row - b.row));
-  };
-  const Cell goal = cell(0);
+// The band of the most likely path from position p toward the goal, taken among the moves to
+// earlier positions (so it ends at the goal in fewer than p moves): the blocks of 8 x 8 cells it
+// enters and their 8 neighbours (a band about 24 cells wide), as sorted block numbers.
+std::vector<int> LikelyBand(const MotionGraph& graph, const FeatureMap& map, const SoftValues& sv,
+                            int p) {
+  constexpr int kBlock = 8;
+  const GoalOrder& o = *sv.order;
+  const int bw = (map.width() + kBlock - 1) / kBlock + 2;  // a margin of one block each side
+  std::vector<int> band;
+  int last = -1;
+  while (true) {
+    const Cell c = map.cell(graph.cell_of_node[o.node_of_pos[p]]);
+    const int block = (c.row / kBlock + 1) * bw + c.col / kBlock + 1;
+    if (block != last)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) band.push_back(block + dy * bw + dx);
+    last = block;
+    if (p == 0) break;
+    int best = o.offsets[p];
+    for (int e = o.offsets[p] + 1; e < o.first_later[p]; ++e)
+      if (sv.policy(p, e) > sv.policy(p, best)) best = e;
+    p = o.targets[best];
+  }
+  std::sort(band.begin(), band.end());
+  band.erase(std::unique(band.begin(), band.end()), band.end());
+  return band;
+}
+
+// Which distinct start positions sweep their flows together, in lanes of at most 8. Lanes sweep
+// the union of their corridors, so a batch pays off only where the corridors mostly coincide.
+// The band of each start's most likely path stands in for its corridor. For each start not yet
+// placed (the leader, in the order given), the others not yet placed are ranked by the share
+// of their band inside the leader's (ties by order); of the leader and the first m - 1 of them,
+// m = 1 .. 8, the batch kept is the one of least cost per drive, kLaneCost[m] x |union of the
+// bands| / sum of the bands' sizes, if that is below 1 (each flow alone); else the leader runs
+// alone. The batches depend on the solution and the positions alone, so a start's flow has the
+// same bits whatever the threads or shards.
+std::vector<std::vector<int>> FlowBatches(const MotionGraph& graph, const FeatureMap& map,
+                                          const SoftValues& sv, const std::vector<int>& positions) {
+  const int count = static_cast<int>(positions.size());
+  if (count == 1) return {{0}};
+  std::vector<std::vector<int>> bands;
+  for (int p : positions) bands.push_back(LikelyBand(graph, map, sv, p));
+  std::vector<char> placed(count, 0);
   std::vector<std::vector<int>> batches;
-  for (int i = 0; i < static_cast<int>(positions.size()); ++i) {
-    const Cell s = cell(positions[i]);
-    bool placed = false;
-    for (auto& b : batches) {
-      const Cell first = cell(positions[b[0]]);
-      if (b.size() < 8 && apart(s, first) <= kFlowBatchSpan * apart(first, goal)) {
-        b.push_back(i);
-        placed = true;
-        break;
+  std::vector<int> common, merged;
+  for (int i = 0; i < count; ++i) {
+    if (placed[i]) continue;
+    placed[i] = 1;
+    std::vector<std::pair<double, int>> ranked;  // (-share inside the leader's band, j)
+    for (int j = i + 1; j < count; ++j) {
+      if (placed[j]) continue;
+      common.clear();
+      std::set_intersection(bands[i].begin(), bands[i].end(), bands[j].begin(), bands[j].end(),
+                            std::back_inserter(common));
+      ranked.emplace_back(-static_cast<double>(common.size()) / bands[j].size(), j);
+    }
+    std::sort(ranked.begin(), ranked.end());
+    std::vector<int> cover = bands[i];
+    double sizes = static_cast<double>(bands[i].size()), best = 1.0;
+    std::size_t take = 0;
+    for (std::size_t m = 0; m < ranked.size() && m < 7; ++m) {
+      const std::vector<int>& b = bands[ranked[m].second];
+      merged.clear();
+      std::set_union(cover.begin(), cover.end(), b.begin(), b.end(), std::back_inserter(merged));
+      cover.swap(merged);
+      sizes += static_cast<double>(b.size());
+      const double cost = kLaneCost[m + 2] * static_cast<double>(cover.size()) / sizes;
+      if (cost < best) {
+        best = cost;
+        take = m + 1;
       }
     }
-    if (!placed) batches.push_back({i});
+    std::vector<int> batch{i};
+    for (std::size_t m = 0; m < take; ++m) {
+      batch.push_back(ranked[m].second);
+      placed[ranked[m].second] = 1;
+    }
+    std::sort(batch.begin(), batch.end());
+    batches.push_back(std::move(batch));
   }
   return batches;
 }
@@ -531,7 +603,7 @@ std::vector<Visitation> RobotModel::ExpectedVisits(const SoftValues& sv,
     if (it == positions.end()) positions.push_back(sp);
   }
   std::vector<Visitation> flows(positions.size());
-  for (const std::vector<int>& b : FlowBatches(map_, graph_, o, positions)) {
+  for (const std::vector<int>& b : FlowBatches(graph_, map_, sv, positions)) {
     std::vector<int> starts;
     for (int i : b) starts.push_back(positions[i]);
     std::vector<Visitation> lanes(starts.size());

@@ -220,13 +220,22 @@ TEST(RobotModel, BatchedAndSingleSolvesAgree) {
   for (double g : {-1.0, 0.0})
     for (double a : {-0.5, 1.0}) ws.push_back({g, -1.0, a});
   const BatchEvaluation batch = EvaluateBatch(model, ws, demos, BatchQuantity::kExpectedCounts, 2);
-  for (std::size_t i = 0; i < ws.size(); ++i)
+  for (std::size_t i = 0; i < ws.size(); ++i) {
     for (std::size_t j = 0; j < demos.size(); ++j) {
       const DemoEvaluation ev = model.Evaluate(ws[i], demos[j]);
       EXPECT_EQ(batch.log_likelihood[i][j], ev.log_likelihood);  // bit for bit
+      // Alone, its flow is within the tolerance of the one swept with its goal's other drive.
       for (int k = 0; k < 3; ++k)
-        EXPECT_EQ(batch.expected_features[i][j][k], ev.expected_feature_counts[k]);
+        EXPECT_NEAR(batch.expected_features[i][j][k], ev.expected_feature_counts[k],
+                    1e-10 * ev.expected_feature_counts[k]);
     }
+    // Demonstrations 0 and 2 share their goal: the batch's counts are bit for bit those of the
+    // goal's drives evaluated together.
+    const std::vector<DemoEvaluation> together =
+        model.Evaluate(model.Solve(ws[i], demos[0].goal()), {&demos[0], &demos[2]});
+    EXPECT_EQ(batch.expected_features[i][0], together[0].expected_feature_counts);
+    EXPECT_EQ(batch.expected_features[i][2], together[1].expected_feature_counts);
+  }
 }
 
 // Many vectors whose partition functions are infinite (base cost 0.3: 4 e^-b + 4 e^-sqrt2 b > 1
@@ -524,11 +533,12 @@ TEST(RobotModel, FlowKeepsToItsCorridorAndMatchesTheFullFlow) {
 }
 
 TEST(RobotModel, FlowsFromSeveralStartsSweptInLanesMatchTheFullFlows) {
-  // 160^2 blocks, one goal, drives from a cluster of nearby starts (one of them twice) and from
-  // two starts far from it. The cluster's flows are swept together in lanes (the union of
-  // their corridors, one read of the policy for all), the far starts each alone; every start's
-  // visits and counts agree with the dense flow equation's from that start alone, a repeated
-  // start has its twin's bits, and the lanes' bits do not depend on the solver's ranges.
+  // 160^2 blocks, the goal at the centre, drives from a cluster of nearby starts left of it (one
+  // start twice) and from two starts on the other sides. The cluster's flows are swept together
+  // in lanes (the union of their corridors, one read of the policy for all); the others, whose
+  // corridors meet the cluster's only at the goal, each alone. Every start's visits and counts
+  // agree with the dense flow equation's from that start alone, a repeated start has its twin's
+  // bits, and the lanes' bits do not depend on the solver's ranges.
   Rng rng(13);
   std::vector<std::string> rows = test::BlockTerrain(160, 0.15, rng);
   const FeatureMap m = test::CharMap(rows);
@@ -536,10 +546,10 @@ TEST(RobotModel, FlowsFromSeveralStartsSweptInLanesMatchTheFullFlows) {
     while (m.is_obstacle(m.index(x, y))) ++x;
     return m.index(x, y);
   };
-  const int goal = free_cell(150, 8);
+  const int goal = free_cell(80, 80);
   std::vector<int> starts;
   for (const auto& [x, y] : std::vector<std::pair<int, int>>{
-           {6, 150}, {9, 148}, {4, 145}, {12, 152}, {6, 156}, {80, 152}, {150, 150}})
+           {6, 80}, {9, 78}, {4, 75}, {8, 84}, {6, 86}, {150, 80}, {80, 152}})
     starts.push_back(free_cell(x, y));
   starts.insert(starts.begin() + 2, starts[0]);  // the first start again
   SolverOptions split;
@@ -562,8 +572,9 @@ TEST(RobotModel, FlowsFromSeveralStartsSweptInLanesMatchTheFullFlows) {
       EXPECT_NEAR(lanes[j].expected_features[k], mu[k], 1e-10 * std::abs(mu[k])) << k;
     EXPECT_NEAR(lanes[j].arrival, 1.0, 1e-9);
   }
-  // The six starts of the cluster (five distinct) share one batch; the far ones are alone.
-  for (int j : {0, 1, 2, 3, 4, 5}) EXPECT_EQ(lanes[j].lanes, 5) << j;
+  // The first start's flow is swept in lanes with at least three others of the cluster (which
+  // join follows the lanes' costs: docs/model.md); the far starts' flows alone.
+  EXPECT_GE(lanes[0].lanes, 4);
   for (int j : {6, 7}) EXPECT_EQ(lanes[j].lanes, 1) << j;
   EXPECT_EQ(lanes[2].visits, lanes[0].visits);
   EXPECT_EQ(lanes[2].expected_features, lanes[0].expected_features);

@@ -70,10 +70,11 @@ class RobotModel {
   Visitation ExpectedVisits(const SoftValues& values, int start_cell,
                             double relative_tolerance = 1e-11) const;
   // The same from several starts under one solution (drives sharing a goal), one Visitation
-  // per start in their order (visits left empty without keep_visits). Starts near each other
-  // (within a quarter of their distance to the goal) sweep their flows together, in lanes of
-  // up to 8 that read the policy once for all; a repeated start is swept once. Each start's
-  // counts are within the tolerance of its own flow's, and depend on the starts given only.
+  // per start in their order (visits left empty without keep_visits). Starts whose corridors
+  // mostly coincide (judged by the bands of their most likely paths: docs/model.md) sweep their
+  // flows together, in lanes of up to 8 that read the policy once for all; a repeated start is
+  // swept once. Each start's counts are within the tolerance of its own flow's, and depend on
+  // the solution and the starts given only.
   std::vector<Visitation> ExpectedVisits(const SoftValues& values,
                                          const std::vector<int>& start_cells,
                                          double relative_tolerance = 1e-11,
