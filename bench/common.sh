@@ -14,6 +14,13 @@ single_solve_workloads() {
   N=1024 DATA_ONLY=1 "$HERE/learn_512.sh" "$1" "$2/1024"
   N=512 DATA_ONLY=1 "$HERE/learn_512.sh" "$1" "$2/512"
 }
+# `route_workloads BUILD OUT`: the same terrain at 1024^2 in OUT/1024 and 512^2 in OUT/512 with
+# one route driven DRIVES times (default 8; learn_512.sh's ROUTE=1): the flows in lanes across
+# drives (docs/benchmarks.md "Flows in lanes across drives").
+route_workloads() {
+  N=1024 DRIVES=${DRIVES:-8} ROUTE=1 DATA_ONLY=1 "$HERE/learn_512.sh" "$1" "$2/1024"
+  N=512 DRIVES=${DRIVES:-8} ROUTE=1 DATA_ONLY=1 "$HERE/learn_512.sh" "$1" "$2/512"
+}
 # `timed_learn LABEL TIME_FILE RABRL ARGS...`: runs `RABRL --quiet --threads 2 learn ARGS...`
 # (ARGS must include --out DIR) under /usr/bin/time and prints one line: LABEL, the seconds,
 # the peak memory, and the solves and sweeps from DIR/model.json.

@@ -3,7 +3,9 @@
 # that every vector is evaluated) x 5 demonstrations, on 2 threads (docs/benchmarks.md).
 #   bench/learn_512.sh [BUILD] [OUT]
 # Environment: N (the map's side, default 512), DRIVES (demonstrations, default 5), DATA_ONLY=1
-# (write the map and demonstrations, time nothing: bench/single_solve_orders.sh uses it).
+# (write the map and demonstrations, time nothing: bench/single_solve_orders.sh uses it),
+# ROUTE=1 (one route driven DRIVES times instead of random pairs: starts within 6 cells of each
+# other, one goal; bench/expected_visits.sh's WORKLOAD=route).
 # The map is random terrain like bench_solver's (8 x 8-cell blocks of grass, mud and asphalt,
 # 20% single-cell obstacles, seeded); the 5 demonstrations are `rabrl plan` paths between seeded
 # random free cells under w = (grass -1, mud -2, asphalt 0.5). Timed: the whole `rabrl learn`
@@ -40,10 +42,26 @@ classes:
 # Start and goal cells in world metres (row r is at y = n - 1 - r + 0.5 at 1 m per cell).
 free = lambda: next((c, r) for c, r in iter(lambda: (rng.randrange(n), rng.randrange(n)), None)
                     if labels[r][c] != 3)
+world = lambda c, r: f'{c + 0.5},{n - 1 - r + 0.5}'
 with open(os.path.join(out, 'pairs.txt'), 'w') as f:
-    for k in range(drives):
-        (c0, r0), (c1, r1) = free(), free()
-        f.write(f'{c0 + 0.5},{n - 1 - r0 + 0.5} {c1 + 0.5},{n - 1 - r1 + 0.5}\n')
+    if os.environ.get('ROUTE') == '1':
+        # One route driven `drives` times: a start and a goal at least n / 2 apart, and the
+        # other starts within 6 cells of the first.
+        while True:
+            (c0, r0), (c1, r1) = free(), free()
+            if max(abs(c0 - c1), abs(r0 - r1)) >= n // 2:
+                break
+        starts = [(c0, r0)]
+        while len(starts) < drives:
+            c, r = c0 + rng.randint(-6, 6), r0 + rng.randint(-6, 6)
+            if 0 <= c < n and 0 <= r < n and labels[r][c] != 3 and (c, r) not in starts:
+                starts.append((c, r))
+        for c, r in starts:
+            f.write(f'{world(c, r)} {world(c1, r1)}\n')
+    else:
+        for k in range(drives):
+            (c0, r0), (c1, r1) = free(), free()
+            f.write(f'{world(c0, r0)} {world(c1, r1)}\n')
 EOF
 echo "demo,x,y" > "$OUT/demos.csv"
 k=0
