@@ -659,7 +659,24 @@ PYBIND11_MODULE(_rabrl, m) {
         {
           py::gil_scoped_release nogil;
           const TauModel t(map, w, tau, base_cost);
-          for (const auto& d : demos) ev.push_back(t.model.Evaluate(t.weights, d));
+          // One solve per goal, its drives evaluated together (their flows in lanes), as the
+          // command line does.
+          ev.resize(demos.size());
+          std::vector<char> done(demos.size(), 0);
+          for (std::size_t j = 0; j < demos.size(); ++j) {
+            if (done[j]) continue;
+            std::vector<std::size_t> which;
+            std::vector<const Demonstration*> group;
+            for (std::size_t k = j; k < demos.size(); ++k)
+              if (!done[k] && demos[k].goal() == demos[j].goal()) {
+                which.push_back(k);
+                group.push_back(&demos[k]);
+                done[k] = 1;
+              }
+            std::vector<DemoEvaluation> g =
+                t.model.Evaluate(t.model.Solve(t.weights, demos[j].goal()), group);
+            for (std::size_t c = 0; c < which.size(); ++c) ev[which[c]] = std::move(g[c]);
+          }
         }
         py::list per;
         double total = 0.0;
@@ -685,7 +702,9 @@ PYBIND11_MODULE(_rabrl, m) {
       py::arg("map"), py::arg("demos"), py::arg("weights"), py::arg("tau") = 1.0,
       py::arg("base_cost") = 2.0, py::arg("beta") = 1.0,
       "`rabrl likelihood`: per demonstration log P(xi | w, tau) and log Z (nats), path_cost "
-      "(tau C_w), feature_counts, expected_feature_counts and the gradient with respect to tau w.");
+      "(tau C_w), feature_counts, expected_feature_counts and the gradient with respect to tau w "
+      "(one solve per goal; the flows of a goal's drives swept together where their corridors "
+      "coincide).");
   m.def(
       "soft_values",
       [](const FeatureMap& map, py::object weights, std::pair<double, double> goal, double tau,

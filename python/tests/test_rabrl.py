@@ -113,6 +113,24 @@ def test_likelihood_gradient_is_the_finite_difference():
         np.testing.assert_allclose(d["gradient_wrt_tau_w"], fd, atol=1e-5)
 
 
+def test_likelihood_of_drives_sharing_a_goal_is_each_drives_own():
+    # A goal's drives are solved once and their flows swept together (in lanes where their
+    # corridors coincide, once for a repeated drive): each drive's result is its own, alone.
+    m = rabrl.read_map(SMALL_MAP)
+    demos = rabrl.read_demonstrations(SMALL_DEMOS, m)
+    w = np.array([-0.7, -1.3, 0.4])
+    group = [demos[0], demos[1], demos[0]]
+    out = rabrl.likelihood(m, group, w)["demonstrations"]
+    for d, demo in zip(out, group):
+        alone = rabrl.likelihood(m, [demo], w)["demonstrations"][0]
+        assert d["demo"] == demo.name
+        assert d["log_likelihood"] == alone["log_likelihood"]
+        np.testing.assert_allclose(d["expected_feature_counts"], alone["expected_feature_counts"],
+                                   rtol=1e-10)
+    np.testing.assert_array_equal(out[0]["expected_feature_counts"],
+                                  out[2]["expected_feature_counts"])
+
+
 def test_learn_gives_what_the_command_line_writes(tmp_path):
     m = rabrl.read_map(SMALL_MAP)
     demos = rabrl.read_demonstrations(SMALL_DEMOS, m)
