@@ -9,7 +9,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <sstream>
 
 #include "mpi_shards.h"
@@ -292,17 +291,13 @@ void CheckMemoryOrFewerThreads(const std::function<MemoryEstimate(int threads)>&
 }
 
 int DistinctGoals(const std::vector<Demonstration>& demos) {
-  std::vector<int> goals;
-  for (const auto& d : demos)
-    if (std::find(goals.begin(), goals.end(), d.goal()) == goals.end()) goals.push_back(d.goal());
-  return static_cast<int>(goals.size());
+  return static_cast<int>(DemonstrationsByGoal(demos).size());
 }
 
 int FlowLanes(const std::vector<Demonstration>& demos) {
-  std::map<int, int> per_goal;
-  int most = 1;
-  for (const auto& d : demos) most = std::max(most, ++per_goal[d.goal()]);
-  return std::min(most, 8);
+  std::size_t most = 1;
+  for (const auto& group : DemonstrationsByGoal(demos)) most = std::max(most, group.size());
+  return static_cast<int>(std::min<std::size_t>(most, 8));
 }
 }  // namespace rabrl::cli
 

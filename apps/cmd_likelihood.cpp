@@ -53,16 +53,7 @@ void AddLikelihood(CLI::App& root) {
          };
          CheckMemoryOrFewerThreads(need, "likelihood");
          // The demonstrations by goal: one full solve per goal, its drives' flows together.
-         std::vector<std::vector<std::size_t>> by_goal;
-         for (std::size_t j = 0; j < demos.size(); ++j) {
-           auto it = std::find_if(by_goal.begin(), by_goal.end(), [&](const auto& g) {
-             return demos[g[0]].goal() == demos[j].goal();
-           });
-           if (it == by_goal.end())
-             by_goal.push_back({j});
-           else
-             it->push_back(j);
-         }
+         const std::vector<std::vector<int>> by_goal = DemonstrationsByGoal(demos);
          const int threads = std::max(1, std::min<int>(ThreadCount(), by_goal.size()));
          SolverOptions so;
          so.base_cost = tau * base;
@@ -100,7 +91,7 @@ void AddLikelihood(CLI::App& root) {
                  model.OrderFor(tw, demos[by_goal[gi][0]].goal(), 0.0, std::move(sv.order));
              model.solver().Solve(order, tw, &sv);
              std::vector<const Demonstration*> group;
-             for (std::size_t j : by_goal[gi]) group.push_back(&demos[j]);
+             for (int j : by_goal[gi]) group.push_back(&demos[j]);
              std::vector<DemoEvaluation> ev = model.Evaluate(sv, group);
              for (std::size_t c = 0; c < group.size(); ++c)
                evals[by_goal[gi][c]] = std::move(ev[c]);

@@ -150,15 +150,8 @@ class BatchEvaluator {
 
 // One solve per (vector, goal).
 void BatchEvaluator::GroupByGoal() {
-  for (std::size_t j = 0; j < demos_.size(); ++j) {
-    auto it = std::find(goals_.begin(), goals_.end(), demos_[j].goal());
-    if (it == goals_.end()) {
-      goals_.push_back(demos_[j].goal());
-      by_goal_.emplace_back();
-      it = goals_.end() - 1;
-    }
-    by_goal_[it - goals_.begin()].push_back(static_cast<int>(j));
-  }
+  by_goal_ = DemonstrationsByGoal(demos_);
+  for (const auto& group : by_goal_) goals_.push_back(demos_[group[0]].goal());
   for (int g : goals_) model_.node(g);  // an obstacle goal fails here, before any solve
 }
 

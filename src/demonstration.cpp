@@ -1,5 +1,6 @@
 #include "rabrl/demonstration.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -91,6 +92,18 @@ double PathLength(const FeatureMap& map, const std::vector<int>& cells) {
   for (std::size_t k = 1; k < cells.size(); ++k)
     len += StepLength(map.cell(cells[k - 1]), map.cell(cells[k]));
   return len * map.resolution();
+}
+
+std::vector<std::vector<int>> DemonstrationsByGoal(const std::vector<Demonstration>& demos) {
+  std::vector<std::vector<int>> groups;
+  for (std::size_t j = 0; j < demos.size(); ++j) {
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const std::vector<int>& g) {
+      return demos[g[0]].goal() == demos[j].goal();
+    });
+    if (it == groups.end()) it = groups.insert(groups.end(), std::vector<int>{});
+    it->push_back(static_cast<int>(j));
+  }
+  return groups;
 }
 
 }  // namespace rabrl

@@ -88,9 +88,9 @@ std::shared_ptr<const GoalOrder> OrderOf(const RobotModel& model, const std::vec
 double Objective(const RobotModel& model, const std::vector<Demonstration>& demos,
                  const std::vector<double>& w, std::vector<double>* gradient, int threads,
                  double tau, bool tau_gradient, MaxEntOrders* orders) {
+  const std::vector<std::vector<int>> by_goal = DemonstrationsByGoal(demos);
   std::vector<int> goals;
-  for (const auto& d : demos)
-    if (std::find(goals.begin(), goals.end(), d.goal()) == goals.end()) goals.push_back(d.goal());
+  for (const auto& group : by_goal) goals.push_back(demos[group[0]].goal());
   if (orders)
     for (int g : goals) orders->by_goal[g];  // the map's shape is fixed before the threads
   // The cost field tau (kappa_w - r_w): weights tau w with base tau b (rationality.h).
@@ -108,16 +108,11 @@ double Objective(const RobotModel& model, const std::vector<Demonstration>& demo
       model.solver().SolveBatch(OrderOf(model, ws, base[0], goals[gi], orders), {ws}, &sv, nullptr,
                                 &base);
       // The goal's demonstrations together: their flows share the solution (and lanes).
-      std::vector<std::size_t> which;
       std::vector<const Demonstration*> group;
-      for (std::size_t j = 0; j < demos.size(); ++j)
-        if (demos[j].goal() == goals[gi]) {
-          which.push_back(j);
-          group.push_back(&demos[j]);
-        }
+      for (int j : by_goal[gi]) group.push_back(&demos[j]);
       std::vector<DemoEvaluation> ev = model.Evaluate(sv[0], group);
-      for (std::size_t c = 0; c < which.size(); ++c) {
-        const std::size_t j = which[c];
+      for (std::size_t c = 0; c < group.size(); ++c) {
+        const std::size_t j = by_goal[gi][c];
         evals[j] = std::move(ev[c]);
         // E[tau C_w] = E[L] tau kappa_w - tau w . mu
         double e = evals[j].expected_length * sv[0].kappa;

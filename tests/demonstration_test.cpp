@@ -37,6 +37,14 @@ TEST(Demonstration, MergesAndFillsGaps) {
   EXPECT_TRUE(IsValidPath(m, d[0].cells));
 }
 
+TEST(Demonstration, GroupedByGoalInTheOrderOfFirstAppearance) {
+  // Only the cells' ends matter here: goals 7, 3, 7, 9, 3 (linear cells).
+  const std::vector<Demonstration> demos = {
+      {"a", {1, 7}}, {"b", {2, 3}}, {"c", {4, 7}}, {"d", {5, 9}}, {"e", {6, 3}}};
+  EXPECT_EQ(DemonstrationsByGoal(demos), (std::vector<std::vector<int>>{{0, 2}, {1, 4}, {3}}));
+  EXPECT_TRUE(DemonstrationsByGoal({}).empty());
+}
+
 TEST(Demonstration, DiagonalGapNeverCutsACorner) {
   const FeatureMap m = test::CharMap(kRows);
   // Cells (0,2) -> (5,2) -> (5,3): a long gap along row 2, then one step down.

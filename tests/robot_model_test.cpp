@@ -583,6 +583,16 @@ TEST(RobotModel, FlowsFromSeveralStartsSweptInLanesMatchTheFullFlows) {
     EXPECT_EQ(other[j].visits, lanes[j].visits) << j;
     EXPECT_EQ(other[j].expected_features, lanes[j].expected_features) << j;
   }
+  // A start from which the goal cannot be reached fails the call, naming the start.
+  std::vector<std::string> walled = {".....", ".###.", ".#.#.", ".###.", "....."};
+  const FeatureMap w = test::CharMap(walled);
+  const RobotModel wm(w, SolverOptions{});
+  const SoftValues wsv = wm.Solve({-1, -2, 0.5}, w.index(4, 4));
+  const std::string error = test::ErrorOf([&] {
+    wm.ExpectedVisits(wsv, std::vector<int>{w.index(0, 0), w.index(2, 2)});
+  });
+  EXPECT_NE(error.find("is unreachable from"), std::string::npos) << error;
+  EXPECT_NE(error.find("col 2, row 2"), std::string::npos) << error;
   // Without visits: the same counts.
   const std::vector<Visitation> counts = model.ExpectedVisits(sv, starts, 1e-11, false);
   for (std::size_t j = 0; j < starts.size(); ++j) {

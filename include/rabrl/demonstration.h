@@ -40,6 +40,11 @@ inline double StepLength(Cell a, Cell b) {
   return (a.col != b.col && a.row != b.row) ? 1.4142135623730951 : 1.0;
 }
 
+// The demonstrations' indices grouped by goal: the groups in the order of their goals' first
+// appearance, each group in the demonstrations' order. Drives toward one goal share its solve and
+// their flows (RobotModel::ExpectedVisits from several starts).
+std::vector<std::vector<int>> DemonstrationsByGoal(const std::vector<Demonstration>& demos);
+
 // Path length in metres (1 or sqrt 2 cells per step, times resolution).
 double PathLength(const FeatureMap& map, const std::vector<int>& cells);
 

@@ -662,19 +662,11 @@ PYBIND11_MODULE(_rabrl, m) {
           // One solve per goal, its drives evaluated together (their flows in lanes), as the
           // command line does.
           ev.resize(demos.size());
-          std::vector<char> done(demos.size(), 0);
-          for (std::size_t j = 0; j < demos.size(); ++j) {
-            if (done[j]) continue;
-            std::vector<std::size_t> which;
+          for (const std::vector<int>& which : DemonstrationsByGoal(demos)) {
             std::vector<const Demonstration*> group;
-            for (std::size_t k = j; k < demos.size(); ++k)
-              if (!done[k] && demos[k].goal() == demos[j].goal()) {
-                which.push_back(k);
-                group.push_back(&demos[k]);
-                done[k] = 1;
-              }
+            for (int j : which) group.push_back(&demos[j]);
             std::vector<DemoEvaluation> g =
-                t.model.Evaluate(t.model.Solve(t.weights, demos[j].goal()), group);
+                t.model.Evaluate(t.model.Solve(t.weights, demos[which[0]].goal()), group);
             for (std::size_t c = 0; c < which.size(); ++c) ev[which[c]] = std::move(g[c]);
           }
         }
