@@ -623,8 +623,13 @@ std::vector<Visitation> RobotModel::ExpectedVisits(const SoftValues& sv,
     }
     for (std::size_t l = 0; l < b.size(); ++l) flows[b[l]] = std::move(lanes[l]);
   }
+  // Each flow to its starts, copied to all but the last of them and moved there (a flow's
+  // visits are map-sized).
+  std::vector<std::size_t> last(flows.size());
+  for (std::size_t j = 0; j < start_cells.size(); ++j) last[lane_of[j]] = j;
   std::vector<Visitation> out(start_cells.size());
-  for (std::size_t j = 0; j < start_cells.size(); ++j) out[j] = flows[lane_of[j]];
+  for (std::size_t j = 0; j < start_cells.size(); ++j)
+    out[j] = last[lane_of[j]] == j ? std::move(flows[lane_of[j]]) : flows[lane_of[j]];
   return out;
 }
 
